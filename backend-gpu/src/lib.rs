@@ -1,0 +1,1 @@
+//! particula's gpu backend (in development).

@@ -1,0 +1,1 @@
+//! particula's rayon backend (in development).

@@ -1,0 +1,1 @@
+//! particula's conformance suite (in development).

@@ -1,0 +1,262 @@
+//! Scene builders: lattice blocks, ropes, cloth, random fills (DESIGN §5).
+
+use crate::rng::SplitMix64;
+use crate::scene::*;
+use glam::{DVec3, UVec3};
+use std::ops::Range;
+
+/// Builds a [`Scene`] piece by piece. Attributes equal for every particle
+/// are stored once by [`SceneBuilder::build`].
+#[derive(Clone, Debug, Default)]
+pub struct SceneBuilder {
+    positions: Vec<DVec3>,
+    velocities: Vec<DVec3>,
+    radius: Vec<f64>,
+    inv_mass: Vec<f64>,
+    scene: Scene,
+}
+
+impl SceneBuilder {
+    /// An empty scene with default forces and solver settings.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds one particle; returns its index.
+    pub fn particle(&mut self, position: DVec3, radius: f64, inv_mass: f64) -> u32 {
+        self.positions.push(position);
+        self.velocities.push(DVec3::ZERO);
+        self.radius.push(radius);
+        self.inv_mass.push(inv_mass);
+        (self.positions.len() - 1) as u32
+    }
+
+    /// Sets the initial velocity of particle `i`.
+    pub fn velocity(&mut self, i: u32, v: DVec3) -> &mut Self {
+        self.velocities[i as usize] = v;
+        self
+    }
+
+    /// Pins particle `i` (inverse mass 0).
+    pub fn pin(&mut self, i: u32) -> &mut Self {
+        self.inv_mass[i as usize] = 0.0;
+        self
+    }
+
+    /// Sets the inverse mass of particle `i`.
+    pub fn inv_mass(&mut self, i: u32, w: f64) -> &mut Self {
+        self.inv_mass[i as usize] = w;
+        self
+    }
+
+    /// Position of particle `i` as built so far.
+    pub fn position(&self, i: u32) -> DVec3 {
+        self.positions[i as usize]
+    }
+
+    /// Number of particles so far.
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// True when no particle was added.
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+
+    /// A bar between `a` and `b` with the current distance as rest length.
+    pub fn bar(&mut self, a: u32, b: u32) -> &mut Self {
+        self.scene.bars.push(Bar { a, b, length: None });
+        self
+    }
+
+    /// An anchor holding particle `i` at its current distance from `point`.
+    pub fn anchor(&mut self, i: u32, point: DVec3) -> &mut Self {
+        self.scene.anchors.push(Anchor {
+            particle: i,
+            point,
+            distance: None,
+        });
+        self
+    }
+
+    /// A guide keeping particle `i` at `distance` from `shape`.
+    pub fn guide(&mut self, i: u32, shape: GuideShape, distance: f64) -> &mut Self {
+        self.scene.guides.push(Guide {
+            particle: i,
+            shape,
+            distance,
+        });
+        self
+    }
+
+    /// Adds a collider.
+    pub fn collider(&mut self, c: Collider) -> &mut Self {
+        self.scene.colliders.push(c);
+        self
+    }
+
+    /// Sets gravity.
+    pub fn gravity(&mut self, g: DVec3) -> &mut Self {
+        self.scene.forces.gravity = g;
+        self
+    }
+
+    /// Sets the damping factor δ (seed eq. 7).
+    pub fn damping(&mut self, d: f64) -> &mut Self {
+        self.scene.forces.damping = d;
+        self
+    }
+
+    /// Turns particle–particle collisions on with a grid strategy.
+    pub fn collisions(&mut self, strategy: GridStrategy) -> &mut Self {
+        self.scene.collisions.enabled = true;
+        self.scene.collisions.strategy = strategy;
+        self
+    }
+
+    /// Mutable access to the solver settings.
+    pub fn solver(&mut self) -> &mut Solver {
+        &mut self.scene.solver
+    }
+
+    /// A lattice block of `counts` particles from `min`, `spacing` apart.
+    pub fn block(
+        &mut self,
+        min: DVec3,
+        counts: UVec3,
+        spacing: f64,
+        radius: f64,
+        inv_mass: f64,
+    ) -> Range<u32> {
+        let start = self.len() as u32;
+        for k in 0..counts.z {
+            for j in 0..counts.y {
+                for i in 0..counts.x {
+                    let p = min + DVec3::new(i as f64, j as f64, k as f64) * spacing;
+                    self.particle(p, radius, inv_mass);
+                }
+            }
+        }
+        start..self.len() as u32
+    }
+
+    /// A rope of `links` bars from `start` to `end` (`links + 1` particles),
+    /// the first particle pinned when `pin_start`.
+    pub fn rope(
+        &mut self,
+        start: DVec3,
+        end: DVec3,
+        links: u32,
+        radius: f64,
+        inv_mass: f64,
+        pin_start: bool,
+    ) -> Range<u32> {
+        let first = self.len() as u32;
+        for k in 0..=links {
+            let t = k as f64 / links.max(1) as f64;
+            self.particle(start.lerp(end, t), radius, inv_mass);
+        }
+        for k in 0..links {
+            self.bar(first + k, first + k + 1);
+        }
+        if pin_start {
+            self.pin(first);
+        }
+        first..self.len() as u32
+    }
+
+    /// A cloth of `nu × nv` particles from `origin` along `u` and `v`
+    /// (vectors between neighbours), with structural bars and, when `shear`,
+    /// both diagonals of every quad. Particle (i, j) is `start + j·nu + i`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn cloth(
+        &mut self,
+        origin: DVec3,
+        u: DVec3,
+        v: DVec3,
+        nu: u32,
+        nv: u32,
+        radius: f64,
+        inv_mass: f64,
+        shear: bool,
+    ) -> Range<u32> {
+        let first = self.len() as u32;
+        for j in 0..nv {
+            for i in 0..nu {
+                self.particle(origin + u * i as f64 + v * j as f64, radius, inv_mass);
+            }
+        }
+        let id = |i: u32, j: u32| first + j * nu + i;
+        for j in 0..nv {
+            for i in 0..nu {
+                if i + 1 < nu {
+                    self.bar(id(i, j), id(i + 1, j));
+                }
+                if j + 1 < nv {
+                    self.bar(id(i, j), id(i, j + 1));
+                }
+                if shear && i + 1 < nu && j + 1 < nv {
+                    self.bar(id(i, j), id(i + 1, j + 1));
+                    self.bar(id(i + 1, j), id(i, j + 1));
+                }
+            }
+        }
+        first..self.len() as u32
+    }
+
+    /// `count` particles at uniformly random positions in the box
+    /// `[min, max)`, radii uniform in `radius` (a range; equal ends give one
+    /// radius), reproducible from `seed`. Overlaps are allowed: the
+    /// relaxation separates them.
+    pub fn random_fill(
+        &mut self,
+        min: DVec3,
+        max: DVec3,
+        count: u32,
+        radius: (f64, f64),
+        inv_mass: f64,
+        seed: u64,
+    ) -> Range<u32> {
+        let first = self.len() as u32;
+        let mut rng = SplitMix64::new(seed);
+        for _ in 0..count {
+            let p = DVec3::new(
+                rng.range(min.x, max.x),
+                rng.range(min.y, max.y),
+                rng.range(min.z, max.z),
+            );
+            let r = if radius.1 > radius.0 {
+                rng.range(radius.0, radius.1)
+            } else {
+                radius.0
+            };
+            self.particle(p, r, inv_mass);
+        }
+        first..self.len() as u32
+    }
+
+    /// The scene; radius and inverse mass are stored once when uniform, and
+    /// velocities dropped when all zero.
+    pub fn build(&self) -> Scene {
+        fn compress(v: &[f64], default: f64) -> Attribute {
+            match v.first() {
+                None => Attribute::Uniform(default),
+                Some(&f) if v.iter().all(|x| x.to_bits() == f.to_bits()) => Attribute::Uniform(f),
+                Some(_) => Attribute::PerParticle(v.to_vec()),
+            }
+        }
+        let mut s = self.scene.clone();
+        s.particles = Particles {
+            positions: self.positions.clone(),
+            velocities: if self.velocities.iter().all(|v| *v == DVec3::ZERO) {
+                Vec::new()
+            } else {
+                self.velocities.clone()
+            },
+            radius: compress(&self.radius, 0.5),
+            inv_mass: compress(&self.inv_mass, 1.0),
+        };
+        s
+    }
+}

@@ -1,0 +1,40 @@
+//! # particula-core
+//!
+//! The scene model, validation and [`Plan`], the [`Backend`] trait, and the
+//! per-particle math every CPU backend shares, after chapter 3 of
+//! J. S. Venetillo, *Simulação de partículas baseada em GPU com tratamento de
+//! colisão* (PUC-Rio, 2007): Verlet integration with damping (seed eq. 7), a
+//! uniform grid for particle–particle interference (seed §3.2) and
+//! relaxation of constraints and collisions (seed §3.3).
+//!
+//! ```
+//! use particula_core::{SceneBuilder, GridStrategy};
+//! use glam::{DVec3, UVec3};
+//! let mut b = SceneBuilder::new();
+//! b.block(DVec3::ZERO, UVec3::new(4, 4, 4), 1.0, 0.5, 1.0);
+//! b.collisions(GridStrategy::SortedCells);
+//! let plan = b.build().validate().unwrap();
+//! assert!(plan.stages().has(particula_core::Stage::Grid));
+//! ```
+
+#![warn(missing_docs)]
+
+pub mod backend;
+pub mod builder;
+pub mod graph;
+pub mod grid;
+pub mod math;
+pub mod metrics;
+pub mod plan;
+pub mod real;
+pub mod rng;
+pub mod scene;
+pub mod state;
+
+pub use backend::{Backend, BackendError, Capabilities, StepStats};
+pub use builder::SceneBuilder;
+pub use metrics::{measure, Metrics};
+pub use plan::{Item, Plan, SceneError, Stage, Stages};
+pub use real::{Real, Vector};
+pub use scene::*;
+pub use glam;

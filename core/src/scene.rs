@@ -1,0 +1,562 @@
+//! The scene model (DESIGN §5): particles, constraints, colliders, forces,
+//! collision and solver settings. Everything is serde-(de)serialisable; scene
+//! files are JSON ([`Scene::from_json_str`], [`Scene::from_json_file`]).
+//!
+//! The scene is stored in f64. Backends convert it to the precision the
+//! solver settings ask for when they are created.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// A per-particle attribute stored once when it is the same for every
+/// particle (DESIGN §5: memory and bandwidth follow the scene).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Attribute<T = f64> {
+    /// One value for every particle.
+    Uniform(T),
+    /// One value per particle (length must equal the particle count).
+    PerParticle(Vec<T>),
+}
+
+impl<T: Copy> Attribute<T> {
+    /// The value of particle `i`.
+    ///
+    /// # Panics
+    /// For `PerParticle` when `i` is out of range (validated scenes never are).
+    #[inline]
+    pub fn get(&self, i: usize) -> T {
+        match self {
+            Attribute::Uniform(v) => *v,
+            Attribute::PerParticle(v) => v[i],
+        }
+    }
+
+    /// Converts every value with `f`.
+    pub fn map<U>(&self, f: impl Fn(T) -> U) -> Attribute<U> {
+        match self {
+            Attribute::Uniform(v) => Attribute::Uniform(f(*v)),
+            Attribute::PerParticle(v) => Attribute::PerParticle(v.iter().map(|x| f(*x)).collect()),
+        }
+    }
+
+    /// Whether the value is stored once for all particles.
+    pub fn is_uniform(&self) -> bool {
+        matches!(self, Attribute::Uniform(_))
+    }
+
+    /// Bytes used by the stored values.
+    pub fn bytes(&self) -> usize {
+        match self {
+            Attribute::Uniform(_) => std::mem::size_of::<T>(),
+            Attribute::PerParticle(v) => std::mem::size_of_val(v.as_slice()),
+        }
+    }
+}
+
+/// The particles: state and attributes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Particles {
+    /// Initial positions (m).
+    pub positions: Vec<DVec3>,
+    /// Initial velocities (m/s); empty means every particle starts at rest.
+    #[serde(default)]
+    pub velocities: Vec<DVec3>,
+    /// Radii (m), > 0.
+    pub radius: Attribute,
+    /// Inverse masses (1/kg), >= 0; 0 pins the particle.
+    pub inv_mass: Attribute,
+}
+
+impl Default for Particles {
+    fn default() -> Self {
+        Particles {
+            positions: Vec::new(),
+            velocities: Vec::new(),
+            radius: Attribute::Uniform(0.5),
+            inv_mass: Attribute::Uniform(1.0),
+        }
+    }
+}
+
+impl Particles {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+    /// True when there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+}
+
+/// A rigid bar: keeps two particles at a fixed distance (seed §3.3).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Bar {
+    /// First particle.
+    pub a: u32,
+    /// Second particle (must differ from `a`).
+    pub b: u32,
+    /// Rest length (m); `None` takes the initial distance.
+    #[serde(default)]
+    pub length: Option<f64>,
+}
+
+/// A rigid bar from a particle to a fixed point.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Anchor {
+    /// The particle.
+    pub particle: u32,
+    /// The fixed point (m).
+    pub point: DVec3,
+    /// Distance kept (m); `None` takes the initial distance.
+    #[serde(default)]
+    pub distance: Option<f64>,
+}
+
+/// A shape a guide keeps a particle on (or at a distance from): the seed's
+/// rigid bar to "a plane or a curve". Curves are anything with a
+/// closest-point query ([`crate::math::closest_on_guide`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum GuideShape<V = DVec3>
+where
+    V: HasScalar,
+{
+    /// The plane through `point` with normal `normal` (need not be unit).
+    Plane {
+        /// A point on the plane.
+        point: V,
+        /// The normal; the guide distance is measured along it (signed side).
+        normal: V,
+    },
+    /// The infinite line through `point` along `direction`.
+    Line {
+        /// A point on the line.
+        point: V,
+        /// The direction (need not be unit, must be non-zero).
+        direction: V,
+    },
+    /// The segment from `a` to `b`.
+    Segment {
+        /// One end.
+        a: V,
+        /// The other end.
+        b: V,
+    },
+    /// The circle of `radius` around `center` in the plane with `normal`.
+    Circle {
+        /// The centre.
+        center: V,
+        /// The normal of the circle's plane (non-zero).
+        normal: V,
+        /// The radius (> 0).
+        radius: <V as HasScalar>::Scalar,
+    },
+    /// A polyline through `points` (at least 2), closed back to the first
+    /// point when `closed`.
+    Polyline {
+        /// The vertices.
+        points: Vec<V>,
+        /// Whether the last vertex connects to the first.
+        #[serde(default)]
+        closed: bool,
+    },
+}
+
+/// Maps a vector type to its scalar (lets shape types be generic over
+/// precision while the scene itself is f64).
+pub trait HasScalar {
+    /// The scalar type.
+    type Scalar: Copy + std::fmt::Debug + PartialEq + Serialize + for<'de> Deserialize<'de>;
+}
+impl HasScalar for DVec3 {
+    type Scalar = f64;
+}
+impl HasScalar for glam::Vec3 {
+    type Scalar = f32;
+}
+
+/// Keeps a particle on (distance 0) or at `distance` from a [`GuideShape`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Guide {
+    /// The particle.
+    pub particle: u32,
+    /// The shape.
+    pub shape: GuideShape,
+    /// Distance kept from the shape (m), >= 0. For a plane it is the signed
+    /// offset along the plane's normal.
+    #[serde(default)]
+    pub distance: f64,
+}
+
+/// Which side of a closed collider particles are kept on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    /// Particles stay inside (a container).
+    Inside,
+    /// Particles stay outside (a solid obstacle).
+    Outside,
+}
+
+/// An environment collider (seed §3.3: collisions with the environment).
+/// Particles are projected out along the surface normal at their position,
+/// with their radius taken into account.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Collider<V = DVec3>
+where
+    V: HasScalar,
+{
+    /// The half-space on the side `normal` points to is free; the other is solid.
+    Plane {
+        /// A point on the plane.
+        point: V,
+        /// The normal pointing into the free side (non-zero).
+        normal: V,
+    },
+    /// An axis-aligned box, as a container or an obstacle.
+    Box {
+        /// The minimum corner.
+        min: V,
+        /// The maximum corner (> `min` on every axis).
+        max: V,
+        /// Which side particles are kept on.
+        side: Side,
+    },
+    /// A sphere, as a container or an obstacle.
+    Sphere {
+        /// The centre.
+        center: V,
+        /// The radius (> 0).
+        radius: <V as HasScalar>::Scalar,
+        /// Which side particles are kept on.
+        side: Side,
+    },
+    /// A solid capsule (segment `a`–`b` swept by `radius`): particles stay outside.
+    Capsule {
+        /// One end of the axis.
+        a: V,
+        /// The other end of the axis.
+        b: V,
+        /// The radius (> 0).
+        radius: <V as HasScalar>::Scalar,
+    },
+}
+
+/// External forces.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Forces {
+    /// Constant acceleration (m/s²).
+    pub gravity: DVec3,
+    /// Damping factor δ of seed eq. 7, in [0, 1]: 1 keeps all momentum, 0
+    /// keeps none. Applied once per integration step (per substep).
+    pub damping: f64,
+}
+
+impl Default for Forces {
+    fn default() -> Self {
+        Forces {
+            gravity: DVec3::new(0.0, -9.81, 0.0),
+            damping: 1.0,
+        }
+    }
+}
+
+/// How the uniform grid (seed §3.2, DESIGN §4) is built and searched.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GridStrategy {
+    /// The seed's method 1 and figure 4: insert by centre into a `head`
+    /// array plus an auxiliary `next` array of size N; test the 27
+    /// neighbour cells.
+    LinkedCells,
+    /// The seed's method 2: insert in every cell the bounding box touches;
+    /// test only inside a cell, each pair once (lower-corner rule).
+    MultiCell,
+    /// Counting sort of particles by cell into start/count arrays.
+    SortedCells,
+}
+
+impl GridStrategy {
+    /// All strategies.
+    pub const ALL: [GridStrategy; 3] = [
+        GridStrategy::LinkedCells,
+        GridStrategy::MultiCell,
+        GridStrategy::SortedCells,
+    ];
+}
+
+/// Grid cell edge length.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CellSize {
+    /// The largest particle diameter (seed §3.2).
+    Auto,
+    /// A fixed edge (m), at least the largest diameter.
+    Fixed(f64),
+}
+
+/// Particle–particle collision settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Collisions {
+    /// Whether particles collide with each other. Off: no grid is built.
+    pub enabled: bool,
+    /// The grid strategy.
+    pub strategy: GridStrategy,
+    /// The cell edge.
+    pub cell_size: CellSize,
+}
+
+impl Default for Collisions {
+    fn default() -> Self {
+        Collisions {
+            enabled: false,
+            strategy: GridStrategy::SortedCells,
+            cell_size: CellSize::Auto,
+        }
+    }
+}
+
+/// Order in which the relaxation applies constraint corrections (DESIGN §3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Order {
+    /// In place, one constraint after another (serial; converges fastest).
+    GaussSeidel,
+    /// Per stage, every correction from the same positions, summed per
+    /// particle and scaled by ω (÷ count with averaging).
+    Jacobi,
+    /// Bars in colour batches that share no particle, each batch in place;
+    /// the other stages as Jacobi.
+    Coloured,
+}
+
+impl Order {
+    /// All orders.
+    pub const ALL: [Order; 3] = [Order::GaussSeidel, Order::Jacobi, Order::Coloured];
+}
+
+/// Floating-point precision of the solver state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    /// 32-bit floats (every backend).
+    F32,
+    /// 64-bit floats (the reference precision).
+    F64,
+}
+
+/// Solver settings: the speed/accuracy knobs (DESIGN §7).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Solver {
+    /// Time step of one `step` (s), > 0.
+    pub dt: f64,
+    /// Substeps per step (>= 1); each integrates with h = dt / substeps.
+    pub substeps: u32,
+    /// Relaxation iterations per substep (>= 1 when there is anything to relax).
+    pub iterations: u32,
+    /// Relaxation order.
+    pub order: Order,
+    /// Relaxation factor ω for Jacobi stages, in (0, 2].
+    pub omega: f64,
+    /// Constraint averaging for Jacobi stages: divide a particle's summed
+    /// correction by the number of constraints that produced it.
+    pub averaging: bool,
+    /// State precision.
+    pub precision: Precision,
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        Solver {
+            dt: 1.0 / 60.0,
+            substeps: 1,
+            iterations: 8,
+            order: Order::GaussSeidel,
+            omega: 1.0,
+            averaging: true,
+            precision: Precision::F32,
+        }
+    }
+}
+
+impl Solver {
+    /// The integration step h = dt / substeps.
+    pub fn h(&self) -> f64 {
+        self.dt / self.substeps.max(1) as f64
+    }
+}
+
+/// A complete scene.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Scene {
+    /// The particles.
+    pub particles: Particles,
+    /// Particle–particle rigid bars.
+    #[serde(default)]
+    pub bars: Vec<Bar>,
+    /// Particle–point rigid bars.
+    #[serde(default)]
+    pub anchors: Vec<Anchor>,
+    /// Particle–shape rigid bars.
+    #[serde(default)]
+    pub guides: Vec<Guide>,
+    /// Environment colliders.
+    #[serde(default)]
+    pub colliders: Vec<Collider>,
+    /// Gravity and damping.
+    #[serde(default)]
+    pub forces: Forces,
+    /// Particle–particle collisions.
+    #[serde(default)]
+    pub collisions: Collisions,
+    /// Solver settings.
+    #[serde(default)]
+    pub solver: Solver,
+}
+
+/// A scene file that could not be read or parsed.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The file could not be read.
+    #[error("cannot read scene file {path}: {source}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The text is not a valid scene.
+    #[error("scene {origin} does not parse at line {line}, column {column}: {message}")]
+    Parse {
+        /// The file path, or `<string>`.
+        origin: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// serde's message (names the field and the expected type).
+        message: String,
+    },
+}
+
+impl Scene {
+    /// Parses a scene from JSON text.
+    pub fn from_json_str(text: &str) -> Result<Scene, LoadError> {
+        Self::parse(text, "<string>")
+    }
+
+    /// Reads and parses a JSON scene file.
+    pub fn from_json_file(path: impl AsRef<std::path::Path>) -> Result<Scene, LoadError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::parse(&text, &path.display().to_string())
+    }
+
+    fn parse(text: &str, origin: &str) -> Result<Scene, LoadError> {
+        serde_json::from_str(text).map_err(|e| LoadError::Parse {
+            origin: origin.to_string(),
+            line: e.line(),
+            column: e.column(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Serialises the scene as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a scene always serialises")
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.particles.len()
+    }
+
+    /// True when the scene has no particles.
+    pub fn is_empty(&self) -> bool {
+        self.particles.is_empty()
+    }
+}
+
+/// Converts a shape to another precision.
+pub trait ConvertPrecision<T> {
+    /// The converted value.
+    fn convert(&self) -> T;
+}
+
+fn cv<V: crate::Vector>(v: DVec3) -> V {
+    V::from_dvec3(v)
+}
+
+impl<V> ConvertPrecision<GuideShape<V>> for GuideShape
+where
+    V: crate::Vector + HasScalar<Scalar = <V as crate::Vector>::S>,
+{
+    fn convert(&self) -> GuideShape<V> {
+        use crate::Real;
+        match self {
+            GuideShape::Plane { point, normal } => GuideShape::Plane {
+                point: cv(*point),
+                normal: cv(*normal),
+            },
+            GuideShape::Line { point, direction } => GuideShape::Line {
+                point: cv(*point),
+                direction: cv(*direction),
+            },
+            GuideShape::Segment { a, b } => GuideShape::Segment { a: cv(*a), b: cv(*b) },
+            GuideShape::Circle {
+                center,
+                normal,
+                radius,
+            } => GuideShape::Circle {
+                center: cv(*center),
+                normal: cv(*normal),
+                radius: <V as crate::Vector>::S::from_f64(*radius),
+            },
+            GuideShape::Polyline { points, closed } => GuideShape::Polyline {
+                points: points.iter().map(|p| cv(*p)).collect(),
+                closed: *closed,
+            },
+        }
+    }
+}
+
+impl<V> ConvertPrecision<Collider<V>> for Collider
+where
+    V: crate::Vector + HasScalar<Scalar = <V as crate::Vector>::S>,
+{
+    fn convert(&self) -> Collider<V> {
+        use crate::Real;
+        let s = <V as crate::Vector>::S::from_f64;
+        match self {
+            Collider::Plane { point, normal } => Collider::Plane {
+                point: cv(*point),
+                normal: cv(*normal),
+            },
+            Collider::Box { min, max, side } => Collider::Box {
+                min: cv(*min),
+                max: cv(*max),
+                side: *side,
+            },
+            Collider::Sphere {
+                center,
+                radius,
+                side,
+            } => Collider::Sphere {
+                center: cv(*center),
+                radius: s(*radius),
+                side: *side,
+            },
+            Collider::Capsule { a, b, radius } => Collider::Capsule {
+                a: cv(*a),
+                b: cv(*b),
+                radius: s(*radius),
+            },
+        }
+    }
+}

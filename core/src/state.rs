@@ -1,0 +1,225 @@
+//! Solver state at a chosen precision, built from a [`Plan`]: shared by the
+//! CPU backends so they start from bit-identical data.
+
+use crate::plan::Plan;
+use crate::real::{Real, Vector};
+use crate::scene::{Attribute, Collider, ConvertPrecision, GuideShape, Order};
+
+/// Per-particle state: structure of arrays.
+#[derive(Clone, Debug)]
+pub struct State<R: Real> {
+    /// Positions x_t.
+    pub x: Vec<R::V>,
+    /// Displacements d = x_t − x_{t−h} (DESIGN §3).
+    pub d: Vec<R::V>,
+    /// Radii (stored once when uniform).
+    pub radius: Attribute<R>,
+    /// Inverse masses (stored once when uniform); 0 = pinned.
+    pub inv_mass: Attribute<R>,
+}
+
+impl<R: Real> State<R> {
+    /// Initial state of a plan: `d = v·h` for initial velocity v (DESIGN §3).
+    pub fn new(plan: &Plan) -> Self {
+        let p = &plan.scene().particles;
+        let h = plan.h();
+        let x = p.positions.iter().map(|v| R::V::from_dvec3(*v)).collect();
+        let d = if p.velocities.is_empty() {
+            vec![R::V::ZERO; p.len()]
+        } else {
+            p.velocities
+                .iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    // Pinned particles do not move, whatever velocity is given.
+                    if p.inv_mass.get(i) == 0.0 {
+                        R::V::ZERO
+                    } else {
+                        R::V::from_dvec3(*v * h)
+                    }
+                })
+                .collect()
+        };
+        State {
+            x,
+            d,
+            radius: p.radius.map(R::from_f64),
+            inv_mass: p.inv_mass.map(R::from_f64),
+        }
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Bytes held by the particle state (x, d and the attributes).
+    pub fn bytes(&self) -> usize {
+        std::mem::size_of_val(self.x.as_slice())
+            + std::mem::size_of_val(self.d.as_slice())
+            + self.radius.bytes()
+            + self.inv_mass.bytes()
+    }
+}
+
+/// A bar resolved to the solver precision.
+#[derive(Clone, Copy, Debug)]
+pub struct BarR<R: Real> {
+    /// First particle.
+    pub a: u32,
+    /// Second particle.
+    pub b: u32,
+    /// Rest length.
+    pub rest: R,
+}
+
+/// An anchor resolved to the solver precision.
+#[derive(Clone, Copy, Debug)]
+pub struct AnchorR<R: Real> {
+    /// The particle.
+    pub particle: u32,
+    /// The fixed point.
+    pub point: R::V,
+    /// Distance kept.
+    pub distance: R,
+}
+
+/// A guide resolved to the solver precision.
+#[derive(Clone, Debug)]
+pub struct GuideR<R: Real> {
+    /// The particle.
+    pub particle: u32,
+    /// The shape.
+    pub shape: GuideShape<R::V>,
+    /// Distance kept.
+    pub distance: R,
+}
+
+/// Everything constant during a run, resolved to the solver precision.
+#[derive(Clone, Debug)]
+pub struct Model<R: Real> {
+    /// Bars.
+    pub bars: Vec<BarR<R>>,
+    /// Anchors.
+    pub anchors: Vec<AnchorR<R>>,
+    /// Guides.
+    pub guides: Vec<GuideR<R>>,
+    /// Colliders.
+    pub colliders: Vec<Collider<R::V>>,
+    /// a·h² per substep (seed eq. 7).
+    pub accel_h2: R::V,
+    /// Damping δ.
+    pub damping: R,
+    /// Jacobi relaxation factor ω.
+    pub omega: R,
+    /// Constraint averaging in Jacobi stages.
+    pub averaging: bool,
+    /// Relaxation order.
+    pub order: Order,
+    /// Iterations per substep.
+    pub iterations: u32,
+    /// Substeps per step.
+    pub substeps: u32,
+    /// Grid cell edge, when there is a grid.
+    pub cell: Option<R>,
+}
+
+impl<R: Real> Model<R> {
+    /// Resolves a plan.
+    pub fn new(plan: &Plan) -> Self {
+        let s = plan.scene();
+        let h = plan.h();
+        Model {
+            bars: s
+                .bars
+                .iter()
+                .zip(plan.bar_rest())
+                .map(|(b, &rest)| BarR {
+                    a: b.a,
+                    b: b.b,
+                    rest: R::from_f64(rest),
+                })
+                .collect(),
+            anchors: s
+                .anchors
+                .iter()
+                .zip(plan.anchor_distance())
+                .map(|(a, &d)| AnchorR {
+                    particle: a.particle,
+                    point: R::V::from_dvec3(a.point),
+                    distance: R::from_f64(d),
+                })
+                .collect(),
+            guides: s
+                .guides
+                .iter()
+                .map(|g| GuideR {
+                    particle: g.particle,
+                    shape: g.shape.convert(),
+                    distance: R::from_f64(g.distance),
+                })
+                .collect(),
+            colliders: s.colliders.iter().map(|c| c.convert()).collect(),
+            accel_h2: R::V::from_dvec3(s.forces.gravity * (h * h)),
+            damping: R::from_f64(s.forces.damping),
+            omega: R::from_f64(s.solver.omega),
+            averaging: s.solver.averaging,
+            order: s.solver.order,
+            iterations: s.solver.iterations,
+            substeps: s.solver.substeps,
+            cell: plan.cell_size().map(R::from_f64),
+        }
+    }
+
+    /// Bar endpoints as pairs (for colouring and adjacency).
+    pub fn bar_pairs(&self) -> Vec<(u32, u32)> {
+        self.bars.iter().map(|b| (b.a, b.b)).collect()
+    }
+
+    /// The Jacobi scale for a particle whose summed correction came from
+    /// `count` constraints: ω / count with averaging (Müller et al. 2007,
+    /// constraint averaging), ω without.
+    #[inline]
+    pub fn jacobi_scale(&self, count: u32) -> R {
+        if self.averaging && count > 1 {
+            self.omega / R::from_f64(count as f64)
+        } else {
+            self.omega
+        }
+    }
+}
+
+/// Integrates every free particle over one substep (seed eq. 7, displacement
+/// form): the serial loop; parallel backends call [`crate::math::integrate`]
+/// per particle the same way.
+pub fn integrate_all<R: Real>(state: &mut State<R>, model: &Model<R>) {
+    let State { x, d, inv_mass, .. } = state;
+    for i in 0..x.len() {
+        if inv_mass.get(i) > R::ZERO {
+            crate::math::integrate(&mut x[i], &mut d[i], model.accel_h2, model.damping);
+        }
+    }
+}
+
+/// Applies every collider to particle `i` in order (in place), adding each
+/// correction to its displacement too (DESIGN §3). Colliders act on one
+/// particle each, so this is the same in every order and every backend.
+#[inline]
+pub fn collide_particle<R: Real>(
+    x: &mut R::V,
+    d: &mut R::V,
+    r: R,
+    colliders: &[Collider<R::V>],
+    i: u32,
+) {
+    for c in colliders {
+        let dx = crate::math::collider_correction(*x, r, c, i);
+        *x += dx;
+        *d += dx;
+    }
+}

@@ -1,0 +1,15 @@
+//! # particula
+//!
+//! A particle-system physics library after Venetillo (2007), chapter 3.
+//! This facade re-exports [`particula_core`] and the backends enabled by
+//! Cargo features: `cpu` (default), `rayon`, `gpu`.
+
+pub use particula_core as core;
+pub use particula_core::*;
+
+#[cfg(feature = "cpu")]
+pub use particula_cpu as cpu;
+#[cfg(feature = "rayon")]
+pub use particula_rayon as rayon;
+#[cfg(feature = "gpu")]
+pub use particula_gpu as gpu;
