@@ -29,6 +29,7 @@ pub mod plan;
 pub mod real;
 pub mod rng;
 pub mod scene;
+pub mod scenes;
 pub mod state;
 
 pub use backend::{Backend, BackendError, Capabilities, StepStats};
