@@ -1,1 +1,163 @@
-//! placeholder
+//! # particula-cpu
+//!
+//! The serial reference backend: the whole pipeline of DESIGN §3 (seed
+//! ch. 3) on one core, with every option — the three grid strategies
+//! (`LinkedCells`, `MultiCell`, `SortedCells`), Gauss–Seidel, Jacobi (with ω
+//! and constraint averaging) and coloured orders, substeps, f32 and f64.
+//!
+//! ```
+//! use particula_core::{scenes, Backend, GridStrategy};
+//! use particula_cpu::CpuBackend;
+//! let plan = scenes::granular_box(64, GridStrategy::LinkedCells).validate().unwrap();
+//! let mut sim = CpuBackend::new(&plan).unwrap();
+//! sim.step(10).unwrap();
+//! let mut x = vec![glam::DVec3::ZERO; plan.len()];
+//! sim.read_positions(&mut x).unwrap();
+//! assert!(x.iter().all(|p| p.is_finite()));
+//! ```
+
+#![warn(missing_docs)]
+
+pub mod grid;
+mod sim;
+
+use glam::DVec3;
+use particula_core::backend::{check_kinematic, check_len};
+use particula_core::{Backend, BackendError, Capabilities, Plan, Precision, StepStats, Vector};
+use sim::Sim;
+use std::time::Instant;
+
+enum Inner {
+    F32(Sim<f32>),
+    F64(Sim<f64>),
+}
+
+macro_rules! with_sim {
+    ($inner:expr, $s:ident => $body:expr) => {
+        match $inner {
+            Inner::F32($s) => $body,
+            Inner::F64($s) => $body,
+        }
+    };
+}
+
+/// The serial reference backend.
+pub struct CpuBackend {
+    plan: Plan,
+    inner: Inner,
+    stats: StepStats,
+    time: f64,
+}
+
+impl std::fmt::Debug for CpuBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CpuBackend")
+            .field("particles", &self.plan.len())
+            .field("time", &self.time)
+            .finish()
+    }
+}
+
+impl CpuBackend {
+    /// The capabilities: every option.
+    pub fn supported() -> Capabilities {
+        Capabilities::everything("cpu", false)
+    }
+
+    /// Bytes held by the particle state (positions, displacements, radius
+    /// and inverse mass, the latter two once when uniform).
+    pub fn state_bytes(&self) -> usize {
+        with_sim!(&self.inner, s => s.state.bytes())
+    }
+}
+
+fn read<V: Vector>(src: &[V], out: &mut [DVec3]) {
+    for (o, v) in out.iter_mut().zip(src) {
+        *o = v.to_dvec3();
+    }
+}
+
+fn kinematic<V: Vector>(x: &mut [V], d: &mut [V], targets: &[(u32, DVec3)]) {
+    for &(i, p) in targets {
+        let k = i as usize;
+        let new = V::from_dvec3(p);
+        d[k] = new - x[k];
+        x[k] = new;
+    }
+}
+
+impl Backend for CpuBackend {
+    fn new(plan: &Plan) -> Result<Self, BackendError> {
+        Self::supported().check(plan)?;
+        let inner = match plan.scene().solver.precision {
+            Precision::F32 => Inner::F32(Sim::new(plan)),
+            Precision::F64 => Inner::F64(Sim::new(plan)),
+        };
+        let mut stats = StepStats::default();
+        stats.grid_bytes = with_sim!(&inner, s => s.grid_bytes());
+        Ok(CpuBackend {
+            plan: plan.clone(),
+            inner,
+            stats,
+            time: 0.0,
+        })
+    }
+
+    fn name(&self) -> &'static str {
+        "cpu"
+    }
+
+    fn capabilities(&self) -> Capabilities {
+        Self::supported()
+    }
+
+    fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    fn step(&mut self, steps: u32) -> Result<(), BackendError> {
+        let start = Instant::now();
+        let mut stats = StepStats::default();
+        let substeps = self.plan.scene().solver.substeps;
+        with_sim!(&mut self.inner, s => {
+            for _ in 0..steps {
+                for _ in 0..substeps {
+                    s.substep(&mut stats);
+                }
+            }
+            stats.grid_bytes = s.grid_bytes();
+        });
+        stats.steps = steps as u64;
+        stats.substeps = steps as u64 * substeps as u64;
+        stats.total_time = start.elapsed();
+        self.stats = stats;
+        self.time += self.plan.scene().solver.dt * steps as f64;
+        Ok(())
+    }
+
+    fn read_positions(&mut self, out: &mut [DVec3]) -> Result<(), BackendError> {
+        check_len(out.len(), self.plan.len(), "positions")?;
+        with_sim!(&self.inner, s => read(&s.state.x, out));
+        Ok(())
+    }
+
+    fn read_displacements(&mut self, out: &mut [DVec3]) -> Result<(), BackendError> {
+        check_len(out.len(), self.plan.len(), "displacements")?;
+        with_sim!(&self.inner, s => read(&s.state.d, out));
+        Ok(())
+    }
+
+    fn set_kinematic(&mut self, targets: &[(u32, DVec3)]) -> Result<(), BackendError> {
+        check_kinematic(&self.plan, targets)?;
+        with_sim!(&mut self.inner, s => kinematic(&mut s.state.x, &mut s.state.d, targets));
+        Ok(())
+    }
+
+    fn stats(&self) -> &StepStats {
+        &self.stats
+    }
+
+    fn time(&self) -> f64 {
+        self.time
+    }
+}

@@ -202,7 +202,10 @@ pub fn check_kinematic(plan: &Plan, targets: &[(u32, DVec3)]) -> Result<(), Back
                 Some(i as usize),
                 "index",
                 i,
-                format!("kinematic target out of range (the scene has {} particles)", p.len()),
+                format!(
+                    "kinematic target out of range (the scene has {} particles)",
+                    p.len()
+                ),
             )
             .into());
         }

@@ -104,7 +104,10 @@ mod tests {
                 assert!(!seen[k as usize]);
                 seen[k as usize] = true;
                 let (a, b) = bars[k as usize];
-                assert!(touched.insert(a) && touched.insert(b), "colour {row} shares a particle");
+                assert!(
+                    touched.insert(a) && touched.insert(b),
+                    "colour {row} shares a particle"
+                );
             }
         }
         assert!(seen.iter().all(|s| *s));

@@ -30,7 +30,11 @@ pub const NEIGHBOURS: [IVec3; 27] = {
     let mut out = [IVec3::ZERO; 27];
     let mut i = 0;
     while i < 27 {
-        out[i] = IVec3::new((i % 3) as i32 - 1, ((i / 3) % 3) as i32 - 1, (i / 9) as i32 - 1);
+        out[i] = IVec3::new(
+            (i % 3) as i32 - 1,
+            ((i / 3) % 3) as i32 - 1,
+            (i / 9) as i32 - 1,
+        );
         i += 1;
     }
     out

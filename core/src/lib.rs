@@ -34,8 +34,8 @@ pub mod state;
 
 pub use backend::{Backend, BackendError, Capabilities, StepStats};
 pub use builder::SceneBuilder;
+pub use glam;
 pub use metrics::{measure, Metrics};
 pub use plan::{Item, Plan, SceneError, Stage, Stages};
 pub use real::{Real, Vector};
 pub use scene::*;
-pub use glam;

@@ -169,7 +169,11 @@ where
         GuideShape::Polyline { points, closed } => {
             let mut best = points[0];
             let mut best_d2 = (x - best).length_squared();
-            let segs = if *closed { points.len() } else { points.len() - 1 };
+            let segs = if *closed {
+                points.len()
+            } else {
+                points.len() - 1
+            };
             for s in 0..segs {
                 let a = points[s];
                 let b = points[(s + 1) % points.len()];
@@ -358,8 +362,14 @@ mod tests {
         let xa = glam::Vec3::new(0.1, 0.2, 0.3);
         let xb = glam::Vec3::new(0.4, -0.1, 0.35);
         let (da, db) = pair_corrections(xa, xb, 1.0, 2.0, 1.0, true, 3, 7).unwrap();
-        assert_eq!(pair_correction_a(xa, xb, 1.0, 2.0, 1.0, true, 3, 7), Some(da));
-        assert_eq!(pair_correction_a(xb, xa, 2.0, 1.0, 1.0, true, 7, 3), Some(db));
+        assert_eq!(
+            pair_correction_a(xa, xb, 1.0, 2.0, 1.0, true, 3, 7),
+            Some(da)
+        );
+        assert_eq!(
+            pair_correction_a(xb, xa, 2.0, 1.0, 1.0, true, 7, 3),
+            Some(db)
+        );
     }
 
     #[test]

@@ -97,7 +97,11 @@ pub fn measure(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Metrics {
     let mut sq = 0.0;
     for (b, &rest) in s.bars.iter().zip(plan.bar_rest()) {
         let l = x[b.a as usize].distance(x[b.b as usize]);
-        let strain = if rest > 0.0 { (l - rest).abs() / rest } else { l };
+        let strain = if rest > 0.0 {
+            (l - rest).abs() / rest
+        } else {
+            l
+        };
         m.bar_strain_max = m.bar_strain_max.max(strain);
         sq += strain * strain;
     }

@@ -335,7 +335,11 @@ fn guide_shape(v: &V, s: &GuideShape) -> Result<(), SceneError> {
         }
         GuideShape::Polyline { points, .. } => {
             if points.len() < 2 {
-                return Err(v.err("shape.points", points.len(), "a polyline needs at least 2 points"));
+                return Err(v.err(
+                    "shape.points",
+                    points.len(),
+                    "a polyline needs at least 2 points",
+                ));
             }
             for p in points {
                 v.vec("shape.points", *p)?;

@@ -508,7 +508,10 @@ where
                 point: cv(*point),
                 direction: cv(*direction),
             },
-            GuideShape::Segment { a, b } => GuideShape::Segment { a: cv(*a), b: cv(*b) },
+            GuideShape::Segment { a, b } => GuideShape::Segment {
+                a: cv(*a),
+                b: cv(*b),
+            },
             GuideShape::Circle {
                 center,
                 normal,

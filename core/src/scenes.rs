@@ -29,7 +29,9 @@ pub fn granular_box(n: u32, strategy: GridStrategy) -> Scene {
                     break 'fill;
                 }
                 let jitter = DVec3::new(rng.range(-0.01, 0.01), 0.0, rng.range(-0.01, 0.01));
-                let p = DVec3::new(x as f64, y as f64, z as f64) * spacing + DVec3::splat(r + 0.01) + jitter;
+                let p = DVec3::new(x as f64, y as f64, z as f64) * spacing
+                    + DVec3::splat(r + 0.01)
+                    + jitter;
                 b.particle(p, r, 1.0);
                 k += 1;
             }
@@ -97,7 +99,13 @@ pub fn rope(links: u32, iterations: u32) -> Scene {
 pub fn demo() -> Scene {
     let mut b = SceneBuilder::new();
     // The pile: 10 × 10 × 10 spheres of radius 0.25.
-    b.block(DVec3::new(1.0, 0.3, 1.0), UVec3::new(10, 10, 10), 0.52, 0.25, 1.0);
+    b.block(
+        DVec3::new(1.0, 0.3, 1.0),
+        UVec3::new(10, 10, 10),
+        0.52,
+        0.25,
+        1.0,
+    );
     // The cloth above it: radius 0.1, spacing 0.25 (not touching at rest).
     b.cloth(
         DVec3::new(0.5, 7.0, 0.5),

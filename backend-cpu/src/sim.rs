@@ -1,0 +1,336 @@
+//! The serial pipeline at one precision (DESIGN §3).
+
+use crate::grid::Grid;
+use particula_core::graph::{colour_bars, Csr};
+use particula_core::math::{guide_correction, pair_corrections, point_correction};
+use particula_core::state::{collide_particle, integrate_all, Model, State};
+use particula_core::{Order, Plan, Real, Stage, StepStats, Vector};
+use std::time::Instant;
+
+/// Per-particle Jacobi accumulator: summed correction, constraint count,
+/// and the list of particles touched (so a stage that touches few
+/// particles costs little in a large scene).
+#[derive(Debug, Default)]
+struct Accum<V> {
+    sum: Vec<V>,
+    count: Vec<u32>,
+    touched: Vec<u32>,
+}
+
+impl<V: Vector> Accum<V> {
+    fn new(n: usize) -> Self {
+        Accum {
+            sum: vec![V::ZERO; n],
+            count: vec![0; n],
+            touched: Vec::new(),
+        }
+    }
+    #[inline]
+    fn add(&mut self, i: u32, dx: V) {
+        let k = i as usize;
+        if self.count[k] == 0 {
+            self.touched.push(i);
+        }
+        self.sum[k] += dx;
+        self.count[k] += 1;
+    }
+}
+
+/// Serial simulation state at precision `R`.
+#[derive(Debug)]
+pub struct Sim<R: Real> {
+    pub(crate) state: State<R>,
+    model: Model<R>,
+    grid: Option<Grid<R>>,
+    colours: Option<Csr>,
+    acc: Option<Accum<R::V>>,
+    stages: particula_core::Stages,
+}
+
+impl<R: Real> Sim<R> {
+    pub fn new(plan: &Plan) -> Self {
+        let state = State::<R>::new(plan);
+        let model = Model::<R>::new(plan);
+        let stages = plan.stages();
+        let n = state.len();
+        let strategy = plan.scene().collisions.strategy;
+        // Memory follows the plan: a grid only with contacts, colours only
+        // for the coloured order with bars, Jacobi buffers only when a
+        // Jacobi stage can run.
+        let grid = model.cell.map(|c| Grid::new(strategy, n, c));
+        let colours = (model.order == Order::Coloured && stages.has(Stage::Bars))
+            .then(|| colour_bars(n, &model.bar_pairs()));
+        let jacobi_stages = [Stage::Bars, Stage::Anchors, Stage::Guides, Stage::Contacts]
+            .into_iter()
+            .filter(|s| stages.has(*s))
+            .any(|s| match model.order {
+                Order::GaussSeidel => false,
+                Order::Jacobi => true,
+                Order::Coloured => s != Stage::Bars,
+            });
+        let acc = jacobi_stages.then(|| Accum::new(n));
+        Sim {
+            state,
+            model,
+            grid,
+            colours,
+            acc,
+            stages,
+        }
+    }
+
+    /// Bytes held by the grid.
+    pub fn grid_bytes(&self) -> usize {
+        self.grid.as_ref().map_or(0, |g| g.bytes())
+    }
+
+    /// Applies the accumulated Jacobi corrections (x and d), then clears.
+    fn apply_jacobi(&mut self) {
+        let acc = self
+            .acc
+            .as_mut()
+            .expect("Jacobi buffers exist when a Jacobi stage runs");
+        let State { x, d, .. } = &mut self.state;
+        for &i in &acc.touched {
+            let k = i as usize;
+            let dx = acc.sum[k] * self.model.jacobi_scale(acc.count[k]);
+            x[k] += dx;
+            d[k] += dx;
+            acc.sum[k] = R::V::ZERO;
+            acc.count[k] = 0;
+        }
+        acc.touched.clear();
+    }
+
+    fn timed(stats: &mut StepStats, stage: Stage, t: Instant) {
+        stats.stage_runs[stage.index()] += 1;
+        stats.stage_time[stage.index()] += t.elapsed();
+    }
+
+    /// One substep: integrate, grid, `iterations` relaxation sweeps.
+    pub fn substep(&mut self, stats: &mut StepStats) {
+        if self.stages.has(Stage::Integrate) {
+            let t = Instant::now();
+            integrate_all(&mut self.state, &self.model);
+            Self::timed(stats, Stage::Integrate, t);
+        }
+        if let Some(g) = self.grid.as_mut() {
+            let t = Instant::now();
+            g.build(&self.state.x, &self.state.radius);
+            Self::timed(stats, Stage::Grid, t);
+        }
+        for _ in 0..self.model.iterations.max(1) {
+            if !self.stages.relaxes() {
+                break;
+            }
+            if self.stages.has(Stage::Bars) {
+                let t = Instant::now();
+                self.bars();
+                Self::timed(stats, Stage::Bars, t);
+            }
+            if self.stages.has(Stage::Anchors) {
+                let t = Instant::now();
+                self.anchors();
+                Self::timed(stats, Stage::Anchors, t);
+            }
+            if self.stages.has(Stage::Guides) {
+                let t = Instant::now();
+                self.guides();
+                Self::timed(stats, Stage::Guides, t);
+            }
+            if self.stages.has(Stage::Contacts) {
+                let t = Instant::now();
+                self.contacts(stats);
+                Self::timed(stats, Stage::Contacts, t);
+            }
+            if self.stages.has(Stage::Colliders) {
+                let t = Instant::now();
+                let State {
+                    x,
+                    d,
+                    radius,
+                    inv_mass,
+                } = &mut self.state;
+                for i in 0..x.len() {
+                    if inv_mass.get(i) > R::ZERO {
+                        collide_particle(
+                            &mut x[i],
+                            &mut d[i],
+                            radius.get(i),
+                            &self.model.colliders,
+                            i as u32,
+                        );
+                    }
+                }
+                Self::timed(stats, Stage::Colliders, t);
+            }
+        }
+    }
+
+    /// Bars: Gauss–Seidel in place, Jacobi accumulated, or colour batches
+    /// in place (DESIGN §3).
+    fn bars(&mut self) {
+        let State { x, d, inv_mass, .. } = &mut self.state;
+        let apply = |x: &mut [R::V], d: &mut [R::V], k: usize| {
+            let b = &self.model.bars[k];
+            let (a, bb) = (b.a as usize, b.b as usize);
+            if let Some((da, db)) = pair_corrections(
+                x[a],
+                x[bb],
+                inv_mass.get(a),
+                inv_mass.get(bb),
+                b.rest,
+                false,
+                b.a,
+                b.b,
+            ) {
+                x[a] += da;
+                d[a] += da;
+                x[bb] += db;
+                d[bb] += db;
+            }
+        };
+        match self.model.order {
+            Order::GaussSeidel => {
+                for k in 0..self.model.bars.len() {
+                    apply(x, d, k);
+                }
+            }
+            Order::Coloured => {
+                let colours = self
+                    .colours
+                    .as_ref()
+                    .expect("colours exist for the coloured order");
+                for c in 0..colours.rows() {
+                    for &k in colours.row(c) {
+                        apply(x, d, k as usize);
+                    }
+                }
+            }
+            Order::Jacobi => {
+                let acc = self.acc.as_mut().expect("Jacobi buffers");
+                for b in &self.model.bars {
+                    let (a, bb) = (b.a as usize, b.b as usize);
+                    let (wa, wb) = (inv_mass.get(a), inv_mass.get(bb));
+                    if let Some((da, db)) =
+                        pair_corrections(x[a], x[bb], wa, wb, b.rest, false, b.a, b.b)
+                    {
+                        if wa > R::ZERO {
+                            acc.add(b.a, da);
+                        }
+                        if wb > R::ZERO {
+                            acc.add(b.b, db);
+                        }
+                    }
+                }
+                self.apply_jacobi();
+            }
+        }
+    }
+
+    fn gauss_seidel(&self) -> bool {
+        self.model.order == Order::GaussSeidel
+    }
+
+    fn anchors(&mut self) {
+        let gs = self.gauss_seidel();
+        let State { x, d, inv_mass, .. } = &mut self.state;
+        for a in &self.model.anchors {
+            let i = a.particle as usize;
+            if inv_mass.get(i) <= R::ZERO {
+                continue;
+            }
+            let dx = point_correction(x[i], a.point, a.distance, a.particle);
+            if gs {
+                x[i] += dx;
+                d[i] += dx;
+            } else {
+                self.acc
+                    .as_mut()
+                    .expect("Jacobi buffers")
+                    .add(a.particle, dx);
+            }
+        }
+        if !gs {
+            self.apply_jacobi();
+        }
+    }
+
+    fn guides(&mut self) {
+        let gs = self.gauss_seidel();
+        let State { x, d, inv_mass, .. } = &mut self.state;
+        for g in &self.model.guides {
+            let i = g.particle as usize;
+            if inv_mass.get(i) <= R::ZERO {
+                continue;
+            }
+            let dx = guide_correction(x[i], &g.shape, g.distance, g.particle);
+            if gs {
+                x[i] += dx;
+                d[i] += dx;
+            } else {
+                self.acc
+                    .as_mut()
+                    .expect("Jacobi buffers")
+                    .add(g.particle, dx);
+            }
+        }
+        if !gs {
+            self.apply_jacobi();
+        }
+    }
+
+    /// Particle–particle contacts from the grid: inequality projections
+    /// with rest r_i + r_j (seed §3.3, half to each for equal masses).
+    fn contacts(&mut self, stats: &mut StepStats) {
+        let gs = self.gauss_seidel();
+        let grid = self.grid.as_ref().expect("a grid exists when contacts run");
+        let State {
+            x,
+            d,
+            radius,
+            inv_mass,
+        } = &mut self.state;
+        let mut contacts = 0u64;
+        if gs {
+            stats.pair_tests += grid.for_each_pair(|i, j| {
+                let (a, b) = (i as usize, j as usize);
+                let rest = radius.get(a) + radius.get(b);
+                if let Some((da, db)) = pair_corrections(
+                    x[a],
+                    x[b],
+                    inv_mass.get(a),
+                    inv_mass.get(b),
+                    rest,
+                    true,
+                    i,
+                    j,
+                ) {
+                    x[a] += da;
+                    d[a] += da;
+                    x[b] += db;
+                    d[b] += db;
+                    contacts += 1;
+                }
+            });
+        } else {
+            let acc = self.acc.as_mut().expect("Jacobi buffers");
+            stats.pair_tests += grid.for_each_pair(|i, j| {
+                let (a, b) = (i as usize, j as usize);
+                let rest = radius.get(a) + radius.get(b);
+                let (wa, wb) = (inv_mass.get(a), inv_mass.get(b));
+                if let Some((da, db)) = pair_corrections(x[a], x[b], wa, wb, rest, true, i, j) {
+                    if wa > R::ZERO {
+                        acc.add(i, da);
+                    }
+                    if wb > R::ZERO {
+                        acc.add(j, db);
+                    }
+                    contacts += 1;
+                }
+            });
+            self.apply_jacobi();
+        }
+        stats.contacts += contacts;
+    }
+}
