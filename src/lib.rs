@@ -9,7 +9,12 @@ pub use particula_core::*;
 
 #[cfg(feature = "cpu")]
 pub use particula_cpu as cpu;
-#[cfg(feature = "rayon")]
-pub use particula_rayon as rayon;
 #[cfg(feature = "gpu")]
 pub use particula_gpu as gpu;
+#[cfg(feature = "rayon")]
+pub use particula_rayon as rayon;
+
+/// The README's example, compiled and run as a doctest so it stays true.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

@@ -93,8 +93,10 @@ impl Backend for CpuBackend {
             Precision::F32 => Inner::F32(Sim::new(plan)),
             Precision::F64 => Inner::F64(Sim::new(plan)),
         };
-        let mut stats = StepStats::default();
-        stats.grid_bytes = with_sim!(&inner, s => s.grid_bytes());
+        let stats = StepStats {
+            grid_bytes: with_sim!(&inner, s => s.grid_bytes()),
+            ..StepStats::default()
+        };
         Ok(CpuBackend {
             plan: plan.clone(),
             inner,

@@ -111,7 +111,7 @@ mod tests {
             }
         }
         assert!(seen.iter().all(|s| *s));
-        assert!(c.rows() <= 2 * 6 - 1);
+        assert!(c.rows() < 2 * 6);
         let adj = bar_adjacency(16, &bars);
         assert_eq!(adj.items.len(), 2 * bars.len());
         assert_eq!(adj.row(0).len(), 3);

@@ -68,6 +68,7 @@ pub fn normal_or_fallback<V: Vector>(delta: V, a: u32, b: u32) -> (V, V::S) {
 /// gathers and pair scatters agree. With `inequality` (contacts) nothing
 /// happens unless L < rest. Returns `None` when there is nothing to do.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub fn pair_correction_a<V: Vector>(
     xa: V,
     xb: V,
