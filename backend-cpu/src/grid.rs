@@ -4,9 +4,11 @@
 //! ([`particula_core::grid`]) so the world is unbounded, and compare stored
 //! cell coordinates on every lookup so cells sharing a bucket never mix.
 //! Every strategy reports each candidate pair once, as `(i, j)` with i < j.
+//! `LinkedCells` and `SortedCells` walk the cell and its 13 forward
+//! neighbours ([`HALF_NEIGHBOURS`]), half of the 27, to find each pair once.
 
 use glam::IVec3;
-use particula_core::grid::{cell_hash, offset, table_size, NEIGHBOURS, NONE};
+use particula_core::grid::{cell_hash, offset, table_size, HALF_NEIGHBOURS, NONE};
 use particula_core::scene::{Attribute, GridStrategy};
 use particula_core::{Real, Vector};
 
@@ -214,16 +216,16 @@ impl<R: Real> Grid<R> {
                 let n = g.next.len();
                 for i in 0..n {
                     let ci = g.cell[i];
-                    for o in NEIGHBOURS {
+                    for (k, &o) in HALF_NEIGHBOURS.iter().enumerate() {
                         let c = offset(ci, o);
                         let mut j = g.head[cell_hash(c, g.mask) as usize];
                         // A list never holds more than N particles: cap the
                         // walk so a corrupted list can never loop forever.
                         let mut walked = 0;
                         while j != NONE && walked < n {
-                            if j as usize > i && g.cell[j as usize] == c {
+                            if (k > 0 || j as usize > i) && g.cell[j as usize] == c {
                                 tests += 1;
-                                f(i as u32, j);
+                                f((i as u32).min(j), (i as u32).max(j));
                             }
                             j = g.next[j as usize];
                             walked += 1;
@@ -234,13 +236,13 @@ impl<R: Real> Grid<R> {
             Grid::Sorted(g) => {
                 for i in 0..g.cell.len() {
                     let ci = g.cell[i];
-                    for o in NEIGHBOURS {
+                    for (k, &o) in HALF_NEIGHBOURS.iter().enumerate() {
                         let c = offset(ci, o);
                         let b = cell_hash(c, g.mask) as usize;
                         for &j in &g.sorted[g.start[b] as usize..g.start[b + 1] as usize] {
-                            if j as usize > i && g.cell[j as usize] == c {
+                            if (k > 0 || j as usize > i) && g.cell[j as usize] == c {
                                 tests += 1;
-                                f(i as u32, j);
+                                f((i as u32).min(j), (i as u32).max(j));
                             }
                         }
                     }

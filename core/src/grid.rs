@@ -40,6 +40,21 @@ pub const NEIGHBOURS: [IVec3; 27] = {
     out
 };
 
+/// The cell itself followed by the 13 neighbour offsets that come after it
+/// in z-major order (`NEIGHBOURS[13..]`). A pair in adjacent cells
+/// `c_j = c_i + o` is found from exactly one side — from i when o is in
+/// this half, from j otherwise — so a scatter visits each pair once while
+/// walking half the cells (pairs inside one cell need `j > i`).
+pub const HALF_NEIGHBOURS: [IVec3; 14] = {
+    let mut out = [IVec3::ZERO; 14];
+    let mut i = 0;
+    while i < 14 {
+        out[i] = NEIGHBOURS[13 + i];
+        i += 1;
+    }
+    out
+};
+
 /// Adds an offset to cell coordinates without overflow panics (saturated
 /// edge cells wrap; the coordinate check keeps the search correct).
 #[inline]
@@ -65,6 +80,15 @@ mod tests {
             assert!(seen.insert(o));
         }
         assert_eq!(seen.len(), 27);
+    }
+    #[test]
+    fn half_neighbourhood_covers_each_adjacent_pair_once() {
+        assert_eq!(HALF_NEIGHBOURS[0], IVec3::ZERO);
+        for o in NEIGHBOURS {
+            let fwd = HALF_NEIGHBOURS[1..].contains(&o);
+            let back = HALF_NEIGHBOURS[1..].contains(&-o);
+            assert!(o == IVec3::ZERO || fwd != back, "{o}");
+        }
     }
     #[test]
     fn hash_stays_in_table() {

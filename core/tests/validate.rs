@@ -415,3 +415,24 @@ fn builder_stores_uniform_attributes_once() {
     let s = b.build();
     assert!(matches!(s.particles.radius, Attribute::PerParticle(ref v) if v.len() == 32));
 }
+
+#[test]
+fn example_scene_files_load_and_validate() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+    let mut count = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "json") {
+            let scene = Scene::from_json_file(&path).unwrap();
+            scene
+                .validate()
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            count += 1;
+        }
+    }
+    assert!(
+        count >= 3,
+        "expected the example scenes in {}",
+        dir.display()
+    );
+}
