@@ -1,0 +1,41 @@
+//! Quick serial throughput table on the granular box:
+//! `cargo run -p particula-cpu --release --example throughput [N...]`.
+//! (The criterion benches live in `benches/`.)
+
+use particula_core::{scenes, Backend, GridStrategy, Stage};
+use particula_cpu::CpuBackend;
+
+fn main() {
+    let ns: Vec<u32> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let ns = if ns.is_empty() {
+        vec![10_000, 100_000]
+    } else {
+        ns
+    };
+    println!(
+        "| N | strategy | ms/step | integrate | grid | contacts | colliders | pair tests/step |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for n in ns {
+        for strategy in GridStrategy::ALL {
+            let plan = scenes::granular_box(n, strategy).validate().unwrap();
+            let mut b = CpuBackend::new(&plan).unwrap();
+            b.step(5).unwrap(); // warm up and let the pile start moving
+            b.step(10).unwrap();
+            let st = b.stats();
+            let ms = |s: Stage| st.time(s).as_secs_f64() * 1e3 / st.steps as f64;
+            println!(
+                "| {n} | {strategy:?} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} |",
+                st.time_per_step().as_secs_f64() * 1e3,
+                ms(Stage::Integrate),
+                ms(Stage::Grid),
+                ms(Stage::Contacts),
+                ms(Stage::Colliders),
+                st.pair_tests / st.steps
+            );
+        }
+    }
+}
