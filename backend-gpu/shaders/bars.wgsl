@@ -1,0 +1,70 @@
+// Bars (particle–particle rigid distance), two methods:
+// - `coloured`: one dispatch per colour batch (bars sharing no particle),
+//   each bar applied in place to both ends, batches in sequence (Order::Coloured);
+// - `gather`: Jacobi, one invocation per particle summing the corrections
+//   of its incident bars from the CSR adjacency (Order::Jacobi).
+
+struct Bar {
+    a: u32,
+    b: u32,
+    rest: f32,
+    pad: u32,
+}
+struct Batch {
+    offset: u32,
+    count: u32,
+    pad0: u32,
+    pad1: u32,
+}
+// Bars; for the coloured method sorted by colour.
+@group(1) @binding(0) var<storage, read> bars: array<Bar>;
+@group(1) @binding(1) var<uniform> batch: Batch;
+// Gather adjacency: [0, N] row offsets into the items that follow (bar indices).
+@group(1) @binding(2) var<storage, read> csr: array<u32>;
+
+@compute @workgroup_size(64)
+fn coloured(@builtin(workgroup_id) wid: vec3<u32>,
+            @builtin(num_workgroups) nwg: vec3<u32>,
+            @builtin(local_invocation_index) lid: u32) {
+    let k = linear_index(wid, nwg, lid);
+    if (k >= batch.count) {
+        return;
+    }
+    let bar = bars[batch.offset + k];
+    let pc = pair_corrections(xb[bar.a].xyz, xb[bar.b].xyz, attr_of(bar.a).y, attr_of(bar.b).y,
+                              bar.rest, false, bar.a, bar.b);
+    if (pc.ok) {
+        xb[bar.a] = vec4<f32>(xb[bar.a].xyz + pc.da, 0.0);
+        dd[bar.a] = vec4<f32>(dd[bar.a].xyz + pc.da, 0.0);
+        xb[bar.b] = vec4<f32>(xb[bar.b].xyz + pc.db, 0.0);
+        dd[bar.b] = vec4<f32>(dd[bar.b].xyz + pc.db, 0.0);
+    }
+}
+
+@compute @workgroup_size(64)
+fn gather(@builtin(workgroup_id) wid: vec3<u32>,
+          @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_index) lid: u32) {
+    let i = linear_index(wid, nwg, lid);
+    if (i >= P.n) {
+        return;
+    }
+    acc_reset();
+    let xi = xa[i].xyz;
+    let wi = attr_of(i).y;
+    if (wi > 0.0) {
+        let base = P.n + 1u;
+        for (var k = csr[i]; k < csr[i + 1u]; k++) {
+            let bar = bars[csr[base + k]];
+            let o = select(bar.a, bar.b, bar.a == i);
+            // pair_correction_a from i's side: the bit-exact mirror of the
+            // pair scatter (x_o − x_i = −(x_i − x_o)).
+            let pc = pair_corrections(xi, xa[o].xyz, wi, attr_of(o).y, bar.rest, false, i, o);
+            if (pc.ok) {
+                acc_sum += pc.da;
+                acc_count += 1u;
+            }
+        }
+    }
+    acc_finish(i, xi);
+}

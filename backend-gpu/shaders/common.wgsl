@@ -1,0 +1,220 @@
+// Shared declarations and per-particle math of particula-gpu. Every kernel
+// file is compiled with this file prepended. The functions mirror
+// particula_core::math and particula_core::grid operation for operation
+// (f32, wrapping u32 arithmetic for hashes).
+
+const WG: u32 = 64u;
+const NONE: u32 = 0xffffffffu;
+// particula_core::Real::TINY_L2 for f32.
+const TINY_L2: f32 = 1e-30;
+
+struct Params {
+    n: u32,
+    mask: u32,
+    uniform_attr: u32,
+    averaging: u32,
+    accel_h2: vec4<f32>,
+    damping: f32,
+    omega: f32,
+    cell: f32,
+    inv_cell: f32,
+    table: u32,
+    walk_cap: u32,
+    pad0: u32,
+    pad1: u32,
+}
+
+// Group 0: the particle state. `xa` is read, `xb` written; the host swaps
+// two position buffers between them (ping-pong) for Jacobi gathers and
+// binds the current buffer as `xb` for kernels that work in place.
+@group(0) @binding(0) var<uniform> P: Params;
+@group(0) @binding(1) var<storage, read> xa: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read_write> xb: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read_write> dd: array<vec4<f32>>;
+// (radius, inverse mass); one entry when both are uniform.
+@group(0) @binding(4) var<storage, read> attr: array<vec2<f32>>;
+
+fn attr_of(i: u32) -> vec2<f32> {
+    return attr[select(i, 0u, P.uniform_attr != 0u)];
+}
+
+// Linear invocation index of a (possibly 2-D) dispatch of WG-wide groups.
+fn linear_index(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
+    return (wid.y * nwg.x + wid.x) * WG + lid;
+}
+
+fn dot3(a: vec3<f32>, b: vec3<f32>) -> f32 {
+    return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+
+// particula_core::math::hash_u32.
+fn hash_u32(v: u32) -> u32 {
+    let state = v * 747796405u + 2891336453u;
+    let word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+
+// particula_core::math::coincident_normal (in f32; the reference evaluates
+// it in f64 and rounds, so the two agree to a few ulps).
+fn coincident_normal(a: u32, b: u32) -> vec3<f32> {
+    var lo = a;
+    var hi = b;
+    var sgn = 1.0;
+    if (a > b) {
+        lo = b;
+        hi = a;
+        sgn = -1.0;
+    }
+    let h = hash_u32(lo ^ hash_u32(hi));
+    let z = 1.0 - 2.0 * (f32(h & 0xffffu) + 0.5) / 65536.0;
+    let phi = 6.2831853071795864 * f32(h >> 16u) / 65536.0;
+    let r = sqrt(max(1.0 - z * z, 0.0));
+    return vec3<f32>(r * cos(phi), r * sin(phi), z) * sgn;
+}
+
+// particula_core::math::normal_or_fallback: (n, |delta|).
+fn normal_or_fallback(delta: vec3<f32>, a: u32, b: u32) -> vec4<f32> {
+    let l2 = dot3(delta, delta);
+    if (l2 > TINY_L2) {
+        let l = sqrt(l2);
+        return vec4<f32>(delta / l, l);
+    }
+    return vec4<f32>(coincident_normal(a, b), 0.0);
+}
+
+struct PairOut {
+    ok: bool,
+    da: vec3<f32>,
+    db: vec3<f32>,
+}
+
+// particula_core::math::pair_corrections.
+fn pair_corrections(xa_: vec3<f32>, xb_: vec3<f32>, wa: f32, wb: f32, rest: f32,
+                    inequality: bool, a: u32, b: u32) -> PairOut {
+    var out: PairOut;
+    out.ok = false;
+    out.da = vec3<f32>(0.0);
+    out.db = vec3<f32>(0.0);
+    let delta = xb_ - xa_;
+    if (inequality && dot3(delta, delta) >= rest * rest) {
+        return out;
+    }
+    let ws = wa + wb;
+    if (ws <= 0.0) {
+        return out;
+    }
+    let nl = normal_or_fallback(delta, a, b);
+    let c = (nl.w - rest) / ws;
+    out.ok = true;
+    out.da = nl.xyz * (wa * c);
+    out.db = nl.xyz * (-(wb * c));
+    return out;
+}
+
+// particula_core::math::point_correction.
+fn point_correction(x: vec3<f32>, point: vec3<f32>, distance: f32, index: u32) -> vec3<f32> {
+    let nl = normal_or_fallback(point - x, index, NONE);
+    return nl.xyz * (nl.w - distance);
+}
+
+// particula_core::math::closest_on_segment.
+fn closest_on_segment(x: vec3<f32>, a: vec3<f32>, b: vec3<f32>) -> vec3<f32> {
+    let ab = b - a;
+    let l2 = dot3(ab, ab);
+    if (l2 <= TINY_L2) {
+        return a;
+    }
+    let t = min(max(dot3(x - a, ab) / l2, 0.0), 1.0);
+    return a + ab * t;
+}
+
+// Model::jacobi_scale.
+fn jacobi_scale(count: u32) -> f32 {
+    if (P.averaging != 0u && count > 1u) {
+        return P.omega / f32(count);
+    }
+    return P.omega;
+}
+
+// Real::floor_i32: floor, saturating at the i32 range, NaN to 0.
+fn floor_i32(v: f32) -> i32 {
+    let f = floor(v);
+    if (!(f == f)) {
+        return 0;
+    }
+    if (f >= 2147483648.0) {
+        return 2147483647;
+    }
+    if (f < -2147483648.0) {
+        return -2147483647 - 1;
+    }
+    return i32(f);
+}
+
+// Vector::cell: floor(x * inv_cell) per component.
+fn cell_of(x: vec3<f32>) -> vec3<i32> {
+    return vec3<i32>(floor_i32(x.x * P.inv_cell), floor_i32(x.y * P.inv_cell),
+                     floor_i32(x.z * P.inv_cell));
+}
+
+// particula_core::grid::cell_hash.
+fn cell_hash(c: vec3<i32>) -> u32 {
+    let h = (bitcast<u32>(c.x) * 73856093u) ^ (bitcast<u32>(c.y) * 19349663u)
+          ^ (bitcast<u32>(c.z) * 83492791u);
+    return hash_u32(h) & P.mask;
+}
+
+// particula_core::grid::NEIGHBOURS[k]: z-major offsets in {-1, 0, 1}³.
+fn neighbour(k: u32) -> vec3<i32> {
+    return vec3<i32>(i32(k % 3u) - 1, i32((k / 3u) % 3u) - 1, i32(k / 9u) - 1);
+}
+
+fn same_cell(a: vec3<i32>, b: vec3<i32>) -> bool {
+    return all(a == b);
+}
+
+// ---- contact accumulation (Jacobi gather), shared by the grid kernels ----
+
+var<private> acc_sum: vec3<f32>;
+var<private> acc_count: u32;
+var<private> acc_tests: u32;
+var<private> acc_contacts: u32;
+
+fn acc_reset() {
+    acc_sum = vec3<f32>(0.0);
+    acc_count = 0u;
+    acc_tests = 0u;
+    acc_contacts = 0u;
+}
+
+// One candidate pair (i, j) seen from particle i: the pair test and contact
+// counts are taken only from the lower index so each unordered pair counts
+// once; the correction is pair_correction_a(x_i, x_j, w_i, w_j, r_i + r_j,
+// true, i, j), the bit-exact mirror of the reference's pair scatter.
+fn acc_pair(i: u32, xi: vec3<f32>, wi: f32, ri: f32, j: u32, xj: vec3<f32>, wj: f32, rj: f32) {
+    if (j > i) {
+        acc_tests += 1u;
+    }
+    let pc = pair_corrections(xi, xj, wi, wj, ri + rj, true, i, j);
+    if (pc.ok) {
+        if (j > i) {
+            acc_contacts += 1u;
+        }
+        if (wi > 0.0) {
+            acc_sum += pc.da;
+            acc_count += 1u;
+        }
+    }
+}
+
+// Writes particle i's Jacobi result: x_out = x + Δ·scale, d += Δ·scale.
+fn acc_finish(i: u32, xi: vec3<f32>) {
+    if (acc_count > 0u) {
+        let c = acc_sum * jacobi_scale(acc_count);
+        xb[i] = vec4<f32>(xi + c, 0.0);
+        let d = dd[i];
+        dd[i] = vec4<f32>(d.xyz + c, 0.0);
+    } else {
+        xb[i] = vec4<f32>(xi, 0.0);
+    }
+}

@@ -1,0 +1,65 @@
+// LinkedCells (seed method 1, figure 4): head[bucket] plus an auxiliary
+// per-particle `next` (stored in cells[i].w), built with an atomic exchange
+// on head after a clear pass; contacts gathered over the 27 neighbour cells.
+
+@group(1) @binding(0) var<storage, read_write> head: array<atomic<u32>>;
+// xyz: the particle's cell coordinates, w: next particle in the list.
+@group(1) @binding(1) var<storage, read_write> cells: array<vec4<i32>>;
+
+@compute @workgroup_size(64)
+fn clear(@builtin(workgroup_id) wid: vec3<u32>,
+         @builtin(num_workgroups) nwg: vec3<u32>,
+         @builtin(local_invocation_index) lid: u32) {
+    let b = linear_index(wid, nwg, lid);
+    if (b < P.table) {
+        atomicStore(&head[b], NONE);
+    }
+}
+
+@compute @workgroup_size(64)
+fn insert(@builtin(workgroup_id) wid: vec3<u32>,
+          @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_index) lid: u32) {
+    let i = linear_index(wid, nwg, lid);
+    if (i >= P.n) {
+        return;
+    }
+    let c = cell_of(xa[i].xyz);
+    let old = atomicExchange(&head[cell_hash(c)], i);
+    cells[i] = vec4<i32>(c, bitcast<i32>(old));
+}
+
+@compute @workgroup_size(64)
+fn contacts(@builtin(workgroup_id) wid: vec3<u32>,
+            @builtin(num_workgroups) nwg: vec3<u32>,
+            @builtin(local_invocation_index) lid: u32) {
+    let i = linear_index(wid, nwg, lid);
+    if (i >= P.n) {
+        return;
+    }
+    acc_reset();
+    let xi = xa[i].xyz;
+    let ai = attr_of(i);
+    let ci = cells[i].xyz;
+    for (var k = 0u; k < 27u; k++) {
+        let c = ci + neighbour(k);
+        var j = atomicLoad(&head[cell_hash(c)]);
+        // A list holds at most N particles; the cap keeps a list rebuilt
+        // without clearing (circular) from looping forever.
+        var walked = 0u;
+        loop {
+            if (j == NONE || walked >= P.walk_cap) {
+                break;
+            }
+            let cj = cells[j];
+            if (j != i && same_cell(cj.xyz, c)) {
+                let aj = attr_of(j);
+                acc_pair(i, xi, ai.y, ai.x, j, xa[j].xyz, aj.y, aj.x);
+            }
+            j = bitcast<u32>(cj.w);
+            walked += 1u;
+        }
+    }
+    flush_counts();
+    acc_finish(i, xi);
+}

@@ -1,0 +1,186 @@
+// SortedCells: counting sort of particles by bucket (histogram with atomic
+// ranks, a three-pass exclusive prefix scan, scatter), positions gathered
+// into sorted order before each contact search (memory locality, Green 2008).
+
+// [0, T): particles per bucket; [T, 2T): bucket starts; [2T, 2T + G): block
+// sums of the scan (G = ceil(T / 512)).
+@group(1) @binding(0) var<storage, read_write> buckets: array<atomic<u32>>;
+// Per particle: xyz its cell, w its rank inside its bucket.
+@group(1) @binding(1) var<storage, read_write> pcell: array<vec4<i32>>;
+
+struct Slot {
+    // Position (gathered before each contact search).
+    x: vec4<f32>,
+    // xyz: cell coordinates, w: particle index.
+    c: vec4<i32>,
+}
+@group(1) @binding(2) var<storage, read_write> slots: array<Slot>;
+
+const SCAN_WG: u32 = 256u;
+const SCAN_BLOCK: u32 = 512u;
+var<workgroup> sh: array<u32, 256>;
+
+@compute @workgroup_size(64)
+fn clear(@builtin(workgroup_id) wid: vec3<u32>,
+         @builtin(num_workgroups) nwg: vec3<u32>,
+         @builtin(local_invocation_index) lid: u32) {
+    let b = linear_index(wid, nwg, lid);
+    if (b < P.table) {
+        atomicStore(&buckets[b], 0u);
+    }
+}
+
+@compute @workgroup_size(64)
+fn count(@builtin(workgroup_id) wid: vec3<u32>,
+         @builtin(num_workgroups) nwg: vec3<u32>,
+         @builtin(local_invocation_index) lid: u32) {
+    let i = linear_index(wid, nwg, lid);
+    if (i >= P.n) {
+        return;
+    }
+    let c = cell_of(xa[i].xyz);
+    let rank = atomicAdd(&buckets[cell_hash(c)], 1u);
+    pcell[i] = vec4<i32>(c, bitcast<i32>(rank));
+}
+
+fn bucket_count(b: u32) -> u32 {
+    if (b < P.table) {
+        return atomicLoad(&buckets[b]);
+    }
+    return 0u;
+}
+
+// Inclusive Hillis–Steele scan of sh[0..256) (uniform control flow).
+fn scan_shared(t: u32) {
+    for (var off = 1u; off < SCAN_WG; off = off * 2u) {
+        workgroupBarrier();
+        var v = sh[t];
+        if (t >= off) {
+            v += sh[t - off];
+        }
+        workgroupBarrier();
+        sh[t] = v;
+    }
+    workgroupBarrier();
+}
+
+@compute @workgroup_size(256)
+fn scan_reduce(@builtin(workgroup_id) wid: vec3<u32>,
+               @builtin(num_workgroups) nwg: vec3<u32>,
+               @builtin(local_invocation_index) t: u32) {
+    let g = wid.y * nwg.x + wid.x;
+    let e = g * SCAN_BLOCK + 2u * t;
+    sh[t] = bucket_count(e) + bucket_count(e + 1u);
+    scan_shared(t);
+    let blocks = (P.table + SCAN_BLOCK - 1u) / SCAN_BLOCK;
+    if (t == SCAN_WG - 1u && g < blocks) {
+        atomicStore(&buckets[2u * P.table + g], sh[t]);
+    }
+}
+
+// One workgroup: exclusive scan of the block sums in place.
+@compute @workgroup_size(256)
+fn scan_blocks(@builtin(local_invocation_index) t: u32) {
+    let blocks = (P.table + SCAN_BLOCK - 1u) / SCAN_BLOCK;
+    let per = (blocks + SCAN_WG - 1u) / SCAN_WG;
+    let base = 2u * P.table;
+    var s = 0u;
+    for (var k = 0u; k < per; k++) {
+        let g = t * per + k;
+        if (g < blocks) {
+            s += atomicLoad(&buckets[base + g]);
+        }
+    }
+    sh[t] = s;
+    scan_shared(t);
+    var run = sh[t] - s;
+    for (var k = 0u; k < per; k++) {
+        let g = t * per + k;
+        if (g < blocks) {
+            let v = atomicLoad(&buckets[base + g]);
+            atomicStore(&buckets[base + g], run);
+            run += v;
+        }
+    }
+}
+
+@compute @workgroup_size(256)
+fn scan_apply(@builtin(workgroup_id) wid: vec3<u32>,
+              @builtin(num_workgroups) nwg: vec3<u32>,
+              @builtin(local_invocation_index) t: u32) {
+    let g = wid.y * nwg.x + wid.x;
+    let blocks = (P.table + SCAN_BLOCK - 1u) / SCAN_BLOCK;
+    let e = g * SCAN_BLOCK + 2u * t;
+    let a = bucket_count(e);
+    let b = bucket_count(e + 1u);
+    sh[t] = a + b;
+    scan_shared(t);
+    if (g >= blocks) {
+        return;
+    }
+    let start = atomicLoad(&buckets[2u * P.table + g]) + sh[t] - (a + b);
+    if (e < P.table) {
+        atomicStore(&buckets[P.table + e], start);
+    }
+    if (e + 1u < P.table) {
+        atomicStore(&buckets[P.table + e + 1u], start + a);
+    }
+}
+
+@compute @workgroup_size(64)
+fn scatter(@builtin(workgroup_id) wid: vec3<u32>,
+           @builtin(num_workgroups) nwg: vec3<u32>,
+           @builtin(local_invocation_index) lid: u32) {
+    let i = linear_index(wid, nwg, lid);
+    if (i >= P.n) {
+        return;
+    }
+    let pc = pcell[i];
+    let s = atomicLoad(&buckets[P.table + cell_hash(pc.xyz)]) + bitcast<u32>(pc.w);
+    slots[s].c = vec4<i32>(pc.xyz, bitcast<i32>(i));
+}
+
+// Positions into sorted order (before every contact search: earlier stages
+// of the iteration move particles).
+@compute @workgroup_size(64)
+fn gather(@builtin(workgroup_id) wid: vec3<u32>,
+          @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_index) lid: u32) {
+    let s = linear_index(wid, nwg, lid);
+    if (s >= P.n) {
+        return;
+    }
+    slots[s].x = xa[bitcast<u32>(slots[s].c.w)];
+}
+
+// One invocation per sorted slot (neighbours are close in memory).
+@compute @workgroup_size(64)
+fn contacts(@builtin(workgroup_id) wid: vec3<u32>,
+            @builtin(num_workgroups) nwg: vec3<u32>,
+            @builtin(local_invocation_index) lid: u32) {
+    let t = linear_index(wid, nwg, lid);
+    if (t >= P.n) {
+        return;
+    }
+    acc_reset();
+    let me = slots[t];
+    let i = bitcast<u32>(me.c.w);
+    let xi = me.x.xyz;
+    let ai = attr_of(i);
+    for (var k = 0u; k < 27u; k++) {
+        let c = me.c.xyz + neighbour(k);
+        let b = cell_hash(c);
+        let s0 = atomicLoad(&buckets[P.table + b]);
+        let s1 = s0 + atomicLoad(&buckets[b]);
+        for (var s = s0; s < s1; s++) {
+            let o = slots[s];
+            if (s != t && same_cell(o.c.xyz, c)) {
+                let j = bitcast<u32>(o.c.w);
+                let aj = attr_of(j);
+                acc_pair(i, xi, ai.y, ai.x, j, o.x.xyz, aj.y, aj.x);
+            }
+        }
+    }
+    flush_counts();
+    acc_finish(i, xi);
+}

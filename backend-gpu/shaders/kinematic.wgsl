@@ -1,0 +1,19 @@
+// Backend::set_kinematic: moves pinned particles; their displacement
+// becomes the move (d = target − x), in place on the current positions.
+
+// xyz: the target, w: the particle index (bit pattern).
+@group(1) @binding(0) var<storage, read> targets: array<vec4<f32>>;
+
+@compute @workgroup_size(64)
+fn kinematic(@builtin(workgroup_id) wid: vec3<u32>,
+             @builtin(num_workgroups) nwg: vec3<u32>,
+             @builtin(local_invocation_index) lid: u32) {
+    let k = linear_index(wid, nwg, lid);
+    if (k >= arrayLength(&targets)) {
+        return;
+    }
+    let t = targets[k];
+    let i = bitcast<u32>(t.w);
+    dd[i] = vec4<f32>(t.xyz - xb[i].xyz, 0.0);
+    xb[i] = vec4<f32>(t.xyz, 0.0);
+}
