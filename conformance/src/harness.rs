@@ -1,0 +1,410 @@
+//! The harness: runs a [`Scenario`] on any [`Backend`] and turns what
+//! happened into an [`Outcome`] — `Pass`, `Fail(reason)`, or
+//! `NotRun(reason)` when the backend answered
+//! [`BackendError::Unsupported`] (never counted as a pass).
+
+use crate::scenario::{Checks, Scenario};
+use glam::DVec3;
+use particula_core::{Backend, BackendError, Metrics, Order, Plan, Precision, Scene, SceneError, StepStats};
+use std::fmt;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::time::Instant;
+
+/// Why a scenario stopped before its checks were done.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Stop {
+    /// The backend lacks an option the scenario needs
+    /// ([`BackendError::Unsupported`]): the scenario is *not run*.
+    NotRun(String),
+    /// Any other error: the scenario fails.
+    Error(String),
+}
+
+impl From<BackendError> for Stop {
+    fn from(e: BackendError) -> Self {
+        match e {
+            BackendError::Unsupported { .. } => Stop::NotRun(e.to_string()),
+            other => Stop::Error(other.to_string()),
+        }
+    }
+}
+
+impl From<SceneError> for Stop {
+    fn from(e: SceneError) -> Self {
+        Stop::Error(format!("the scenario's scene is invalid: {e}"))
+    }
+}
+
+/// The result of one scenario on one backend.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// Every check held.
+    Pass,
+    /// A check failed, an error occurred or the backend panicked.
+    Fail(String),
+    /// The backend does not support an option the scenario needs.
+    NotRun(String),
+}
+
+impl Outcome {
+    /// True only for [`Outcome::Pass`].
+    pub fn passed(&self) -> bool {
+        matches!(self, Outcome::Pass)
+    }
+    /// True for [`Outcome::Fail`].
+    pub fn failed(&self) -> bool {
+        matches!(self, Outcome::Fail(_))
+    }
+    /// `pass`, `FAIL` or `not run`.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Outcome::Pass => "pass",
+            Outcome::Fail(_) => "FAIL",
+            Outcome::NotRun(_) => "not run",
+        }
+    }
+    /// The reason (empty for a pass).
+    pub fn reason(&self) -> &str {
+        match self {
+            Outcome::Pass => "",
+            Outcome::Fail(r) | Outcome::NotRun(r) => r,
+        }
+    }
+}
+
+impl fmt::Display for Outcome {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Outcome::Pass => f.write_str("pass"),
+            Outcome::Fail(r) => write!(f, "FAIL: {r}"),
+            Outcome::NotRun(r) => write!(f, "NOT RUN: {r}"),
+        }
+    }
+}
+
+/// One row of the report: a scenario on a backend.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioResult {
+    /// The scenario's name.
+    pub scenario: &'static str,
+    /// The backend's name.
+    pub backend: String,
+    /// What happened.
+    pub outcome: Outcome,
+    /// The key metric's name and unit.
+    pub metric_name: &'static str,
+    /// The key metric's value, when it was measured.
+    pub metric: Option<f64>,
+    /// Wall time of the scenario (ms), backend creation included.
+    pub ms: f64,
+}
+
+/// Creates boxed backends of one type for the plans a scenario asks for.
+pub type Factory<'a> = &'a dyn Fn(&Plan) -> Result<Box<dyn Backend>, BackendError>;
+
+/// What a scenario's check function gets: a way to create simulations on
+/// the backend under test.
+pub struct Ctx<'a> {
+    factory: Factory<'a>,
+    backend: Option<&'static str>,
+    /// The scenario being run.
+    pub scenario: &'a Scenario,
+}
+
+impl<'a> Ctx<'a> {
+    /// A context creating backends with `factory`.
+    pub fn new(scenario: &'a Scenario, factory: Factory<'a>) -> Self {
+        Ctx {
+            factory,
+            backend: None,
+            scenario,
+        }
+    }
+
+    /// Validates `scene` and creates a simulation of it on the backend
+    /// under test.
+    pub fn sim(&mut self, scene: &Scene) -> Result<Sim, Stop> {
+        let plan = scene.validate()?;
+        let backend = match (self.factory)(&plan) {
+            Ok(b) => b,
+            Err(e) => {
+                if let BackendError::Unsupported { backend, .. } = &e {
+                    self.backend.get_or_insert(backend);
+                }
+                return Err(e.into());
+            }
+        };
+        self.backend.get_or_insert(backend.name());
+        let n = plan.len();
+        Ok(Sim {
+            plan,
+            backend,
+            x: vec![DVec3::ZERO; n],
+            d: vec![DVec3::ZERO; n],
+        })
+    }
+
+    /// The backend's name, once one was created (or refused a plan).
+    pub fn backend_name(&self) -> Option<&'static str> {
+        self.backend
+    }
+}
+
+/// A running simulation: a backend and buffers to read its state into.
+pub struct Sim {
+    plan: Plan,
+    backend: Box<dyn Backend>,
+    x: Vec<DVec3>,
+    d: Vec<DVec3>,
+}
+
+impl Sim {
+    /// The plan.
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+    /// Advances `n` steps.
+    pub fn step(&mut self, n: u32) -> Result<(), Stop> {
+        Ok(self.backend.step(n)?)
+    }
+    /// Reads and returns the positions.
+    pub fn positions(&mut self) -> Result<&[DVec3], Stop> {
+        self.backend.read_positions(&mut self.x)?;
+        Ok(&self.x)
+    }
+    /// Reads and returns the displacements (velocity · h).
+    pub fn displacements(&mut self) -> Result<&[DVec3], Stop> {
+        self.backend.read_displacements(&mut self.d)?;
+        Ok(&self.d)
+    }
+    /// Reads both and returns copies `(x, d)`.
+    pub fn state(&mut self) -> Result<(Vec<DVec3>, Vec<DVec3>), Stop> {
+        self.backend.read_positions(&mut self.x)?;
+        self.backend.read_displacements(&mut self.d)?;
+        Ok((self.x.clone(), self.d.clone()))
+    }
+    /// Reads the state and measures it ([`particula_core::measure`]).
+    pub fn metrics(&mut self) -> Result<Metrics, Stop> {
+        self.backend.read_positions(&mut self.x)?;
+        self.backend.read_displacements(&mut self.d)?;
+        Ok(particula_core::measure(&self.plan, &self.x, &self.d))
+    }
+    /// Statistics of the last step call.
+    pub fn stats(&self) -> &StepStats {
+        self.backend.stats()
+    }
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.backend.time()
+    }
+}
+
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic payload".into()
+    }
+}
+
+fn short_type_name<B>() -> String {
+    let full = std::any::type_name::<B>();
+    let last = full.rsplit("::").next().unwrap_or(full);
+    last.trim_end_matches("Backend").to_lowercase()
+}
+
+fn boxed<B: Backend + 'static>(plan: &Plan) -> Result<Box<dyn Backend>, BackendError> {
+    B::new(plan).map(|b| Box::new(b) as Box<dyn Backend>)
+}
+
+/// Runs one scenario on backend `B`. A panic inside the backend or the
+/// checks is caught and reported as a failure.
+pub fn run_scenario<B: Backend + 'static>(s: &Scenario) -> ScenarioResult {
+    run_with(s, &boxed::<B>, short_type_name::<B>())
+}
+
+/// Runs one scenario with an explicit factory (used for wrapped backends).
+pub fn run_with(s: &Scenario, factory: Factory<'_>, fallback_name: String) -> ScenarioResult {
+    let t0 = Instant::now();
+    let mut ctx = Ctx::new(s, factory);
+    let r = catch_unwind(AssertUnwindSafe(|| (s.check)(&mut ctx)));
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let (outcome, metric) = match r {
+        Ok(Ok(checks)) => checks.into_outcome(),
+        Ok(Err(Stop::NotRun(r))) => (Outcome::NotRun(r), None),
+        Ok(Err(Stop::Error(r))) => (Outcome::Fail(r), None),
+        Err(p) => (Outcome::Fail(format!("panicked: {}", panic_message(&*p))), None),
+    };
+    ScenarioResult {
+        scenario: s.name,
+        backend: ctx.backend_name().map(str::to_string).unwrap_or(fallback_name),
+        outcome,
+        metric_name: s.metric,
+        metric,
+        ms,
+    }
+}
+
+/// Runs every scenario of [`crate::scenarios::all`] on backend `B`.
+pub fn run_suite<B: Backend + 'static>() -> Vec<ScenarioResult> {
+    crate::scenarios::all().iter().map(run_scenario::<B>).collect()
+}
+
+/// Steps of the cross-backend agreement comparison.
+pub const AGREEMENT_STEPS: u32 = 10;
+
+/// The scene a scenario is compared on across backends: its primary scene
+/// with Gauss–Seidel replaced by Jacobi (the order every backend runs) and
+/// f32 state (the precision every backend has).
+pub fn agreement_scene(s: &Scenario) -> Scene {
+    let mut scene = (s.scene)();
+    if scene.solver.order == Order::GaussSeidel {
+        scene.solver.order = Order::Jacobi;
+    }
+    scene.solver.precision = Precision::F32;
+    scene
+}
+
+/// Cross-backend agreement: runs the scenario's [`agreement_scene`] for
+/// [`AGREEMENT_STEPS`] steps on the cpu reference and on `B`, and compares
+/// positions after every step. The metric is the largest position
+/// difference (m); it must not exceed `tolerance` (m). `None` uses the
+/// scenario's [`Scenario::agreement_tol`].
+pub fn agreement<B: Backend + 'static>(s: &Scenario, tolerance: Option<f64>) -> ScenarioResult {
+    agreement_with(s, &boxed::<B>, short_type_name::<B>(), tolerance)
+}
+
+/// [`agreement`] with an explicit factory.
+pub fn agreement_with(s: &Scenario, factory: Factory<'_>, fallback_name: String, tolerance: Option<f64>) -> ScenarioResult {
+    let tol = tolerance.unwrap_or(s.agreement_tol);
+    let t0 = Instant::now();
+    let mut name = None;
+    let r = catch_unwind(AssertUnwindSafe(|| -> Result<f64, Stop> {
+        let scene = agreement_scene(s);
+        let plan = scene.validate()?;
+        let mut reference = particula_cpu::CpuBackend::new(&plan)?;
+        let mut other = match factory(&plan) {
+            Ok(b) => b,
+            Err(e) => {
+                if let BackendError::Unsupported { backend, .. } = &e {
+                    name = Some(*backend);
+                }
+                return Err(e.into());
+            }
+        };
+        name = Some(other.name());
+        let n = plan.len();
+        let (mut xr, mut xo) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+        let mut worst = 0.0f64;
+        for _ in 0..AGREEMENT_STEPS {
+            reference.step(1)?;
+            other.step(1)?;
+            reference.read_positions(&mut xr)?;
+            other.read_positions(&mut xo)?;
+            for (a, b) in xr.iter().zip(&xo) {
+                let e = a.distance(*b);
+                // NaN must count as a disagreement.
+                worst = if e.is_nan() { f64::INFINITY } else { worst.max(e) };
+            }
+        }
+        Ok(worst)
+    }));
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let (outcome, metric) = match r {
+        Ok(Ok(worst)) if worst <= tol => (Outcome::Pass, Some(worst)),
+        Ok(Ok(worst)) => (
+            Outcome::Fail(format!(
+                "positions differ from cpu by {worst:.3e} m over {AGREEMENT_STEPS} steps (tolerance {tol:.1e} m)"
+            )),
+            Some(worst),
+        ),
+        Ok(Err(Stop::NotRun(r))) => (Outcome::NotRun(r), None),
+        Ok(Err(Stop::Error(r))) => (Outcome::Fail(r), None),
+        Err(p) => (Outcome::Fail(format!("panicked: {}", panic_message(&*p))), None),
+    };
+    ScenarioResult {
+        scenario: s.name,
+        backend: name.map(str::to_string).unwrap_or(fallback_name),
+        outcome,
+        metric_name: "max |x - x_cpu| (m)",
+        metric,
+        ms,
+    }
+}
+
+/// Writes a line to the process's stderr directly, past the test
+/// harness's output capture, so that NOT RUN cases are visible in a plain
+/// `cargo test`.
+pub fn shout(line: &str) {
+    use std::io::Write;
+    let mut e = std::io::stderr().lock();
+    let _ = writeln!(e, "{line}");
+}
+
+/// The body of a generated per-scenario test (see [`crate::backend_tests!`]):
+/// runs scenario `name` on `B`, prints the outcome, panics on a failure,
+/// and on a not-run case either panics (`strict`, for the cpu reference,
+/// which supports every option) or prints `NOT RUN: …` loudly.
+pub fn expect<B: Backend + 'static>(name: &str, strict: bool) {
+    let s = crate::scenarios::by_name(name).unwrap_or_else(|| panic!("no scenario named {name}"));
+    report_case(run_scenario::<B>(s), strict);
+}
+
+/// The body of a generated agreement test: `tolerance` overrides the
+/// scenarios' own tolerances (0 for the cpu-against-itself determinism test).
+pub fn expect_agreement<B: Backend + 'static>(tolerance: Option<f64>) {
+    let mut failures = Vec::new();
+    for s in crate::scenarios::all() {
+        let r = agreement::<B>(s, tolerance);
+        println!(
+            "{:<20} {:<8} {:>12} {}",
+            r.scenario,
+            r.outcome.label(),
+            r.metric.map(|m| format!("{m:.3e}")).unwrap_or_else(|| "-".into()),
+            r.outcome.reason()
+        );
+        match &r.outcome {
+            Outcome::Pass => {}
+            Outcome::NotRun(why) => shout(&format!("NOT RUN: {} agreement {}: {why}", r.backend, r.scenario)),
+            Outcome::Fail(why) => failures.push(format!("{}: {why}", r.scenario)),
+        }
+    }
+    assert!(failures.is_empty(), "agreement failures:\n{}", failures.join("\n"));
+}
+
+fn report_case(r: ScenarioResult, strict: bool) {
+    let metric = r.metric.map(|m| format!("{m:.4e}")).unwrap_or_else(|| "-".into());
+    println!(
+        "{} on {}: {} ({} = {metric}, {:.1} ms)",
+        r.scenario, r.backend, r.outcome, r.metric_name, r.ms
+    );
+    match &r.outcome {
+        Outcome::Pass => {}
+        Outcome::Fail(why) => panic!("{} on {} FAILED: {why}", r.scenario, r.backend),
+        Outcome::NotRun(why) => {
+            if strict {
+                panic!(
+                    "{} on {} was NOT RUN, but this backend must support every option: {why}",
+                    r.scenario, r.backend
+                );
+            }
+            shout(&format!(
+                "\n*** NOT RUN: {} on {}: {why} (not counted as a pass) ***\n",
+                r.scenario, r.backend
+            ));
+        }
+    }
+}
+
+impl Checks {
+    fn into_outcome(self) -> (Outcome, Option<f64>) {
+        let metric = self.key;
+        if self.failures.is_empty() {
+            (Outcome::Pass, metric)
+        } else {
+            (Outcome::Fail(self.failures.join("; ")), metric)
+        }
+    }
+}

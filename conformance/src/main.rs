@@ -1,0 +1,164 @@
+//! `particula-conformance`: runs the conformance suite and prints the
+//! scenario × backend table.
+//!
+//! ```text
+//! cargo run -p particula-conformance --release -- --backend all
+//! cargo run -p particula-conformance --release -- --backend cpu --markdown report.md --csv report.csv
+//! ```
+//!
+//! Exit status: 0 when nothing failed (not-run cases are listed, not
+//! failures), 1 when a scenario failed, 2 on bad arguments.
+
+use particula_conformance::backends::{self, Entry, KNOWN};
+use particula_conformance::report::Report;
+use particula_conformance::scenarios;
+use std::process::ExitCode;
+
+const USAGE: &str = "usage: particula-conformance [--backend all|cpu|rayon|gpu[,...]] [--scenario NAME[,...]]
+                             [--agreement] [--markdown PATH] [--csv PATH] [--list] [--help]
+
+  --backend B     backends to run (default: all compiled in); comma-separated list allowed
+  --scenario S    run only these scenarios (default: all; see --list)
+  --agreement     also compare each non-cpu backend with cpu over 10 steps per scenario
+  --markdown PATH write the table as Markdown
+  --csv PATH      write the table as CSV
+  --list          list the scenarios and the compiled-in backends, then exit
+exit status: 0 if nothing failed, 1 if anything failed, 2 on bad arguments";
+
+struct Args {
+    backends: Vec<Entry>,
+    scenarios: Option<Vec<String>>,
+    agreement: bool,
+    markdown: Option<String>,
+    csv: Option<String>,
+    list: bool,
+}
+
+fn parse(mut it: impl Iterator<Item = String>) -> Result<Option<Args>, String> {
+    let mut backend_arg = String::from("all");
+    let mut a = Args {
+        backends: Vec::new(),
+        scenarios: None,
+        agreement: false,
+        markdown: None,
+        csv: None,
+        list: false,
+    };
+    while let Some(arg) = it.next() {
+        let (flag, inline) = match arg.split_once('=') {
+            Some((f, v)) if f.starts_with("--") => (f.to_string(), Some(v.to_string())),
+            _ => (arg.clone(), None),
+        };
+        let mut value = |name: &str| -> Result<String, String> {
+            inline
+                .clone()
+                .or_else(|| it.next())
+                .filter(|v| !v.is_empty())
+                .ok_or_else(|| format!("{name} needs a value"))
+        };
+        match flag.as_str() {
+            "--help" | "-h" => return Ok(None),
+            "--backend" | "-b" => backend_arg = value("--backend")?,
+            "--scenario" | "-s" => a.scenarios = Some(value("--scenario")?.split(',').map(str::to_string).collect()),
+            "--markdown" => a.markdown = Some(value("--markdown")?),
+            "--csv" => a.csv = Some(value("--csv")?),
+            "--agreement" => a.agreement = true,
+            "--list" => a.list = true,
+            other => return Err(format!("unknown argument `{other}`")),
+        }
+    }
+    let compiled = backends::registered();
+    if backend_arg == "all" {
+        a.backends = compiled;
+    } else {
+        for name in backend_arg.split(',') {
+            match compiled.iter().find(|e| e.name == name) {
+                Some(e) => a.backends.push(*e),
+                None if KNOWN.contains(&name) => {
+                    return Err(format!(
+                        "backend `{name}` is not compiled into this build; rebuild with `--features {name}` \
+                         (e.g. cargo run -p particula-conformance --release --features {name} -- --backend {name})"
+                    ))
+                }
+                None => return Err(format!("unknown backend `{name}` (known: all, {})", KNOWN.join(", "))),
+            }
+        }
+    }
+    if let Some(list) = &a.scenarios {
+        for s in list {
+            if scenarios::by_name(s).is_none() {
+                return Err(format!("unknown scenario `{s}` (known: {})", scenarios::names().join(", ")));
+            }
+        }
+    }
+    Ok(Some(a))
+}
+
+fn main() -> ExitCode {
+    let args = match parse(std::env::args().skip(1)) {
+        Ok(Some(a)) => a,
+        Ok(None) => {
+            println!("{USAGE}");
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            eprintln!("error: {e}\n\n{USAGE}");
+            return ExitCode::from(2);
+        }
+    };
+    if args.list {
+        println!("backends compiled in: {}", backends::registered().iter().map(|e| e.name).collect::<Vec<_>>().join(", "));
+        for s in scenarios::all() {
+            println!("{:<18} {}", s.name, s.summary);
+        }
+        return ExitCode::SUCCESS;
+    }
+    let selected: Vec<_> = scenarios::all()
+        .iter()
+        .filter(|s| args.scenarios.as_ref().is_none_or(|l| l.iter().any(|n| n == s.name)))
+        .collect();
+    let mut report = Report::default();
+    let mut agreement = Report::default();
+    for b in &args.backends {
+        for s in &selected {
+            let r = (b.run)(s);
+            eprintln!("{:<18} {:<6} {} ({:.0} ms)", r.scenario, b.name, r.outcome.label(), r.ms);
+            report.rows.push(r);
+            if args.agreement && b.name != "cpu" {
+                agreement.rows.push((b.agree)(s));
+            }
+        }
+    }
+    println!("{}", report.text());
+    if args.agreement {
+        println!("Agreement with cpu over {} steps:\n{}", particula_conformance::harness::AGREEMENT_STEPS, agreement.text());
+    }
+    let mut all = report.clone();
+    all.rows.extend(agreement.rows.iter().cloned().map(|mut r| {
+        r.scenario = leak_agreement_name(r.scenario);
+        r
+    }));
+    for (path, text, what) in [
+        (&args.markdown, all.markdown(), "Markdown"),
+        (&args.csv, all.csv(), "CSV"),
+    ] {
+        if let Some(p) = path {
+            if let Err(e) = std::fs::write(p, text) {
+                eprintln!("error: cannot write the {what} report to {p}: {e}");
+                return ExitCode::from(2);
+            }
+            eprintln!("wrote {what} report to {p}");
+        }
+    }
+    if all.any_failed() {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+/// `agreement:NAME` for agreement rows in the written files (scenario names
+/// are `&'static str`; the handful of leaked strings live as long as the program).
+fn leak_agreement_name(name: &str) -> &'static str {
+    Box::leak(format!("agreement:{name}").into_boxed_str())
+}

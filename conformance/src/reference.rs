@@ -1,0 +1,284 @@
+//! Reference solutions, in f64: the exact discrete free fall of the
+//! displacement-form Verlet integrator, damped motion, the large-angle
+//! pendulum period (complete elliptic integral by the arithmetic–geometric
+//! mean), the catenary through two points with a given length, and the exact
+//! equilibrium of a discrete hanging chain (both solved by Newton's method
+//! with nalgebra's dense LU).
+
+use glam::DVec3;
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+
+/// Position and displacement after `n` integration steps of length `h` of
+/// the integrator `d ← d + g·h²; x ← x + d` from `x0` with `d0 = v0·h`
+/// (DESIGN §3, seed eq. 7 with δ = 1):
+///
+/// `x_n = x0 + v0·n·h + g·h²·n(n+1)/2`, `d_n = v0·h + g·h²·n`.
+///
+/// This is exact for this integrator under constant acceleration. It differs
+/// from the continuous `x0 + v0·t + ½·g·t²` (t = n·h) by `g·h²·n/2 = ½·g·h·t`,
+/// the integrator's first-order offset from starting with `d0 = v0·h`
+/// instead of `v0·h + ½·g·h²`; the conformance suite compares against this
+/// discrete result, because it is what every correct backend must produce
+/// (to rounding), while the continuous one only bounds it to O(h).
+pub fn discrete_free_fall(x0: DVec3, v0: DVec3, g: DVec3, h: f64, n: u64) -> (DVec3, DVec3) {
+    let nf = n as f64;
+    let x = x0 + v0 * (nf * h) + g * (h * h * nf * (nf + 1.0) / 2.0);
+    let d = v0 * h + g * (h * h * nf);
+    (x, d)
+}
+
+/// The continuous free fall `x0 + v0·t + ½·g·t²`.
+pub fn continuous_free_fall(x0: DVec3, v0: DVec3, g: DVec3, t: f64) -> DVec3 {
+    x0 + v0 * t + g * (0.5 * t * t)
+}
+
+/// Position and displacement after `n` steps of `d ← δ·d + g·h²; x ← x + d`
+/// from `x0`, `d0 = v0·h`, in closed form (δ < 1):
+///
+/// `d_n = δⁿ·d0 + g·h²·(1 − δⁿ)/(1 − δ)`,
+/// `x_n = x0 + d0·S + g·h²·(n − S)/(1 − δ)` with `S = δ·(1 − δⁿ)/(1 − δ)`.
+///
+/// Without gravity the displacement (the velocity) decays geometrically,
+/// `d_n = δⁿ·d0`; with gravity it tends to the terminal displacement
+/// `g·h²/(1 − δ)`.
+pub fn damped(x0: DVec3, v0: DVec3, g: DVec3, h: f64, damping: f64, n: u64) -> (DVec3, DVec3) {
+    assert!(damping < 1.0, "damped() is the δ < 1 closed form");
+    let dn = damping.powi(n as i32);
+    let d0 = v0 * h;
+    let gh2 = g * (h * h);
+    let one_m = 1.0 - damping;
+    let d = d0 * dn + gh2 * ((1.0 - dn) / one_m);
+    let s = damping * (1.0 - dn) / one_m;
+    let x = x0 + d0 * s + gh2 * ((n as f64 - s) / one_m);
+    (x, d)
+}
+
+/// The arithmetic–geometric mean of `a` and `b` (> 0), to full f64 precision
+/// (the iteration converges quadratically; 40 rounds are far more than enough).
+pub fn agm(mut a: f64, mut b: f64) -> f64 {
+    for _ in 0..40 {
+        let (an, bn) = ((a + b) / 2.0, (a * b).sqrt());
+        a = an;
+        b = bn;
+        if (a - b).abs() <= 1e-16 * a {
+            break;
+        }
+    }
+    (a + b) / 2.0
+}
+
+/// The complete elliptic integral of the first kind K(k), modulus `k` in
+/// [0, 1): `K(k) = π / (2·AGM(1, √(1 − k²)))`.
+pub fn elliptic_k(k: f64) -> f64 {
+    std::f64::consts::PI / (2.0 * agm(1.0, (1.0 - k * k).sqrt()))
+}
+
+/// The exact period of a simple pendulum of length `l` under gravity `g`
+/// released at rest from angle `theta0` (rad) from the vertical:
+/// `T = 4·√(l/g)·K(sin(θ0/2))`.
+pub fn pendulum_period(l: f64, g: f64, theta0: f64) -> f64 {
+    4.0 * (l / g).sqrt() * elliptic_k((theta0 / 2.0).sin())
+}
+
+/// The catenary `y = a·cosh((x − x0)/a) + c` (y up, in a vertical plane).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Catenary {
+    /// The parameter a = H / (weight per length) (m), > 0.
+    pub a: f64,
+    /// Abscissa of the lowest point (m).
+    pub x0: f64,
+    /// Vertical offset (m).
+    pub c: f64,
+}
+
+impl Catenary {
+    /// Height at abscissa `x`.
+    pub fn y(&self, x: f64) -> f64 {
+        self.a * ((x - self.x0) / self.a).cosh() + self.c
+    }
+
+    /// Arc length between abscissas `x1` and `x2`.
+    pub fn length(&self, x1: f64, x2: f64) -> f64 {
+        self.a * (((x2 - self.x0) / self.a).sinh() - ((x1 - self.x0) / self.a).sinh())
+    }
+
+    /// The catenary through `(x1, y1)` and `(x2, y2)` (x1 < x2) with arc
+    /// length `length` (> the chord): Newton's method on the three equations
+    /// (both ends on the curve, the length), with nalgebra's LU for the 3×3
+    /// Newton step; the starting `a` comes from the symmetric case by
+    /// bisection. Converges to |residual| < 1e-12 in a few iterations.
+    pub fn through(x1: f64, y1: f64, x2: f64, y2: f64, length: f64) -> Result<Catenary, String> {
+        let chord = ((x2 - x1).powi(2) + (y2 - y1).powi(2)).sqrt();
+        if !(x2 > x1 && length > chord) {
+            return Err(format!(
+                "a catenary needs x1 < x2 and a length {length} above the chord {chord}"
+            ));
+        }
+        // Symmetric-case start: solve 2a·sinh(D/2a) = √(S² − Δy²) for a by bisection.
+        let half = (x2 - x1) / 2.0;
+        let target = (length * length - (y2 - y1).powi(2)).sqrt();
+        let (mut lo, mut hi) = (1e-6 * half, 1e6 * half);
+        for _ in 0..200 {
+            let mid = (lo * hi).sqrt();
+            if 2.0 * mid * (half / mid).sinh() > target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let a0 = (lo * hi).sqrt();
+        let xm = (x1 + x2) / 2.0;
+        let mut p = Vector3::new(a0, xm, (y1 + y2) / 2.0 - a0 * (half / a0).cosh());
+        let residual = |p: &Vector3<f64>| {
+            let cat = Catenary { a: p[0], x0: p[1], c: p[2] };
+            Vector3::new(cat.y(x1) - y1, cat.y(x2) - y2, cat.length(x1, x2) - length)
+        };
+        for _ in 0..100 {
+            let r = residual(&p);
+            if r.amax() < 1e-12 * length.max(1.0) {
+                return Ok(Catenary { a: p[0], x0: p[1], c: p[2] });
+            }
+            let (a, x0) = (p[0], p[1]);
+            let (u1, u2) = ((x1 - x0) / a, (x2 - x0) / a);
+            // ∂/∂a [a cosh u] = cosh u − u sinh u; ∂/∂x0 = −sinh u.
+            let dy = |u: f64| (u.cosh() - u * u.sinh(), -u.sinh());
+            let (ya1, yx1) = dy(u1);
+            let (ya2, yx2) = dy(u2);
+            // L = a (sinh u2 − sinh u1): ∂/∂a = sinh u2 − sinh u1 − u2 cosh u2 + u1 cosh u1.
+            let la = u2.sinh() - u1.sinh() - u2 * u2.cosh() + u1 * u1.cosh();
+            let lx = -(u2.cosh() - u1.cosh());
+            let j = Matrix3::new(ya1, yx1, 1.0, ya2, yx2, 1.0, la, lx, 0.0);
+            let step = j
+                .lu()
+                .solve(&(-r))
+                .ok_or_else(|| "singular Jacobian in the catenary Newton solve".to_string())?;
+            p += step;
+            if p[0] <= 0.0 {
+                p[0] = a / 2.0;
+            }
+        }
+        Err("the catenary Newton solve did not converge in 100 iterations".into())
+    }
+}
+
+/// The exact static equilibrium of a chain of `links` rigid links of length
+/// `link`, equal point masses at every joint, hanging in the x–y plane
+/// between pinned ends `p1` and `p2` (x1 < x2) under gravity −y: the
+/// horizontal tension is the same in every link and the vertical tension
+/// steps by one joint weight per joint, so the slope of link k is
+/// `tan θ_k = μ·k + β`. Newton's method (nalgebra's 2×2 LU) finds μ and β
+/// from the span conditions Σ l·cos θ_k = Δx, Σ l·sin θ_k = Δy. Returns the
+/// `links + 1` joint positions.
+pub fn discrete_chain(p1: (f64, f64), p2: (f64, f64), links: usize, link: f64) -> Result<Vec<(f64, f64)>, String> {
+    let (dx, dy) = (p2.0 - p1.0, p2.1 - p1.1);
+    if !(dx > 0.0 && links as f64 * link > (dx * dx + dy * dy).sqrt()) {
+        return Err("the chain must be longer than the chord, with x1 < x2".into());
+    }
+    let n = links as f64;
+    let mut mu = 4.0 / n;
+    let mut beta = -mu * (n - 1.0) / 2.0;
+    let span = |mu: f64, beta: f64| {
+        let (mut sx, mut sy) = (0.0, 0.0);
+        let (mut jxm, mut jxb, mut jym, mut jyb) = (0.0, 0.0, 0.0, 0.0);
+        for k in 0..links {
+            let t = mu * k as f64 + beta;
+            let s = (1.0 + t * t).sqrt();
+            let (c, si) = (1.0 / s, t / s);
+            sx += link * c;
+            sy += link * si;
+            // d cos/dt = −t/s³, d sin/dt = 1/s³.
+            let s3 = s * s * s;
+            jxm += link * (-t / s3) * k as f64;
+            jxb += link * (-t / s3);
+            jym += link * (1.0 / s3) * k as f64;
+            jyb += link * (1.0 / s3);
+        }
+        (Vector2::new(sx - dx, sy - dy), Matrix2::new(jxm, jxb, jym, jyb))
+    };
+    for _ in 0..200 {
+        let (r, j) = span(mu, beta);
+        if r.amax() < 1e-13 * (n * link) {
+            let mut pts = vec![p1];
+            let (mut x, mut y) = p1;
+            for k in 0..links {
+                let t = mu * k as f64 + beta;
+                let s = (1.0 + t * t).sqrt();
+                x += link / s;
+                y += link * t / s;
+                pts.push((x, y));
+            }
+            return Ok(pts);
+        }
+        let step = j
+            .lu()
+            .solve(&(-r))
+            .ok_or_else(|| "singular Jacobian in the chain Newton solve".to_string())?;
+        // Damped Newton: halve the step while it does not reduce the residual.
+        let mut f = 1.0;
+        loop {
+            let (mn, bn) = (mu + f * step[0], beta + f * step[1]);
+            if span(mn, bn).0.amax() < r.amax() || f < 1e-6 {
+                mu = mn;
+                beta = bn;
+                break;
+            }
+            f /= 2.0;
+        }
+    }
+    Err("the chain Newton solve did not converge".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn elliptic_k_known_values() {
+        // K(0) = π/2; K(sin 30°) = 1.685750354812596 (Abramowitz & Stegun table 17.1).
+        assert!((elliptic_k(0.0) - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        assert!((elliptic_k(0.5) - 1.685_750_354_812_596).abs() < 1e-13);
+        // Small angles give the textbook 2π√(l/g).
+        let t = pendulum_period(1.0, 9.81, 1e-6);
+        assert!((t - std::f64::consts::TAU * (1.0f64 / 9.81).sqrt()).abs() < 1e-10);
+    }
+
+    #[test]
+    fn free_fall_matches_the_recurrence() {
+        let (g, h) = (DVec3::new(0.0, -9.81, 0.0), 0.01);
+        let (mut x, mut d) = (DVec3::new(1.0, 2.0, 3.0), DVec3::new(0.5, 0.0, 0.0) * h);
+        for n in 1..=100u64 {
+            d += g * h * h;
+            x += d;
+            let (xr, dr) = discrete_free_fall(DVec3::new(1.0, 2.0, 3.0), DVec3::new(0.5, 0.0, 0.0), g, h, n);
+            assert!((x - xr).length() < 1e-12 && (d - dr).length() < 1e-15);
+        }
+        let damp = 0.9;
+        let (mut x, mut d) = (DVec3::ZERO, DVec3::X * h);
+        for n in 1..=50u64 {
+            d = d * damp + g * h * h;
+            x += d;
+            let (xr, dr) = damped(DVec3::ZERO, DVec3::X, g, h, damp, n);
+            assert!((x - xr).length() < 1e-13 && (d - dr).length() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn catenary_through_two_points() {
+        let c = Catenary::through(-1.0, 0.0, 1.5, 0.3, 4.0).unwrap();
+        assert!((c.y(-1.0)).abs() < 1e-10 && (c.y(1.5) - 0.3).abs() < 1e-10);
+        assert!((c.length(-1.0, 1.5) - 4.0).abs() < 1e-10);
+        // Symmetric: lowest point in the middle.
+        let s = Catenary::through(-1.0, 0.0, 1.0, 0.0, 3.0).unwrap();
+        assert!(s.x0.abs() < 1e-12);
+    }
+
+    #[test]
+    fn discrete_chain_closes_and_approaches_the_catenary() {
+        let pts = discrete_chain((-1.0, 0.0), (1.0, 0.0), 16, 3.0 / 16.0).unwrap();
+        let last = pts.last().unwrap();
+        assert!((last.0 - 1.0).abs() < 1e-10 && last.1.abs() < 1e-10);
+        let cat = Catenary::through(-1.0, 0.0, 1.0, 0.0, 3.0).unwrap();
+        let gap = pts.iter().map(|p| (p.1 - cat.y(p.0)).abs()).fold(0.0, f64::max);
+        assert!(gap < 0.02, "gap {gap}");
+    }
+}

@@ -1,0 +1,138 @@
+//! The report: scenario × backend, outcome, key metric and wall time, as a
+//! plain-text table, Markdown or CSV.
+
+use crate::harness::{Outcome, ScenarioResult};
+use std::fmt::Write;
+
+/// Results of one or more backends, in the order they ran.
+#[derive(Clone, Debug, Default)]
+pub struct Report {
+    /// Every row.
+    pub rows: Vec<ScenarioResult>,
+}
+
+/// Counts of a report.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Tally {
+    /// Passed.
+    pub pass: usize,
+    /// Failed.
+    pub fail: usize,
+    /// Not run (unsupported option).
+    pub not_run: usize,
+}
+
+fn metric(r: &ScenarioResult) -> String {
+    r.metric.map(|m| format!("{m:.3e}")).unwrap_or_else(|| "-".into())
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+impl Report {
+    /// Counts passes, failures and not-run cases.
+    pub fn tally(&self) -> Tally {
+        let mut t = Tally::default();
+        for r in &self.rows {
+            match r.outcome {
+                Outcome::Pass => t.pass += 1,
+                Outcome::Fail(_) => t.fail += 1,
+                Outcome::NotRun(_) => t.not_run += 1,
+            }
+        }
+        t
+    }
+
+    /// Whether any row failed.
+    pub fn any_failed(&self) -> bool {
+        self.rows.iter().any(|r| r.outcome.failed())
+    }
+
+    /// A plain-text table, then one line per failure or not-run reason.
+    pub fn text(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "{:<18} {:<7} {:<8} {:>11}  {:<36} {:>9}",
+            "scenario", "backend", "result", "metric", "metric is", "ms"
+        );
+        let _ = writeln!(s, "{}", "-".repeat(95));
+        for r in &self.rows {
+            let _ = writeln!(
+                s,
+                "{:<18} {:<7} {:<8} {:>11}  {:<36} {:>9.1}",
+                r.scenario,
+                r.backend,
+                r.outcome.label(),
+                metric(r),
+                r.metric_name,
+                r.ms
+            );
+        }
+        let t = self.tally();
+        let _ = writeln!(s, "{}", "-".repeat(95));
+        let _ = writeln!(s, "{} passed, {} FAILED, {} not run (not counted as passed)", t.pass, t.fail, t.not_run);
+        for r in &self.rows {
+            match &r.outcome {
+                Outcome::Pass => {}
+                Outcome::Fail(why) => {
+                    let _ = writeln!(s, "FAIL    {} on {}: {why}", r.scenario, r.backend);
+                }
+                Outcome::NotRun(why) => {
+                    let _ = writeln!(s, "NOT RUN {} on {}: {why}", r.scenario, r.backend);
+                }
+            }
+        }
+        s
+    }
+
+    /// A Markdown table with the reasons as a final column.
+    pub fn markdown(&self) -> String {
+        let mut s = String::from("| scenario | backend | result | metric | metric is | ms | reason |\n|---|---|---|---:|---|---:|---|\n");
+        for r in &self.rows {
+            let result = match r.outcome {
+                Outcome::Pass => "pass",
+                Outcome::Fail(_) => "**FAIL**",
+                Outcome::NotRun(_) => "*not run*",
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {:.1} | {} |",
+                r.scenario,
+                r.backend,
+                result,
+                metric(r),
+                r.metric_name,
+                r.ms,
+                r.outcome.reason().replace('|', "\\|")
+            );
+        }
+        let t = self.tally();
+        let _ = writeln!(s, "\n{} passed, {} failed, {} not run (not counted as passed).", t.pass, t.fail, t.not_run);
+        s
+    }
+
+    /// CSV with a header: scenario, backend, result, metric, metric_name, ms, reason.
+    pub fn csv(&self) -> String {
+        let mut s = String::from("scenario,backend,result,metric,metric_name,ms,reason\n");
+        for r in &self.rows {
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{:.3},{}",
+                r.scenario,
+                r.backend,
+                r.outcome.label(),
+                r.metric.map(|m| format!("{m:e}")).unwrap_or_default(),
+                csv_field(r.metric_name),
+                r.ms,
+                csv_field(r.outcome.reason())
+            );
+        }
+        s
+    }
+}
