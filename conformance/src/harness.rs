@@ -5,7 +5,9 @@
 
 use crate::scenario::{Checks, Scenario};
 use glam::DVec3;
-use particula_core::{Backend, BackendError, Metrics, Order, Plan, Precision, Scene, SceneError, StepStats};
+use particula_core::{
+    Backend, BackendError, Metrics, Order, Plan, Precision, Scene, SceneError, StepStats,
+};
 use std::fmt;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;
@@ -235,11 +237,17 @@ pub fn run_with(s: &Scenario, factory: Factory<'_>, fallback_name: String) -> Sc
         Ok(Ok(checks)) => checks.into_outcome(),
         Ok(Err(Stop::NotRun(r))) => (Outcome::NotRun(r), None),
         Ok(Err(Stop::Error(r))) => (Outcome::Fail(r), None),
-        Err(p) => (Outcome::Fail(format!("panicked: {}", panic_message(&*p))), None),
+        Err(p) => (
+            Outcome::Fail(format!("panicked: {}", panic_message(&*p))),
+            None,
+        ),
     };
     ScenarioResult {
         scenario: s.name,
-        backend: ctx.backend_name().map(str::to_string).unwrap_or(fallback_name),
+        backend: ctx
+            .backend_name()
+            .map(str::to_string)
+            .unwrap_or(fallback_name),
         outcome,
         metric_name: s.metric,
         metric,
@@ -249,7 +257,10 @@ pub fn run_with(s: &Scenario, factory: Factory<'_>, fallback_name: String) -> Sc
 
 /// Runs every scenario of [`crate::scenarios::all`] on backend `B`.
 pub fn run_suite<B: Backend + 'static>() -> Vec<ScenarioResult> {
-    crate::scenarios::all().iter().map(run_scenario::<B>).collect()
+    crate::scenarios::all()
+        .iter()
+        .map(run_scenario::<B>)
+        .collect()
 }
 
 /// Steps of the cross-backend agreement comparison.
@@ -277,7 +288,12 @@ pub fn agreement<B: Backend + 'static>(s: &Scenario, tolerance: Option<f64>) -> 
 }
 
 /// [`agreement`] with an explicit factory.
-pub fn agreement_with(s: &Scenario, factory: Factory<'_>, fallback_name: String, tolerance: Option<f64>) -> ScenarioResult {
+pub fn agreement_with(
+    s: &Scenario,
+    factory: Factory<'_>,
+    fallback_name: String,
+    tolerance: Option<f64>,
+) -> ScenarioResult {
     let tol = tolerance.unwrap_or(s.agreement_tol);
     let t0 = Instant::now();
     let mut name = None;
@@ -306,7 +322,11 @@ pub fn agreement_with(s: &Scenario, factory: Factory<'_>, fallback_name: String,
             for (a, b) in xr.iter().zip(&xo) {
                 let e = a.distance(*b);
                 // NaN must count as a disagreement.
-                worst = if e.is_nan() { f64::INFINITY } else { worst.max(e) };
+                worst = if e.is_nan() {
+                    f64::INFINITY
+                } else {
+                    worst.max(e)
+                };
             }
         }
         Ok(worst)
@@ -362,20 +382,32 @@ pub fn expect_agreement<B: Backend + 'static>(tolerance: Option<f64>) {
             "{:<20} {:<8} {:>12} {}",
             r.scenario,
             r.outcome.label(),
-            r.metric.map(|m| format!("{m:.3e}")).unwrap_or_else(|| "-".into()),
+            r.metric
+                .map(|m| format!("{m:.3e}"))
+                .unwrap_or_else(|| "-".into()),
             r.outcome.reason()
         );
         match &r.outcome {
             Outcome::Pass => {}
-            Outcome::NotRun(why) => shout(&format!("NOT RUN: {} agreement {}: {why}", r.backend, r.scenario)),
+            Outcome::NotRun(why) => shout(&format!(
+                "NOT RUN: {} agreement {}: {why}",
+                r.backend, r.scenario
+            )),
             Outcome::Fail(why) => failures.push(format!("{}: {why}", r.scenario)),
         }
     }
-    assert!(failures.is_empty(), "agreement failures:\n{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "agreement failures:\n{}",
+        failures.join("\n")
+    );
 }
 
 fn report_case(r: ScenarioResult, strict: bool) {
-    let metric = r.metric.map(|m| format!("{m:.4e}")).unwrap_or_else(|| "-".into());
+    let metric = r
+        .metric
+        .map(|m| format!("{m:.4e}"))
+        .unwrap_or_else(|| "-".into());
     println!(
         "{} on {}: {} ({} = {metric}, {:.1} ms)",
         r.scenario, r.backend, r.outcome, r.metric_name, r.ms
@@ -401,10 +433,15 @@ fn report_case(r: ScenarioResult, strict: bool) {
 impl Checks {
     fn into_outcome(self) -> (Outcome, Option<f64>) {
         let metric = self.key;
+        const SHOWN: usize = 3;
         if self.failures.is_empty() {
             (Outcome::Pass, metric)
         } else {
-            (Outcome::Fail(self.failures.join("; ")), metric)
+            let mut reason = self.failures[..self.failures.len().min(SHOWN)].join("; ");
+            if self.failures.len() > SHOWN {
+                reason += &format!("; (+{} more failed checks)", self.failures.len() - SHOWN);
+            }
+            (Outcome::Fail(reason), metric)
         }
     }
 }

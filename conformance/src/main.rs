@@ -14,7 +14,8 @@ use particula_conformance::report::Report;
 use particula_conformance::scenarios;
 use std::process::ExitCode;
 
-const USAGE: &str = "usage: particula-conformance [--backend all|cpu|rayon|gpu[,...]] [--scenario NAME[,...]]
+const USAGE: &str =
+    "usage: particula-conformance [--backend all|cpu|rayon|gpu[,...]] [--scenario NAME[,...]]
                              [--agreement] [--markdown PATH] [--csv PATH] [--list] [--help]
 
   --backend B     backends to run (default: all compiled in); comma-separated list allowed
@@ -59,7 +60,14 @@ fn parse(mut it: impl Iterator<Item = String>) -> Result<Option<Args>, String> {
         match flag.as_str() {
             "--help" | "-h" => return Ok(None),
             "--backend" | "-b" => backend_arg = value("--backend")?,
-            "--scenario" | "-s" => a.scenarios = Some(value("--scenario")?.split(',').map(str::to_string).collect()),
+            "--scenario" | "-s" => {
+                a.scenarios = Some(
+                    value("--scenario")?
+                        .split(',')
+                        .map(str::to_string)
+                        .collect(),
+                )
+            }
             "--markdown" => a.markdown = Some(value("--markdown")?),
             "--csv" => a.csv = Some(value("--csv")?),
             "--agreement" => a.agreement = true,
@@ -87,7 +95,10 @@ fn parse(mut it: impl Iterator<Item = String>) -> Result<Option<Args>, String> {
     if let Some(list) = &a.scenarios {
         for s in list {
             if scenarios::by_name(s).is_none() {
-                return Err(format!("unknown scenario `{s}` (known: {})", scenarios::names().join(", ")));
+                return Err(format!(
+                    "unknown scenario `{s}` (known: {})",
+                    scenarios::names().join(", ")
+                ));
             }
         }
     }
@@ -107,7 +118,14 @@ fn main() -> ExitCode {
         }
     };
     if args.list {
-        println!("backends compiled in: {}", backends::registered().iter().map(|e| e.name).collect::<Vec<_>>().join(", "));
+        println!(
+            "backends compiled in: {}",
+            backends::registered()
+                .iter()
+                .map(|e| e.name)
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
         for s in scenarios::all() {
             println!("{:<18} {}", s.name, s.summary);
         }
@@ -115,14 +133,24 @@ fn main() -> ExitCode {
     }
     let selected: Vec<_> = scenarios::all()
         .iter()
-        .filter(|s| args.scenarios.as_ref().is_none_or(|l| l.iter().any(|n| n == s.name)))
+        .filter(|s| {
+            args.scenarios
+                .as_ref()
+                .is_none_or(|l| l.iter().any(|n| n == s.name))
+        })
         .collect();
     let mut report = Report::default();
     let mut agreement = Report::default();
     for b in &args.backends {
         for s in &selected {
             let r = (b.run)(s);
-            eprintln!("{:<18} {:<6} {} ({:.0} ms)", r.scenario, b.name, r.outcome.label(), r.ms);
+            eprintln!(
+                "{:<18} {:<6} {} ({:.0} ms)",
+                r.scenario,
+                b.name,
+                r.outcome.label(),
+                r.ms
+            );
             report.rows.push(r);
             if args.agreement && b.name != "cpu" {
                 agreement.rows.push((b.agree)(s));
@@ -131,7 +159,11 @@ fn main() -> ExitCode {
     }
     println!("{}", report.text());
     if args.agreement {
-        println!("Agreement with cpu over {} steps:\n{}", particula_conformance::harness::AGREEMENT_STEPS, agreement.text());
+        println!(
+            "Agreement with cpu over {} steps:\n{}",
+            particula_conformance::harness::AGREEMENT_STEPS,
+            agreement.text()
+        );
     }
     let mut all = report.clone();
     all.rows.extend(agreement.rows.iter().cloned().map(|mut r| {

@@ -130,13 +130,21 @@ impl Catenary {
         let xm = (x1 + x2) / 2.0;
         let mut p = Vector3::new(a0, xm, (y1 + y2) / 2.0 - a0 * (half / a0).cosh());
         let residual = |p: &Vector3<f64>| {
-            let cat = Catenary { a: p[0], x0: p[1], c: p[2] };
+            let cat = Catenary {
+                a: p[0],
+                x0: p[1],
+                c: p[2],
+            };
             Vector3::new(cat.y(x1) - y1, cat.y(x2) - y2, cat.length(x1, x2) - length)
         };
         for _ in 0..100 {
             let r = residual(&p);
             if r.amax() < 1e-12 * length.max(1.0) {
-                return Ok(Catenary { a: p[0], x0: p[1], c: p[2] });
+                return Ok(Catenary {
+                    a: p[0],
+                    x0: p[1],
+                    c: p[2],
+                });
             }
             let (a, x0) = (p[0], p[1]);
             let (u1, u2) = ((x1 - x0) / a, (x2 - x0) / a);
@@ -169,7 +177,12 @@ impl Catenary {
 /// `tan θ_k = μ·k + β`. Newton's method (nalgebra's 2×2 LU) finds μ and β
 /// from the span conditions Σ l·cos θ_k = Δx, Σ l·sin θ_k = Δy. Returns the
 /// `links + 1` joint positions.
-pub fn discrete_chain(p1: (f64, f64), p2: (f64, f64), links: usize, link: f64) -> Result<Vec<(f64, f64)>, String> {
+pub fn discrete_chain(
+    p1: (f64, f64),
+    p2: (f64, f64),
+    links: usize,
+    link: f64,
+) -> Result<Vec<(f64, f64)>, String> {
     let (dx, dy) = (p2.0 - p1.0, p2.1 - p1.1);
     if !(dx > 0.0 && links as f64 * link > (dx * dx + dy * dy).sqrt()) {
         return Err("the chain must be longer than the chord, with x1 < x2".into());
@@ -193,7 +206,10 @@ pub fn discrete_chain(p1: (f64, f64), p2: (f64, f64), links: usize, link: f64) -
             jym += link * (1.0 / s3) * k as f64;
             jyb += link * (1.0 / s3);
         }
-        (Vector2::new(sx - dx, sy - dy), Matrix2::new(jxm, jxb, jym, jyb))
+        (
+            Vector2::new(sx - dx, sy - dy),
+            Matrix2::new(jxm, jxb, jym, jyb),
+        )
     };
     for _ in 0..200 {
         let (r, j) = span(mu, beta);
@@ -249,7 +265,13 @@ mod tests {
         for n in 1..=100u64 {
             d += g * h * h;
             x += d;
-            let (xr, dr) = discrete_free_fall(DVec3::new(1.0, 2.0, 3.0), DVec3::new(0.5, 0.0, 0.0), g, h, n);
+            let (xr, dr) = discrete_free_fall(
+                DVec3::new(1.0, 2.0, 3.0),
+                DVec3::new(0.5, 0.0, 0.0),
+                g,
+                h,
+                n,
+            );
             assert!((x - xr).length() < 1e-12 && (d - dr).length() < 1e-15);
         }
         let damp = 0.9;
@@ -278,7 +300,10 @@ mod tests {
         let last = pts.last().unwrap();
         assert!((last.0 - 1.0).abs() < 1e-10 && last.1.abs() < 1e-10);
         let cat = Catenary::through(-1.0, 0.0, 1.0, 0.0, 3.0).unwrap();
-        let gap = pts.iter().map(|p| (p.1 - cat.y(p.0)).abs()).fold(0.0, f64::max);
+        let gap = pts
+            .iter()
+            .map(|p| (p.1 - cat.y(p.0)).abs())
+            .fold(0.0, f64::max);
         assert!(gap < 0.02, "gap {gap}");
     }
 }

@@ -23,7 +23,9 @@ pub struct Tally {
 }
 
 fn metric(r: &ScenarioResult) -> String {
-    r.metric.map(|m| format!("{m:.3e}")).unwrap_or_else(|| "-".into())
+    r.metric
+        .map(|m| format!("{m:.3e}"))
+        .unwrap_or_else(|| "-".into())
 }
 
 fn csv_field(s: &str) -> String {
@@ -56,16 +58,31 @@ impl Report {
     /// A plain-text table, then one line per failure or not-run reason.
     pub fn text(&self) -> String {
         let mut s = String::new();
+        let sw = self
+            .rows
+            .iter()
+            .map(|r| r.scenario.len())
+            .max()
+            .unwrap_or(0)
+            .max(8);
+        let bw = self
+            .rows
+            .iter()
+            .map(|r| r.backend.len())
+            .max()
+            .unwrap_or(0)
+            .max(7);
+        let rule = "-".repeat(sw + bw + 70);
         let _ = writeln!(
             s,
-            "{:<18} {:<7} {:<8} {:>11}  {:<36} {:>9}",
+            "{:<sw$} {:<bw$} {:<8} {:>11}  {:<36} {:>9}",
             "scenario", "backend", "result", "metric", "metric is", "ms"
         );
-        let _ = writeln!(s, "{}", "-".repeat(95));
+        let _ = writeln!(s, "{rule}");
         for r in &self.rows {
             let _ = writeln!(
                 s,
-                "{:<18} {:<7} {:<8} {:>11}  {:<36} {:>9.1}",
+                "{:<sw$} {:<bw$} {:<8} {:>11}  {:<36} {:>9.1}",
                 r.scenario,
                 r.backend,
                 r.outcome.label(),
@@ -75,8 +92,12 @@ impl Report {
             );
         }
         let t = self.tally();
-        let _ = writeln!(s, "{}", "-".repeat(95));
-        let _ = writeln!(s, "{} passed, {} FAILED, {} not run (not counted as passed)", t.pass, t.fail, t.not_run);
+        let _ = writeln!(s, "{rule}");
+        let _ = writeln!(
+            s,
+            "{} passed, {} FAILED, {} not run (not counted as passed)",
+            t.pass, t.fail, t.not_run
+        );
         for r in &self.rows {
             match &r.outcome {
                 Outcome::Pass => {}
@@ -113,7 +134,11 @@ impl Report {
             );
         }
         let t = self.tally();
-        let _ = writeln!(s, "\n{} passed, {} failed, {} not run (not counted as passed).", t.pass, t.fail, t.not_run);
+        let _ = writeln!(
+            s,
+            "\n{} passed, {} failed, {} not run (not counted as passed).",
+            t.pass, t.fail, t.not_run
+        );
         s
     }
 

@@ -54,21 +54,26 @@ impl Checks {
     }
     /// Checks `value <= bound` (NaN fails).
     pub fn le(&mut self, what: &str, value: f64, bound: f64) -> &mut Self {
-        if !(value <= bound) {
-            self.failures.push(format!("{what} = {value:.6e} exceeds {bound:.3e}"));
+        let held = value <= bound; // false for NaN
+        if !held {
+            self.failures
+                .push(format!("{what} = {value:.6e} exceeds {bound:.3e}"));
         }
         self
     }
     /// Checks `value >= bound` (NaN fails).
     pub fn ge(&mut self, what: &str, value: f64, bound: f64) -> &mut Self {
-        if !(value >= bound) {
-            self.failures.push(format!("{what} = {value:.6e} is below {bound:.3e}"));
+        let held = value >= bound; // false for NaN
+        if !held {
+            self.failures
+                .push(format!("{what} = {value:.6e} is below {bound:.3e}"));
         }
         self
     }
     /// Checks `|value − expected| <= tol` (NaN fails).
     pub fn near(&mut self, what: &str, value: f64, expected: f64, tol: f64) -> &mut Self {
-        if !((value - expected).abs() <= tol) {
+        let held = (value - expected).abs() <= tol; // false for NaN
+        if !held {
             self.failures.push(format!(
                 "{what} = {value:.9e}, expected {expected:.9e} ± {tol:.2e} (off by {:.3e})",
                 (value - expected).abs()

@@ -223,13 +223,23 @@ pub fn ballistic_tolerance(eps: f64, n: u64, x_max: f64, d_max: f64, travel: f64
 }
 
 fn initial_velocity(scene: &Scene, i: usize) -> DVec3 {
-    scene.particles.velocities.get(i).copied().unwrap_or(DVec3::ZERO)
+    scene
+        .particles
+        .velocities
+        .get(i)
+        .copied()
+        .unwrap_or(DVec3::ZERO)
 }
 
 /// Runs a scene without constraints for the given step counts and compares
 /// every particle with the closed-form integrator result (`damped` when
 /// δ < 1, `discrete_free_fall` otherwise). Returns the largest position error.
-fn ballistic(ctx: &mut Ctx<'_>, scene: &Scene, checkpoints: &[u32], c: &mut Checks) -> Result<f64, Stop> {
+fn ballistic(
+    ctx: &mut Ctx<'_>,
+    scene: &Scene,
+    checkpoints: &[u32],
+    c: &mut Checks,
+) -> Result<f64, Stop> {
     let mut sim = ctx.sim(scene)?;
     let h = sim.plan().h();
     let e = eps(sim.plan());
@@ -258,8 +268,18 @@ fn ballistic(ctx: &mut Ctx<'_>, scene: &Scene, checkpoints: &[u32], c: &mut Chec
             let tol_d = e * (n as f64 + 1.0) * d_max + 1e-15;
             let err = xi.distance(xr);
             worst = worst.max(err);
-            c.near(&format!("particle {i} step {at}: |x - x_exact|"), err, 0.0, tol_x);
-            c.near(&format!("particle {i} step {at}: |d - d_exact|"), di.distance(dr), 0.0, tol_d);
+            c.near(
+                &format!("particle {i} step {at}: |x - x_exact|"),
+                err,
+                0.0,
+                tol_x,
+            );
+            c.near(
+                &format!("particle {i} step {at}: |d - d_exact|"),
+                di.distance(dr),
+                0.0,
+                tol_d,
+            );
         }
     }
     Ok(worst)
@@ -291,9 +311,20 @@ fn free_fall(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     sim.step(60)?;
     let y = sim.positions()?[0].y;
     let (h, t, g) = (scene.solver.h(), 60.0 * scene.solver.h(), -9.81);
-    let cont = reference::continuous_free_fall(DVec3::new(0.0, 10.0, 0.0), DVec3::ZERO, scene.forces.gravity, t).y;
+    let cont = reference::continuous_free_fall(
+        DVec3::new(0.0, 10.0, 0.0),
+        DVec3::ZERO,
+        scene.forces.gravity,
+        t,
+    )
+    .y;
     let tol = ballistic_tolerance(eps(sim.plan()), 60, 10.0, 0.17, 5.0) + 1e-6;
-    c.near("offset from continuous ½gt² (m)", y - cont, 0.5 * g * h * t, tol);
+    c.near(
+        "offset from continuous ½gt² (m)",
+        y - cont,
+        0.5 * g * h * t,
+        tol,
+    );
     c.key(worst);
     Ok(c)
 }
@@ -357,7 +388,12 @@ fn damping(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let d = sim.displacements()?[0];
     let d0 = DVec3::new(2.0, 0.0, -1.0) * scene.solver.h();
     let e = eps(sim.plan());
-    c.near("|d_60|/|d_0| against δ^60", d.length() / d0.length(), DAMPING.powi(60), 64.0 * e);
+    c.near(
+        "|d_60|/|d_0| against δ^60",
+        d.length() / d0.length(),
+        DAMPING.powi(60),
+        64.0 * e,
+    );
     // With gravity: terminal velocity.
     let mut g = scene.clone();
     g.forces.gravity = DVec3::new(0.0, -9.81, 0.0);
@@ -368,7 +404,12 @@ fn damping(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let v = sim.displacements()?[1].y / h;
     let terminal = -9.81 * h / (1.0 - DAMPING);
     // After 300 steps δ^300 ≈ 2e-7: the velocity is terminal to 1e-6 relative.
-    c.near("velocity after 300 steps (m/s) against terminal g·h/(1−δ)", v, terminal, 1e-5 * terminal.abs() + 1e-4 * 4.0 * DAMPING.powi(300));
+    c.near(
+        "velocity after 300 steps (m/s) against terminal g·h/(1−δ)",
+        v,
+        terminal,
+        1e-5 * terminal.abs() + 1e-4 * 4.0 * DAMPING.powi(300),
+    );
     c.key(worst);
     Ok(c)
 }
@@ -435,15 +476,26 @@ fn pendulum(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     }
     c.le("max | |x| - L | (m)", worst_len, 1e-5);
     let err = if crossings.len() >= 3 {
-        let period = 2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+        let period =
+            2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
         let rel = (period - exact) / exact;
-        c.le(&format!("period {period:.5} s vs exact {exact:.5} s: |relative error|"), rel.abs(), 0.006);
+        c.le(
+            &format!("period {period:.5} s vs exact {exact:.5} s: |relative error|"),
+            rel.abs(),
+            0.006,
+        );
         rel.abs()
     } else {
-        c.that("at least three zero crossings", false, || format!("found {}", crossings.len()));
+        c.that("at least three zero crossings", false, || {
+            format!("found {}", crossings.len())
+        });
         f64::NAN
     };
-    c.ge("amplitude in the last period / θ0", last_period_max_angle / PENDULUM_THETA0, 0.95);
+    c.ge(
+        "amplitude in the last period / θ0",
+        last_period_max_angle / PENDULUM_THETA0,
+        0.95,
+    );
     c.key(err);
     Ok(c)
 }
@@ -507,11 +559,23 @@ fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let m = sim.metrics()?;
     let x = sim.positions()?.to_vec();
     let half = CHAIN_SPAN / 2.0;
-    let cat = reference::Catenary::through(-half, 0.0, half, 0.0, CHAIN_LENGTH).map_err(Stop::Error)?;
-    let chain = reference::discrete_chain((-half, 0.0), (half, 0.0), CHAIN_LINKS as usize, CHAIN_LENGTH / CHAIN_LINKS as f64)
-        .map_err(Stop::Error)?;
-    let gap = chain.iter().map(|p| (p.1 - cat.y(p.0)).abs()).fold(0.0, f64::max);
-    let dev_cat = x.iter().map(|p| (p.y - cat.y(p.x)).abs()).fold(0.0, f64::max);
+    let cat =
+        reference::Catenary::through(-half, 0.0, half, 0.0, CHAIN_LENGTH).map_err(Stop::Error)?;
+    let chain = reference::discrete_chain(
+        (-half, 0.0),
+        (half, 0.0),
+        CHAIN_LINKS as usize,
+        CHAIN_LENGTH / CHAIN_LINKS as f64,
+    )
+    .map_err(Stop::Error)?;
+    let gap = chain
+        .iter()
+        .map(|p| (p.1 - cat.y(p.0)).abs())
+        .fold(0.0, f64::max);
+    let dev_cat = x
+        .iter()
+        .map(|p| (p.y - cat.y(p.x)).abs())
+        .fold(0.0, f64::max);
     let dev_chain = x
         .iter()
         .zip(&chain)
@@ -519,8 +583,16 @@ fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         .fold(0.0, f64::max);
     let mut c = Checks::new();
     c.that("finite", m.finite, || "NaN or infinity in the state".into());
-    c.le("max |y - y_catenary| / span", dev_cat / CHAIN_SPAN, gap / CHAIN_SPAN + 0.005);
-    c.le("max |x - x_discrete_equilibrium| / span", dev_chain / CHAIN_SPAN, 0.01);
+    c.le(
+        "max |y - y_catenary| / span",
+        dev_cat / CHAIN_SPAN,
+        gap / CHAIN_SPAN + 0.005,
+    );
+    c.le(
+        "max |x - x_discrete_equilibrium| / span",
+        dev_chain / CHAIN_SPAN,
+        0.01,
+    );
     c.le("max bar strain", m.bar_strain_max, 0.01);
     c.le("max speed (m/s)", m.max_speed, 0.01);
     c.key(dev_cat / CHAIN_SPAN);
@@ -565,7 +637,9 @@ fn cloth(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let x = sim.positions()?;
     for i in [0usize, 7] {
         let x0 = rounded(&scene, scene.particles.positions[i]);
-        c.that(&format!("pinned corner {i} unmoved"), x[i] == x0, || format!("moved to {} from {x0}", x[i]));
+        c.that(&format!("pinned corner {i} unmoved"), x[i] == x0, || {
+            format!("moved to {} from {x0}", x[i])
+        });
     }
     c.le("max bar strain", smax, 0.06);
     c.le("rms bar strain", srms, 0.015);
@@ -619,9 +693,18 @@ fn head_on(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     c.le("pair A: |x_0 + x_1| (m)", (x[0] + x[1]).length(), 1e-5);
     c.le("pair A: |v_0| (m/s)", d[0].length() / h, 1e-3);
     c.le("pair A: |v_1| (m/s)", d[1].length() / h, 1e-3);
-    c.le("pair A: distance - 2r (m)", (x[0].distance(x[1]) - 0.5).abs(), 1e-5);
+    c.le(
+        "pair A: distance - 2r (m)",
+        (x[0].distance(x[1]) - 0.5).abs(),
+        1e-5,
+    );
     for i in [2, 3] {
-        c.near(&format!("pair B: v_x of particle {i} (m/s)"), d[i].x / h, 2.0, 1e-3);
+        c.near(
+            &format!("pair B: v_x of particle {i} (m/s)"),
+            d[i].x / h,
+            2.0,
+            1e-3,
+        );
     }
     c.key(dp);
     Ok(c)
@@ -659,7 +742,12 @@ fn unequal_masses(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut sim = ctx.sim(&scene)?;
     sim.step(1)?;
     let x = sim.positions()?.to_vec();
-    let x0: Vec<DVec3> = scene.particles.positions.iter().map(|p| rounded(&scene, *p)).collect();
+    let x0: Vec<DVec3> = scene
+        .particles
+        .positions
+        .iter()
+        .map(|p| rounded(&scene, *p))
+        .collect();
     let expected = [
         DVec3::new(-0.16, 0.0, 0.0),
         DVec3::new(0.04, 0.0, 0.0),
@@ -676,7 +764,11 @@ fn unequal_masses(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     for (a, b) in [(0, 1), (2, 3)] {
         let com0 = x0[a] + x0[b] * 4.0;
         let com = x[a] + x[b] * 4.0;
-        c.le(&format!("pair {a}-{b}: centre-of-mass shift (m)"), (com - com0).length() / 5.0, 1e-6);
+        c.le(
+            &format!("pair {a}-{b}: centre-of-mass shift (m)"),
+            (com - com0).length() / 5.0,
+            1e-6,
+        );
     }
     c.key(worst);
     Ok(c)
@@ -703,7 +795,15 @@ fn pinned_scene() -> Scene {
     let post = b.particle(DVec3::new(3.0, -2.0, 0.0), 0.3, 0.0);
     let _ = post;
     for k in 0..6 {
-        b.particle(DVec3::new(3.0 + 0.05 * k as f64, -1.0 + 0.7 * k as f64, 0.02 * k as f64), 0.3, 1.0);
+        b.particle(
+            DVec3::new(
+                3.0 + 0.05 * k as f64,
+                -1.0 + 0.7 * k as f64,
+                0.02 * k as f64,
+            ),
+            0.3,
+            1.0,
+        );
     }
     // A pinned particle given an initial velocity: it must still not move.
     let v = b.particle(DVec3::new(-3.0, 0.0, 0.0), 0.1, 1.0);
@@ -725,20 +825,28 @@ fn pinned(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut sim = ctx.sim(&scene)?;
     let mut c = Checks::new();
     let mut worst = 0.0f64;
-    let pinned: Vec<usize> = (0..scene.len()).filter(|&i| scene.particles.inv_mass.get(i) == 0.0).collect();
+    let pinned: Vec<usize> = (0..scene.len())
+        .filter(|&i| scene.particles.inv_mass.get(i) == 0.0)
+        .collect();
     for chunk in [1u32, 59, 60] {
         sim.step(chunk)?;
         let (x, d) = sim.state()?;
         for &i in &pinned {
             let x0 = rounded(&scene, scene.particles.positions[i]);
             worst = worst.max(x[i].distance(x0));
-            c.that(&format!("pinned particle {i} unmoved"), x[i] == x0 && d[i] == DVec3::ZERO, || {
-                format!("x = {} (from {x0}), d = {}", x[i], d[i])
-            });
+            c.that(
+                &format!("pinned particle {i} unmoved"),
+                x[i] == x0 && d[i] == DVec3::ZERO,
+                || format!("x = {} (from {x0}), d = {}", x[i], d[i]),
+            );
         }
     }
     // The spheres did hit the post (the scenario tests something).
-    c.that("contacts happened", sim.stats().contacts > 0 || worst > 0.0, || "no contact in the last 60 steps".into());
+    c.that(
+        "contacts happened",
+        sim.stats().contacts > 0 || worst > 0.0,
+        || "no contact in the last 60 steps".into(),
+    );
     c.key(worst);
     Ok(c)
 }
@@ -751,8 +859,16 @@ fn in_box_scene() -> Scene {
     let mut b = SceneBuilder::new();
     let mut rng = SplitMix64::new(7);
     for _ in 0..8 {
-        let p = DVec3::new(rng.range(0.3, 1.7), rng.range(0.3, 1.7), rng.range(0.3, 1.7));
-        let v = DVec3::new(rng.range(-30.0, 30.0), rng.range(-30.0, 30.0), rng.range(-30.0, 30.0));
+        let p = DVec3::new(
+            rng.range(0.3, 1.7),
+            rng.range(0.3, 1.7),
+            rng.range(0.3, 1.7),
+        );
+        let v = DVec3::new(
+            rng.range(-30.0, 30.0),
+            rng.range(-30.0, 30.0),
+            rng.range(-30.0, 30.0),
+        );
         let i = b.particle(p, 0.1, 1.0);
         b.velocity(i, v);
     }
@@ -783,10 +899,16 @@ fn in_box(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         let m = sim.metrics()?;
         worst = worst.max(m.collider_violation_max);
         for (i, p) in sim.positions()?.iter().enumerate() {
-            let out = (DVec3::splat(r) - *p).max(*p - DVec3::splat(BOX_MAX - r)).max_element().max(0.0);
+            let out = (DVec3::splat(r) - *p)
+                .max(*p - DVec3::splat(BOX_MAX - r))
+                .max_element()
+                .max(0.0);
             worst = worst.max(out);
-            if !(out <= 1e-6) && c.ok() {
-                c.that(&format!("particle {i} inside the box"), false, || format!("at {p}, {out:.3e} m outside"));
+            let inside = out <= 1e-6; // false for NaN
+            if !inside && c.ok() {
+                c.that(&format!("particle {i} inside the box"), false, || {
+                    format!("at {p}, {out:.3e} m outside")
+                });
             }
         }
         if !m.finite && c.ok() {
@@ -804,7 +926,14 @@ const CONTAINER_R: f64 = 1.5;
 
 fn sphere_container_scene() -> Scene {
     let mut b = SceneBuilder::new();
-    b.random_fill(DVec3::splat(-0.8), DVec3::splat(0.8), 40, (0.15, 0.15), 1.0, 11);
+    b.random_fill(
+        DVec3::splat(-0.8),
+        DVec3::splat(0.8),
+        40,
+        (0.15, 0.15),
+        1.0,
+        11,
+    );
     b.collider(Collider::Sphere {
         center: DVec3::ZERO,
         radius: CONTAINER_R,
@@ -832,7 +961,10 @@ fn sphere_container(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     sim.step(ctx.scenario.steps)?;
     let m = sim.metrics()?;
     let x = sim.positions()?;
-    let outside = x.iter().map(|p| (p.length() - (CONTAINER_R - 0.15)).max(0.0)).fold(0.0, f64::max);
+    let outside = x
+        .iter()
+        .map(|p| (p.length() - (CONTAINER_R - 0.15)).max(0.0))
+        .fold(0.0, f64::max);
     let mut c = Checks::new();
     c.that("finite", m.finite, || "NaN or infinity in the state".into());
     c.le("max |x| - (R - r) (m)", outside, 1e-5);
@@ -992,10 +1124,21 @@ fn bead_plane(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         sim.step(at - done)?;
         done = at;
         let m = sim.metrics()?;
-        c.le(&format!("step {at}: guide error (m)"), m.guide_error_max, 1e-5);
+        c.le(
+            &format!("step {at}: guide error (m)"),
+            m.guide_error_max,
+            1e-5,
+        );
         let x = sim.positions()?[0];
         let (xr, dr) = reference::discrete_free_fall(DVec3::ZERO, DVec3::ZERO, g_par, h, at as u64);
-        let tol = 2.0 * ballistic_tolerance(e, at as u64, xr.abs().max_element(), (g * h * h * at as f64).length(), xr.length());
+        let tol = 2.0
+            * ballistic_tolerance(
+                e,
+                at as u64,
+                xr.abs().max_element(),
+                (g * h * h * at as f64).length(),
+                xr.length(),
+            );
         let err = x.distance(xr);
         worst = worst.max(err);
         c.near(&format!("step {at}: |x - x_exact|"), err, 0.0, tol);
@@ -1051,7 +1194,10 @@ fn granular_pile(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let x = sim.positions()?;
     let lo = DVec3::splat(r);
     let hi = DVec3::new(PILE_W - r, 30.0 - r, PILE_W - r);
-    let out = x.iter().map(|p| (lo - *p).max(*p - hi).max_element().max(0.0)).fold(0.0, f64::max);
+    let out = x
+        .iter()
+        .map(|p| (lo - *p).max(*p - hi).max_element().max(0.0))
+        .fold(0.0, f64::max);
     let mut c = Checks::new();
     c.that("finite", m.finite, || "NaN or infinity in the state".into());
     c.le("max distance outside the box (m)", out, 1e-5);
@@ -1065,7 +1211,14 @@ fn granular_pile(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
 
 fn dense_cluster_scene() -> Scene {
     let mut b = SceneBuilder::new();
-    b.random_fill(DVec3::splat(0.05), DVec3::splat(0.25), 55, (0.5, 0.5), 1.0, 3);
+    b.random_fill(
+        DVec3::splat(0.05),
+        DVec3::splat(0.25),
+        55,
+        (0.5, 0.5),
+        1.0,
+        3,
+    );
     let p0 = b.position(0);
     for _ in 0..5 {
         b.particle(p0, 0.5, 1.0);
@@ -1094,7 +1247,9 @@ fn dense_cluster(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut c = Checks::new();
     sim.step(1)?;
     let m1 = sim.metrics()?;
-    c.that("finite after 1 step", m1.finite, || "NaN or infinity in the state".into());
+    c.that("finite after 1 step", m1.finite, || {
+        "NaN or infinity in the state".into()
+    });
     sim.step(ctx.scenario.steps - 1)?;
     let m = sim.metrics()?;
     let x = sim.positions()?.to_vec();
@@ -1107,7 +1262,11 @@ fn dense_cluster(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
             closest = closest.min(x[i].distance(x[j]));
         }
     }
-    c.ge("closest distance in the coincident group / r", closest / 0.5, 1.9);
+    c.ge(
+        "closest distance in the coincident group / r",
+        closest / 0.5,
+        1.9,
+    );
     c.key(m.penetration_max);
     Ok(c)
 }
@@ -1180,20 +1339,44 @@ fn grid_strategies(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
             let pairs = contact_pairs(&before, &radius);
             sim.step(1)?;
             let found = sim.stats().contacts;
-            c.that(&format!("{strategy:?} step {step}: contacts resolved = reference count"), found == pairs.len() as u64, || {
-                format!("backend resolved {found}, contact_pairs finds {}", pairs.len())
-            });
+            c.that(
+                &format!("{strategy:?} step {step}: contacts resolved = reference count"),
+                found == pairs.len() as u64,
+                || {
+                    format!(
+                        "backend resolved {found}, contact_pairs finds {}",
+                        pairs.len()
+                    )
+                },
+            );
             let expected = reference_contact_step(&before, 0.3, &pairs);
             let after = sim.positions()?;
-            let e = after.iter().zip(&expected).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
+            let e = after
+                .iter()
+                .zip(&expected)
+                .map(|(a, b)| a.distance(*b))
+                .fold(0.0, f64::max);
             worst = worst.max(e);
-            c.le(&format!("{strategy:?} step {step}: |x - x_reference_jacobi| (m)"), e, 1e-5);
+            c.le(
+                &format!("{strategy:?} step {step}: |x - x_reference_jacobi| (m)"),
+                e,
+                1e-5,
+            );
         }
         finals.push((strategy, sim.positions()?.to_vec()));
     }
     for w in finals.windows(2) {
-        let e = w[0].1.iter().zip(&w[1].1).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
-        c.le(&format!("{:?} vs {:?}: final positions (m)", w[0].0, w[1].0), e, 1e-5);
+        let e = w[0]
+            .1
+            .iter()
+            .zip(&w[1].1)
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f64::max);
+        c.le(
+            &format!("{:?} vs {:?}: final positions (m)", w[0].0, w[1].0),
+            e,
+            1e-5,
+        );
     }
     c.key(worst);
     Ok(c)
@@ -1239,12 +1422,26 @@ fn rope_convergence(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let (ja, ja_s) = iterations_to(ctx, Order::Jacobi, target)?;
     let (co, co_s) = iterations_to(ctx, Order::Coloured, target)?;
     let mut c = Checks::new();
-    c.that("Gauss–Seidel reaches 1% strain", gs.is_some(), || format!("strain {gs_s:.3e} at 512 iterations"));
-    c.that("Jacobi reaches 1% strain", ja.is_some(), || format!("strain {ja_s:.3e} at 512 iterations"));
-    c.that("coloured reaches 1% strain", co.is_some(), || format!("strain {co_s:.3e} at 512 iterations"));
+    c.that("Gauss–Seidel reaches 1% strain", gs.is_some(), || {
+        format!("strain {gs_s:.3e} at 512 iterations")
+    });
+    c.that("Jacobi reaches 1% strain", ja.is_some(), || {
+        format!("strain {ja_s:.3e} at 512 iterations")
+    });
+    c.that("coloured reaches 1% strain", co.is_some(), || {
+        format!("strain {co_s:.3e} at 512 iterations")
+    });
     if let (Some(g), Some(j), Some(k)) = (gs, ja, co) {
-        c.that("Gauss–Seidel needs fewer iterations than Jacobi", g < j, || format!("GS {g}, Jacobi {j}"));
-        c.that("coloured needs no more iterations than Jacobi", k <= j, || format!("coloured {k}, Jacobi {j}"));
+        c.that(
+            "Gauss–Seidel needs fewer iterations than Jacobi",
+            g < j,
+            || format!("GS {g}, Jacobi {j}"),
+        );
+        c.that(
+            "coloured needs no more iterations than Jacobi",
+            k <= j,
+            || format!("coloured {k}, Jacobi {j}"),
+        );
         c.key(j as f64 / g as f64);
     }
     Ok(c)

@@ -5,10 +5,25 @@
 
 // The serial reference: supports every option, so a not-run case is a
 // failure; against itself it must agree bit for bit (determinism).
-particula_conformance::backend_tests!(cpu, particula_cpu::CpuBackend, strict = true, agreement_tol = Some(0.0));
+particula_conformance::backend_tests!(
+    cpu,
+    particula_cpu::CpuBackend,
+    strict = true,
+    agreement_tol = Some(0.0)
+);
 
 #[cfg(feature = "rayon")]
-particula_conformance::backend_tests!(rayon, particula_rayon::RayonBackend, strict = false, agreement_tol = None);
+particula_conformance::backend_tests!(
+    rayon,
+    particula_rayon::RayonBackend,
+    strict = false,
+    agreement_tol = None
+);
 
 #[cfg(feature = "gpu")]
-particula_conformance::backend_tests!(gpu, particula_gpu::GpuBackend, strict = false, agreement_tol = None);
+particula_conformance::backend_tests!(
+    gpu,
+    particula_gpu::GpuBackend,
+    strict = false,
+    agreement_tol = None
+);
