@@ -31,17 +31,17 @@ fn collider_correction(x: vec3<f32>, r: f32, c: Collider, index: u32) -> vec3<f3
             let mn = c.a.xyz;
             let mx = c.b.xyz;
             if (c.side == 0u) {
-                var target = x;
+                var goal = x;
                 for (var axis = 0u; axis < 3u; axis++) {
                     let lo = mn[axis] + r;
                     let hi = mx[axis] - r;
                     if (lo <= hi) {
-                        target[axis] = min(max(x[axis], lo), hi);
+                        goal[axis] = min(max(x[axis], lo), hi);
                     } else {
-                        target[axis] = (mn[axis] + mx[axis]) / 2.0;
+                        goal[axis] = (mn[axis] + mx[axis]) / 2.0;
                     }
                 }
-                return target - x;
+                return goal - x;
             }
             let q = max(min(x, mx), mn);
             let delta = x - q;

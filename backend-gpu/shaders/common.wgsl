@@ -157,11 +157,13 @@ fn cell_of(x: vec3<f32>) -> vec3<i32> {
                      floor_i32(x.z * P.inv_cell));
 }
 
-// particula_core::grid::cell_hash.
+// particula_core::grid::cell_hash: (x + 19 349 663·y + 83 492 791·z) mod 2^32,
+// masked (linear in x: cells adjacent along x share cache lines). Any hash
+// would be correct (every lookup compares cell coordinates); this one
+// mirrors the core's exactly.
 fn cell_hash(c: vec3<i32>) -> u32 {
-    let h = (bitcast<u32>(c.x) * 73856093u) ^ (bitcast<u32>(c.y) * 19349663u)
-          ^ (bitcast<u32>(c.z) * 83492791u);
-    return hash_u32(h) & P.mask;
+    let h = bitcast<u32>(c.x) + bitcast<u32>(c.y) * 19349663u + bitcast<u32>(c.z) * 83492791u;
+    return h & P.mask;
 }
 
 // particula_core::grid::NEIGHBOURS[k]: z-major offsets in {-1, 0, 1}³.

@@ -1,0 +1,425 @@
+//! Device tests of particula-gpu: agreement with the serial reference
+//! (`particula_cpu::CpuBackend`, Jacobi and coloured, f32), errors, the
+//! plan-driven allocation and the contact counts of the three grids.
+//!
+//! Without an adapter each test prints a loud SKIPPED banner and returns;
+//! with `CI=true` or `PARTICULA_REQUIRE_GPU=1` a missing adapter fails it.
+//! All tests share one device (created once per process by the crate).
+
+use particula_core::glam::DVec3;
+use particula_core::{
+    scenes, Backend, BackendError, Collider, GridStrategy, GuideShape, Order, Plan, Precision,
+    Scene, SceneBuilder, Side, Stage, StepStats,
+};
+use particula_cpu::CpuBackend;
+use particula_gpu::{GpuBackend, GpuOptions};
+use std::sync::Once;
+
+fn required() -> bool {
+    std::env::var("CI").is_ok_and(|v| v == "true")
+        || std::env::var("PARTICULA_REQUIRE_GPU").is_ok_and(|v| v == "1")
+}
+
+/// `true` when a device is available; otherwise prints a banner (or
+/// panics when a GPU is required).
+fn gpu(test: &str) -> bool {
+    static ENV: Once = Once::new();
+    ENV.call_once(|| {
+        // lavapipe warns when XDG_RUNTIME_DIR is unset; give it a private dir.
+        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+            let dir = std::env::temp_dir().join(format!("particula-xdg-{}", std::process::id()));
+            if std::fs::create_dir_all(&dir).is_ok() {
+                #[cfg(unix)]
+                {
+                    use std::os::unix::fs::PermissionsExt;
+                    let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+                }
+                std::env::set_var("XDG_RUNTIME_DIR", &dir);
+            }
+        }
+    });
+    match particula_gpu::adapter() {
+        Ok(a) => {
+            eprintln!("[{test}] adapter: {a}");
+            true
+        }
+        Err(e) => {
+            if required() {
+                panic!("[{test}] a GPU adapter is required (CI=true or PARTICULA_REQUIRE_GPU=1): {e}");
+            }
+            eprintln!(
+                "\n================================================================\n\
+                 SKIPPED {test}: no GPU adapter — this test did NOT run.\n{e}\n\
+                 ================================================================\n"
+            );
+            false
+        }
+    }
+}
+
+fn run<B: Backend>(plan: &Plan, steps: u32) -> (Vec<DVec3>, Vec<DVec3>, StepStats) {
+    let mut b = B::new(plan).unwrap_or_else(|e| panic!("{} backend: {e}", std::any::type_name::<B>()));
+    b.step(steps).unwrap();
+    let stats = b.stats().clone();
+    let mut x = vec![DVec3::ZERO; plan.len()];
+    let mut d = vec![DVec3::ZERO; plan.len()];
+    b.read_positions(&mut x).unwrap();
+    b.read_displacements(&mut d).unwrap();
+    (x, d, stats)
+}
+
+fn max_err(a: &[DVec3], b: &[DVec3]) -> f64 {
+    a.iter().zip(b).map(|(p, q)| (*p - *q).abs().max_element()).fold(0.0, f64::max)
+}
+
+/// Runs `scene` 10 steps on both backends and checks max |x_gpu − x_cpu|
+/// (and the displacements) against `tol`; returns the error.
+fn agree(name: &str, scene: &Scene, tol: f64) -> f64 {
+    agree_steps(name, scene, 10, tol)
+}
+
+fn agree_steps(name: &str, scene: &Scene, steps: u32, tol: f64) -> f64 {
+    let plan = scene.validate().unwrap();
+    let (xc, dc, sc) = run::<CpuBackend>(&plan, steps);
+    let (xg, dg, sg) = run::<GpuBackend>(&plan, steps);
+    assert!(xg.iter().all(|v| v.is_finite()), "{name}: non-finite GPU positions");
+    let ex = max_err(&xg, &xc);
+    let ed = max_err(&dg, &dc);
+    eprintln!(
+        "[agreement] {name}: N = {}, {steps} steps, max |x_gpu - x_cpu| = {ex:.3e}, max |d_gpu - d_cpu| = {ed:.3e} (tolerance {tol:.0e}); contacts cpu {} gpu {}",
+        plan.len(),
+        sc.contacts,
+        sg.contacts
+    );
+    assert!(ex <= tol, "{name}: positions differ by {ex:e} > {tol:e}");
+    assert!(ed <= tol, "{name}: displacements differ by {ed:e} > {tol:e}");
+    assert_eq!(sg.steps, sc.steps);
+    assert_eq!(sg.substeps, sc.substeps);
+    assert_eq!(sg.stage_runs, sc.stage_runs, "{name}: stage runs");
+    ex
+}
+
+// Tolerances. Both backends compute in f32 from bit-identical initial data
+// (`State::<f32>::new`) with the same formulas, but not bit for bit: the
+// device may fuse multiply–adds and rounds sqrt/division to within a few
+// ulps (Vulkan allows 2.5 ulp for division), and a particle's contact
+// corrections are summed in grid-build order, which is set by atomics on the
+// GPU. Each such difference is a few ulps of the coordinate (|x| ≲ 30 m:
+// ulp ≈ 2e-6 m), and relaxation contracts errors rather than amplifying them
+// over 10 steps. Constraint chains (rope, cloth: 16 Jacobi iterations per
+// step, 10 steps) accumulate ~10³ such roundings: 1e-4 m is two orders
+// above the observed error yet 400× below the 0.04 m particle radius. The
+// granular box is contact-dominated (pairs that just touch in one backend
+// but not the other switch a projection on or off), so it gets 1e-3 m,
+// still 500× below its radius of 0.5 m.
+const TOL_CHAIN: f64 = 1e-4;
+const TOL_GRANULAR: f64 = 1e-3;
+
+fn jacobi(mut s: Scene) -> Scene {
+    s.solver.order = Order::Jacobi;
+    s
+}
+
+#[test]
+fn agrees_with_cpu_on_rope_jacobi() {
+    if !gpu("agrees_with_cpu_on_rope_jacobi") {
+        return;
+    }
+    agree("rope(40), Jacobi", &jacobi(scenes::rope(40, 16)), TOL_CHAIN);
+}
+
+#[test]
+fn agrees_with_cpu_on_cloth_jacobi_and_coloured() {
+    if !gpu("agrees_with_cpu_on_cloth_jacobi_and_coloured") {
+        return;
+    }
+    agree("cloth(16), Jacobi", &scenes::cloth(16), TOL_CHAIN);
+    let mut s = scenes::cloth(16);
+    s.solver.order = Order::Coloured;
+    agree("cloth(16), Coloured", &s, TOL_CHAIN);
+    let mut s = scenes::rope(40, 16);
+    s.solver.order = Order::Coloured;
+    agree("rope(40), Coloured", &s, TOL_CHAIN);
+}
+
+#[test]
+fn agrees_with_cpu_on_granular_box_every_strategy() {
+    if !gpu("agrees_with_cpu_on_granular_box_every_strategy") {
+        return;
+    }
+    for st in GridStrategy::ALL {
+        agree(&format!("granular_box(1500, {st:?})"), &scenes::granular_box(1500, st), TOL_GRANULAR);
+    }
+}
+
+#[test]
+fn agrees_with_cpu_on_collision_cloth_every_strategy() {
+    if !gpu("agrees_with_cpu_on_collision_cloth_every_strategy") {
+        return;
+    }
+    // The cloth with particle–particle collisions on: bars, pins and a grid.
+    for st in GridStrategy::ALL {
+        let mut s = scenes::cloth(12);
+        s.collisions.enabled = true;
+        s.collisions.strategy = st;
+        agree(&format!("cloth(12) + collisions, {st:?}"), &s, TOL_CHAIN);
+    }
+}
+
+/// Every guide shape and every collider kind, anchors, per-particle radii
+/// and masses, on both sides of every closed collider.
+fn every_shape_scene() -> Scene {
+    let mut b = SceneBuilder::new();
+    b.random_fill(DVec3::new(-3.0, 0.5, -3.0), DVec3::new(3.0, 6.0, 3.0), 150, (0.1, 0.25), 1.0, 7);
+    for i in (0..150).step_by(7) {
+        b.inv_mass(i, 0.5);
+    }
+    let g = |i: u32| i + 150;
+    for k in 0..10u32 {
+        b.particle(DVec3::new(k as f64 * 0.3 - 1.5, 7.0, 0.2 * k as f64), 0.1, 1.0);
+    }
+    b.anchor(g(0), DVec3::new(-1.5, 8.0, 0.0));
+    b.anchor(g(0), DVec3::new(-1.0, 8.0, 0.0));
+    b.anchor(g(1), DVec3::new(0.0, 7.5, 0.0));
+    b.guide(g(2), GuideShape::Plane { point: DVec3::new(0.0, 7.0, 0.0), normal: DVec3::new(0.0, 2.0, 0.5) }, 0.1);
+    b.guide(g(3), GuideShape::Line { point: DVec3::new(0.0, 7.0, 0.0), direction: DVec3::new(1.0, 0.2, 0.0) }, 0.0);
+    b.guide(g(4), GuideShape::Segment { a: DVec3::new(-1.0, 7.0, 0.0), b: DVec3::new(1.0, 7.5, 1.0) }, 0.05);
+    b.guide(g(5), GuideShape::Circle { center: DVec3::new(0.0, 7.0, 0.0), normal: DVec3::Y, radius: 1.2 }, 0.0);
+    b.guide(
+        g(6),
+        GuideShape::Polyline {
+            points: vec![DVec3::new(-2.0, 7.0, 0.0), DVec3::new(0.0, 6.5, 1.0), DVec3::new(2.0, 7.0, 0.0)],
+            closed: true,
+        },
+        0.0,
+    );
+    b.guide(
+        g(7),
+        GuideShape::Polyline {
+            points: vec![DVec3::new(-2.0, 7.2, 0.5), DVec3::new(2.0, 7.2, 0.5)],
+            closed: false,
+        },
+        0.0,
+    );
+    b.guide(g(7), GuideShape::Plane { point: DVec3::new(0.0, 0.0, 0.5), normal: DVec3::Z }, 0.0);
+    b.bar(g(8), g(9));
+    b.pin(g(9));
+    b.collider(Collider::Box { min: DVec3::new(-4.0, 0.0, -4.0), max: DVec3::new(4.0, 12.0, 4.0), side: Side::Inside });
+    b.collider(Collider::Plane { point: DVec3::new(0.0, 0.3, 0.0), normal: DVec3::new(0.1, 1.0, 0.0) });
+    b.collider(Collider::Sphere { center: DVec3::new(0.0, 1.0, 0.0), radius: 1.0, side: Side::Outside });
+    b.collider(Collider::Sphere { center: DVec3::new(0.0, 4.0, 0.0), radius: 9.0, side: Side::Inside });
+    b.collider(Collider::Box { min: DVec3::new(1.5, 0.0, 1.5), max: DVec3::new(2.5, 1.0, 2.5), side: Side::Outside });
+    b.collider(Collider::Capsule { a: DVec3::new(-3.0, 1.0, -2.0), b: DVec3::new(3.0, 1.5, -2.0), radius: 0.4 });
+    b.collisions(GridStrategy::MultiCell);
+    b.damping(0.99);
+    let s = b.solver();
+    s.order = Order::Jacobi;
+    s.substeps = 2;
+    s.iterations = 4;
+    b.build()
+}
+
+#[test]
+fn agrees_with_cpu_on_every_stage_and_shape() {
+    if !gpu("agrees_with_cpu_on_every_stage_and_shape") {
+        return;
+    }
+    let s = every_shape_scene();
+    let plan = s.validate().unwrap();
+    assert_eq!(plan.stages().iter().count(), 7);
+    for st in GridStrategy::ALL {
+        let mut s = s.clone();
+        s.collisions.strategy = st;
+        agree(&format!("every stage and shape, {st:?}"), &s, TOL_GRANULAR);
+    }
+    // The demo's dense pile around a sphere collider is chaotic under
+    // constraint averaging: a pair that touches by one ulp in one backend
+    // and not the other changes a particle's constraint count, hence the
+    // ω/count divisor of all its other corrections — a jump, not a rounding.
+    // On lavapipe the backends agree bit for bit for 2 steps, first differ
+    // by one ulp at step 3 and by ~1e-2 m at step 10. So: tight agreement
+    // before the divergence, and after 10 steps a bound of 0.05 m (a fifth
+    // of the pile's radius 0.25 m) that catches wrong physics, not chaos.
+    let demo = jacobi(scenes::demo());
+    agree_steps("demo, Jacobi", &demo, 2, TOL_CHAIN);
+    agree_steps("demo, Jacobi", &demo, 10, 0.05);
+}
+
+#[test]
+fn strategies_find_the_same_contacts() {
+    if !gpu("strategies_find_the_same_contacts") {
+        return;
+    }
+    // One substep, one iteration: contacts are found on the integrated
+    // positions, which are identical everywhere, so the counts must match
+    // exactly (later iterations depend on rounding).
+    let mut b = SceneBuilder::new();
+    b.random_fill(DVec3::ZERO, DVec3::splat(6.0), 600, (0.15, 0.3), 1.0, 42);
+    b.pin(3);
+    b.pin(10);
+    b.collisions(GridStrategy::LinkedCells);
+    let s = b.solver();
+    s.order = Order::Jacobi;
+    s.substeps = 1;
+    s.iterations = 1;
+    let base = b.build();
+    let mut counts = Vec::new();
+    for st in GridStrategy::ALL {
+        let mut s = base.clone();
+        s.collisions.strategy = st;
+        let plan = s.validate().unwrap();
+        let (_, _, g) = run::<GpuBackend>(&plan, 1);
+        let (_, _, c) = run::<CpuBackend>(&plan, 1);
+        eprintln!(
+            "[contacts] {st:?}: gpu contacts {} pair tests {}; cpu contacts {} pair tests {}",
+            g.contacts, g.pair_tests, c.contacts, c.pair_tests
+        );
+        assert!(g.contacts > 100, "the scene must have many contacts");
+        assert_eq!(g.contacts, c.contacts, "{st:?}: contact count differs from the CPU's");
+        assert_eq!(g.pair_tests, c.pair_tests, "{st:?}: pair tests differ from the CPU's");
+        counts.push(g.contacts);
+    }
+    assert!(counts.windows(2).all(|w| w[0] == w[1]), "strategies disagree: {counts:?}");
+}
+
+#[test]
+fn f64_and_gauss_seidel_are_unsupported() {
+    // Needs no adapter: checked before the device is touched.
+    let mut s = scenes::cloth(4);
+    s.solver.precision = Precision::F64;
+    let e = GpuBackend::new(&s.validate().unwrap()).err().expect("f64 must be refused");
+    assert!(matches!(e, BackendError::Unsupported { .. }), "{e}");
+    assert!(e.to_string().contains("F64"), "{e}");
+    let s = scenes::rope(10, 4); // Gauss–Seidel
+    let e = GpuBackend::new(&s.validate().unwrap()).err().expect("Gauss–Seidel must be refused");
+    assert!(matches!(e, BackendError::Unsupported { .. }), "{e}");
+    assert!(e.to_string().contains("GaussSeidel"), "{e}");
+}
+
+#[test]
+fn oversize_scene_is_a_limit_error() {
+    if !gpu("oversize_scene_is_a_limit_error") {
+        return;
+    }
+    let plan = scenes::granular_box(1000, GridStrategy::MultiCell).validate().unwrap();
+    let opts = GpuOptions {
+        max_buffer_bytes: Some(64 * 1024),
+    };
+    match GpuBackend::with_options(&plan, &opts) {
+        Err(BackendError::Limit { needed, limit, what, .. }) => {
+            eprintln!("[limit] refused: {what} needs {needed} > {limit}");
+            assert!(needed > limit && limit == 64 * 1024);
+        }
+        Err(e) => panic!("expected a Limit error, got {e}"),
+        Ok(_) => panic!("expected a Limit error"),
+    }
+    // The same plan under the device's own limits is accepted.
+    GpuBackend::new(&plan).unwrap();
+}
+
+#[test]
+fn set_kinematic_moves_pinned_and_rejects_free_particles() {
+    if !gpu("set_kinematic_moves_pinned_and_rejects_free_particles") {
+        return;
+    }
+    let plan = scenes::cloth(6).validate().unwrap();
+    let mut g = GpuBackend::new(&plan).unwrap();
+    let mut c = CpuBackend::new(&plan).unwrap();
+    // Particle 1 is free: rejected, nothing changed.
+    let e = g.set_kinematic(&[(0, DVec3::ONE), (1, DVec3::ONE)]).unwrap_err();
+    assert!(matches!(e, BackendError::Input(_)), "{e}");
+    assert!(g.set_kinematic(&[(0, DVec3::NAN)]).is_err());
+    assert!(g.set_kinematic(&[(1000, DVec3::ZERO)]).is_err());
+    let mut x = vec![DVec3::ZERO; plan.len()];
+    g.read_positions(&mut x).unwrap();
+    assert_eq!(x[0], plan.scene().particles.positions[0]);
+    // Pinned 0 and 5 move; the displacement is the move.
+    let t = [(0, DVec3::new(0.0, 0.1, 0.0)), (5, DVec3::new(0.5, 0.1, 0.0))];
+    g.set_kinematic(&t).unwrap();
+    c.set_kinematic(&t).unwrap();
+    let mut d = vec![DVec3::ZERO; plan.len()];
+    g.read_positions(&mut x).unwrap();
+    g.read_displacements(&mut d).unwrap();
+    assert!((x[0] - t[0].1).length() < 1e-6 && (x[5] - t[1].1).length() < 1e-6);
+    assert!((d[0] - DVec3::new(0.0, 0.1, 0.0)).length() < 1e-6);
+    assert!(g.pipelines().contains(&"kinematic"));
+    g.step(5).unwrap();
+    c.step(5).unwrap();
+    let mut xc = vec![DVec3::ZERO; plan.len()];
+    g.read_positions(&mut x).unwrap();
+    c.read_positions(&mut xc).unwrap();
+    let e = max_err(&x, &xc);
+    eprintln!("[kinematic] after 5 steps max |x_gpu - x_cpu| = {e:.3e}");
+    assert!(e < TOL_CHAIN);
+    // Wrong buffer length: an error, not a panic.
+    assert!(g.read_positions(&mut x[..3]).is_err());
+}
+
+#[test]
+fn pipelines_and_buffers_follow_the_plan() {
+    if !gpu("pipelines_and_buffers_follow_the_plan") {
+        return;
+    }
+    // No collisions: no grid buffers or pipelines, grid_bytes 0.
+    let plan = scenes::cloth(8).validate().unwrap();
+    let mut g = GpuBackend::new(&plan).unwrap();
+    eprintln!("[plan] cloth pipelines {:?}", g.pipelines());
+    assert_eq!(g.pipelines(), vec!["integrate", "bars.gather"]);
+    assert!(g.buffers().iter().all(|b| !b.grid && !b.name.starts_with("grid")));
+    assert!(!g.buffers().iter().any(|b| b.name.starts_with("colliders") || b.name.starts_with("anchors")));
+    g.step(1).unwrap();
+    assert_eq!(g.stats().grid_bytes, 0);
+    assert!(!g.stats().ran(Stage::Grid) && !g.stats().ran(Stage::Contacts));
+    assert_eq!(g.stats().pair_tests, 0);
+
+    let mut s = scenes::cloth(8);
+    s.solver.order = Order::Coloured;
+    let g = GpuBackend::new(&s.validate().unwrap()).unwrap();
+    assert_eq!(g.pipelines(), vec!["integrate", "bars.coloured"]);
+    assert!(g.buffers().iter().any(|b| b.name == "bars.batches"));
+
+    for (st, want) in [
+        (GridStrategy::LinkedCells, vec!["grid.head", "grid.cells"]),
+        (GridStrategy::SortedCells, vec!["grid.buckets", "grid.cells", "grid.slots"]),
+        (GridStrategy::MultiCell, vec!["grid.head", "grid.entries", "grid.bounds"]),
+    ] {
+        let plan = scenes::granular_box(300, st).validate().unwrap();
+        let mut g = GpuBackend::new(&plan).unwrap();
+        eprintln!("[plan] granular {st:?} pipelines {:?}", g.pipelines());
+        let names: Vec<_> = g.buffers().iter().map(|b| b.name).collect();
+        for w in want {
+            assert!(names.contains(&w), "{st:?}: missing {w} in {names:?}");
+        }
+        assert!(!g.pipelines().iter().any(|p| p.starts_with("bars")));
+        assert!(g.pipelines().iter().any(|p| p.starts_with("contacts")));
+        assert!(g.pipelines().contains(&"colliders"));
+        g.step(1).unwrap();
+        let gb = g.stats().grid_bytes;
+        let sum: u64 = g.buffers().iter().filter(|b| b.grid && b.name != "grid.counters.read").map(|b| b.bytes).sum();
+        assert_eq!(gb as u64, sum);
+        assert!(gb > 0);
+    }
+}
+
+#[test]
+fn empty_and_single_particle_scenes_run() {
+    if !gpu("empty_and_single_particle_scenes_run") {
+        return;
+    }
+    let mut s = Scene::default();
+    s.solver.order = Order::Jacobi;
+    let plan = s.validate().unwrap();
+    let mut g = GpuBackend::new(&plan).unwrap();
+    g.step(3).unwrap();
+    g.read_positions(&mut []).unwrap();
+    assert_eq!(g.stats().steps, 3);
+    let mut b = SceneBuilder::new();
+    b.particle(DVec3::new(0.0, 10.0, 0.0), 0.5, 1.0);
+    b.collisions(GridStrategy::SortedCells);
+    b.solver().order = Order::Jacobi;
+    let plan = b.build().validate().unwrap();
+    let (xg, _, _) = run::<GpuBackend>(&plan, 30);
+    let (xc, _, _) = run::<CpuBackend>(&plan, 30);
+    assert!(max_err(&xg, &xc) < 1e-5, "free fall {xg:?} vs {xc:?}");
+    assert!(xg[0].y < 10.0);
+}
