@@ -792,8 +792,7 @@ fn pinned_scene() -> Scene {
         b.pin(cloth.start + i);
     }
     // A pinned post and spheres falling on it.
-    let post = b.particle(DVec3::new(3.0, -2.0, 0.0), 0.3, 0.0);
-    let _ = post;
+    b.particle(DVec3::new(3.0, -2.0, 0.0), 0.3, 0.0);
     for k in 0..6 {
         b.particle(
             DVec3::new(
@@ -828,8 +827,10 @@ fn pinned(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let pinned: Vec<usize> = (0..scene.len())
         .filter(|&i| scene.particles.inv_mass.get(i) == 0.0)
         .collect();
+    let mut contacts = 0;
     for chunk in [1u32, 59, 60] {
         sim.step(chunk)?;
+        contacts += sim.stats().contacts;
         let (x, d) = sim.state()?;
         for &i in &pinned {
             let x0 = rounded(&scene, scene.particles.positions[i]);
@@ -842,11 +843,9 @@ fn pinned(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         }
     }
     // The spheres did hit the post (the scenario tests something).
-    c.that(
-        "contacts happened",
-        sim.stats().contacts > 0 || worst > 0.0,
-        || "no contact in the last 60 steps".into(),
-    );
+    c.that("contacts happened", contacts > 0, || {
+        "no contact was resolved in 120 steps".into()
+    });
     c.key(worst);
     Ok(c)
 }
@@ -1142,7 +1141,14 @@ fn bead_plane(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         let err = x.distance(xr);
         worst = worst.max(err);
         c.near(&format!("step {at}: |x - x_exact|"), err, 0.0, tol);
-        let _ = dr;
+        let d = sim.displacements()?[0];
+        let tol_d = 2.0 * e * (at as f64 + 1.0) * dr.length() + 1e-15;
+        c.near(
+            &format!("step {at}: |d - d_exact|"),
+            d.distance(dr),
+            0.0,
+            tol_d,
+        );
     }
     c.key(worst);
     Ok(c)
