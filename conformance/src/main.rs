@@ -26,6 +26,7 @@ const USAGE: &str =
   --list          list the scenarios and the compiled-in backends, then exit
 exit status: 0 if nothing failed, 1 if anything failed, 2 on bad arguments";
 
+#[derive(Debug)]
 struct Args {
     backends: Vec<Entry>,
     scenarios: Option<Vec<String>>,
@@ -193,4 +194,48 @@ fn main() -> ExitCode {
 /// are `&'static str`; the handful of leaked strings live as long as the program).
 fn leak_agreement_name(name: &str) -> &'static str {
     Box::leak(format!("agreement:{name}").into_boxed_str())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(v: &[&str]) -> Result<Option<Args>, String> {
+        parse(v.iter().map(|s| s.to_string()))
+    }
+
+    #[test]
+    fn parses_backends_and_paths() {
+        let a = args(&["--backend", "cpu", "--csv=out.csv", "--markdown", "out.md"])
+            .unwrap()
+            .unwrap();
+        assert_eq!(a.backends.len(), 1);
+        assert_eq!(a.backends[0].name, "cpu");
+        assert_eq!(a.csv.as_deref(), Some("out.csv"));
+        assert_eq!(a.markdown.as_deref(), Some("out.md"));
+        let all = args(&[]).unwrap().unwrap();
+        assert_eq!(all.backends.len(), backends::registered().len());
+        assert!(args(&["--help"]).unwrap().is_none());
+    }
+
+    #[test]
+    fn rejects_bad_arguments_clearly() {
+        assert!(args(&["--backend", "cuda"])
+            .unwrap_err()
+            .contains("unknown backend `cuda`"));
+        assert!(args(&["--backend"]).unwrap_err().contains("needs a value"));
+        assert!(args(&["--frobnicate"])
+            .unwrap_err()
+            .contains("unknown argument"));
+        assert!(args(&["--scenario", "nope"])
+            .unwrap_err()
+            .contains("unknown scenario"));
+        for name in KNOWN {
+            if backends::by_name(name).is_none() {
+                assert!(args(&["--backend", name])
+                    .unwrap_err()
+                    .contains("--features"));
+            }
+        }
+    }
 }

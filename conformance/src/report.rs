@@ -161,3 +161,46 @@ impl Report {
         s
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(scenario: &'static str, outcome: Outcome) -> ScenarioResult {
+        ScenarioResult {
+            scenario,
+            backend: "cpu".into(),
+            outcome,
+            metric_name: "m, with comma",
+            metric: Some(1.5e-3),
+            ms: 2.0,
+        }
+    }
+
+    #[test]
+    fn tallies_and_formats() {
+        let r = Report {
+            rows: vec![
+                row("a", Outcome::Pass),
+                row("b", Outcome::Fail("x = \"1\"".into())),
+                row("c", Outcome::NotRun("unsupported".into())),
+            ],
+        };
+        assert_eq!(
+            r.tally(),
+            Tally {
+                pass: 1,
+                fail: 1,
+                not_run: 1
+            }
+        );
+        assert!(r.any_failed());
+        let csv = r.csv();
+        assert_eq!(csv.lines().count(), 4);
+        assert!(csv.contains("b,cpu,FAIL,1.5e-3,\"m, with comma\",2.000,\"x = \"\"1\"\"\""));
+        assert!(r.markdown().contains("| c | cpu | *not run* |"));
+        let text = r.text();
+        assert!(text.contains("1 passed, 1 FAILED, 1 not run"));
+        assert!(text.contains("NOT RUN c on cpu: unsupported"));
+    }
+}
