@@ -85,7 +85,7 @@ static SCENARIOS: [Scenario; 17] = [
         summary: "16-link chain, 3 m long, pinned 2 m apart, settles onto the catenary",
         metric: "max |y - y_catenary| / span",
         scene: catenary_scene,
-        steps: 400,
+        steps: 120,
         check: catenary,
         agreement_tol: 1e-4,
     },
@@ -527,30 +527,33 @@ fn catenary_scene() -> Scene {
     }
     b.pin(0);
     b.pin(n);
-    b.damping(0.99);
+    b.damping(0.96);
     jacobi(&mut b);
     let s = b.solver();
     s.substeps = 4;
-    s.iterations = 40;
+    s.iterations = 30;
     b.build()
 }
 
 /// A 16-link chain of length 3 m pinned at (±1, 0) starts as a V and settles
-/// (δ = 0.99 per substep, 4 substeps, 40 Jacobi iterations, 400 steps =
-/// 6.7 s, about 30 e-folding times of the damping).
+/// (δ = 0.96 per substep, 4 substeps, 30 Jacobi iterations, 120 steps =
+/// 2 s, about 40 e-folding times of the damping).
 ///
 /// References (f64): the catenary through both ends with the chain's
 /// length, a and the lowest point solved by Newton's method with nalgebra
 /// (`reference::Catenary::through`), and the exact equilibrium of the
 /// discrete chain of equal joint masses (`reference::discrete_chain`).
 /// * Shape against the catenary: max vertical deviation of the joints ≤
-///   gap + 0.005·span, where gap is the discrete chain's own deviation from
-///   the continuous catenary (computed, about 0.004·span for 16 links) and
-///   0.005·span allows for the residual stretch of Jacobi relaxation
-///   (below) and incomplete settling.
-/// * Shape against the discrete equilibrium: ≤ 0.01·span.
-/// * Strain: max ≤ 1% (Jacobi with averaging converges slowly on a chain;
-///   the stretch under the chain's weight is what remains).
+///   gap + 0.002·span, where gap is the discrete chain's own deviation from
+///   the continuous catenary (computed: 0.0013·span for 16 links — point
+///   masses at the joints are not a uniform chain). Measured on cpu:
+///   0.0018·span, so 0.002·span is 4× the part not explained by the gap;
+///   it covers the residual stretch of Jacobi relaxation (a longer chain
+///   sags lower) and incomplete settling. With 2 substeps × 10 iterations
+///   the stretch alone gives 0.008·span, which fails.
+/// * Shape against the discrete equilibrium: every joint within 0.003·span
+///   (measured 0.0005·span).
+/// * Strain: max ≤ 0.3% (measured 0.07%).
 /// * At rest: max speed ≤ 0.01 m/s.
 fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = catenary_scene();
@@ -586,14 +589,14 @@ fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     c.le(
         "max |y - y_catenary| / span",
         dev_cat / CHAIN_SPAN,
-        gap / CHAIN_SPAN + 0.005,
+        gap / CHAIN_SPAN + 0.002,
     );
     c.le(
         "max |x - x_discrete_equilibrium| / span",
         dev_chain / CHAIN_SPAN,
-        0.01,
+        0.003,
     );
-    c.le("max bar strain", m.bar_strain_max, 0.01);
+    c.le("max bar strain", m.bar_strain_max, 0.003);
     c.le("max speed (m/s)", m.max_speed, 0.01);
     c.key(dev_cat / CHAIN_SPAN);
     Ok(c)
