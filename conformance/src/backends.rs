@@ -16,9 +16,14 @@ pub struct Entry {
     pub run: fn(&Scenario) -> ScenarioResult,
     /// Compares it with cpu over the scenario's first steps (scenario tolerance).
     pub agree: fn(&Scenario) -> ScenarioResult,
+    /// Says what it runs on (for the gpu: the adapter), for the report.
+    pub describe: fn() -> String,
 }
 
-fn entry<B: particula_core::Backend + 'static>(name: &'static str) -> Entry {
+fn entry<B: particula_core::Backend + 'static>(
+    name: &'static str,
+    describe: fn() -> String,
+) -> Entry {
     fn agree_default<B: particula_core::Backend + 'static>(s: &Scenario) -> ScenarioResult {
         agreement::<B>(s, None)
     }
@@ -26,17 +31,32 @@ fn entry<B: particula_core::Backend + 'static>(name: &'static str) -> Entry {
         name,
         run: run_scenario::<B>,
         agree: agree_default::<B>,
+        describe,
     }
 }
 
 /// The backends compiled in, cpu first.
 pub fn registered() -> Vec<Entry> {
     #[allow(unused_mut)]
-    let mut v = vec![entry::<particula_cpu::CpuBackend>("cpu")];
+    let mut v = vec![entry::<particula_cpu::CpuBackend>("cpu", || {
+        "serial, one thread".into()
+    })];
     #[cfg(feature = "rayon")]
-    v.push(entry::<particula_rayon::RayonBackend>("rayon"));
+    v.push(entry::<particula_rayon::RayonBackend>("rayon", || {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        format!("rayon thread pool ({cores} cores available)")
+    }));
     #[cfg(feature = "gpu")]
-    v.push(entry::<particula_gpu::GpuBackend>("gpu"));
+    v.push(entry::<particula_gpu::GpuBackend>(
+        "gpu",
+        || match particula_gpu::adapter() {
+            Ok(a) => format!(
+                "adapter {} ({}, {}, driver {})",
+                a.name, a.backend, a.device_type, a.driver
+            ),
+            Err(e) => format!("no usable adapter: {e}"),
+        },
+    ));
     v
 }
 

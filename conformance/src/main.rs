@@ -142,6 +142,11 @@ fn main() -> ExitCode {
         .collect();
     let mut report = Report::default();
     let mut agreement = Report::default();
+    let mut preamble = String::new();
+    for b in &args.backends {
+        preamble += &format!("backend {}: {}\n", b.name, (b.describe)());
+    }
+    print!("{preamble}");
     for b in &args.backends {
         for s in &selected {
             let r = (b.run)(s);
@@ -172,7 +177,18 @@ fn main() -> ExitCode {
         r
     }));
     for (path, text, what) in [
-        (&args.markdown, all.markdown(), "Markdown"),
+        (
+            &args.markdown,
+            format!(
+                "{}\n{}",
+                preamble
+                    .lines()
+                    .map(|l| format!("- {l}\n"))
+                    .collect::<String>(),
+                all.markdown()
+            ),
+            "Markdown",
+        ),
         (&args.csv, all.csv(), "CSV"),
     ] {
         if let Some(p) = path {

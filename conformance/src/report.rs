@@ -128,7 +128,7 @@ impl Report {
                 r.backend,
                 result,
                 metric(r),
-                r.metric_name,
+                r.metric_name.replace('|', "\\|"),
                 r.ms,
                 r.outcome.reason().replace('|', "\\|")
             );
