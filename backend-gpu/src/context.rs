@@ -63,7 +63,11 @@ impl Context {
     /// `Err` once the device is lost.
     pub fn check_alive(&self) -> Result<(), BackendError> {
         if self.lost.load(Ordering::SeqCst) {
-            let msg = self.lost_message.lock().map(|m| m.clone()).unwrap_or_default();
+            let msg = self
+                .lost_message
+                .lock()
+                .map(|m| m.clone())
+                .unwrap_or_default();
             return Err(device_error(format!(
                 "the GPU device was lost ({msg}); create a new backend after the driver recovers"
             )));
@@ -129,10 +133,11 @@ pub fn adapter() -> Result<AdapterSummary, BackendError> {
 }
 
 fn create() -> Result<Context, String> {
-    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let instance =
+        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
     let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-        power_preference: wgpu::PowerPreference::from_env()
-            .unwrap_or(wgpu::PowerPreference::HighPerformance),
+        power_preference:
+            wgpu::PowerPreference::from_env().unwrap_or(wgpu::PowerPreference::HighPerformance),
         force_fallback_adapter: false,
         compatible_surface: None,
         apply_limit_buckets: false,
@@ -179,7 +184,9 @@ fn create() -> Result<Context, String> {
         name: info.name.clone(),
         backend: format!("{:?}", info.backend),
         device_type: format!("{:?}", info.device_type),
-        driver: format!("{} {}", info.driver, info.driver_info).trim().to_string(),
+        driver: format!("{} {}", info.driver, info.driver_info)
+            .trim()
+            .to_string(),
     };
     Ok(Context {
         device,

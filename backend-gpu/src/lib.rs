@@ -401,9 +401,7 @@ impl GpuBackend {
         let x0: Vec<[f32; 4]> = state.x.iter().map(|v| v4(*v)).collect();
         let d0: Vec<[f32; 4]> = state.d.iter().map(|v| v4(*v)).collect();
 
-        let strategy = stages
-            .has(Stage::Grid)
-            .then_some(s.collisions.strategy);
+        let strategy = stages.has(Stage::Grid).then_some(s.collisions.strategy);
         let table = table_size(plan.len()) as u32;
         let blocks = table.div_ceil(SCAN_BLOCK);
         let walk_cap = match strategy {
@@ -426,11 +424,35 @@ impl GpuBackend {
             pad0: 0,
             pad1: 0,
         };
-        spec("params", 64, Use::Uniform, false, Some(bytemuck::bytes_of(&params).to_vec()));
-        spec("positions.0", 16 * n64, Use::Storage, false, Some(bytemuck::cast_slice(&x0).to_vec()));
+        spec(
+            "params",
+            64,
+            Use::Uniform,
+            false,
+            Some(bytemuck::bytes_of(&params).to_vec()),
+        );
+        spec(
+            "positions.0",
+            16 * n64,
+            Use::Storage,
+            false,
+            Some(bytemuck::cast_slice(&x0).to_vec()),
+        );
         spec("positions.1", 16 * n64, Use::Storage, false, None);
-        spec("displacements", 16 * n64, Use::Storage, false, Some(bytemuck::cast_slice(&d0).to_vec()));
-        spec("attributes", 8 * attr.len() as u64, Use::Storage, false, Some(bytemuck::cast_slice(&attr).to_vec()));
+        spec(
+            "displacements",
+            16 * n64,
+            Use::Storage,
+            false,
+            Some(bytemuck::cast_slice(&d0).to_vec()),
+        );
+        spec(
+            "attributes",
+            8 * attr.len() as u64,
+            Use::Storage,
+            false,
+            Some(bytemuck::cast_slice(&attr).to_vec()),
+        );
 
         let t64 = table as u64;
         match strategy {
@@ -439,7 +461,13 @@ impl GpuBackend {
                 spec("grid.cells", 16 * n64, Use::Storage, true, None);
             }
             Some(GridStrategy::SortedCells) => {
-                spec("grid.buckets", 4 * (2 * t64 + blocks as u64), Use::Storage, true, None);
+                spec(
+                    "grid.buckets",
+                    4 * (2 * t64 + blocks as u64),
+                    Use::Storage,
+                    true,
+                    None,
+                );
                 spec("grid.cells", 16 * n64, Use::Storage, true, None);
                 spec("grid.slots", 32 * n64, Use::Storage, true, None);
             }
@@ -470,7 +498,11 @@ impl GpuBackend {
             let pairs = model.bar_pairs();
             if model.order == Order::Coloured {
                 let colours = colour_bars(plan.len(), &pairs);
-                let sorted: Vec<GBar> = colours.items.iter().map(|&k| bar_data[k as usize]).collect();
+                let sorted: Vec<GBar> = colours
+                    .items
+                    .iter()
+                    .map(|&k| bar_data[k as usize])
+                    .collect();
                 let mut batch_bytes = vec![0u8; (colours.rows() as u64 * align) as usize];
                 for c in 0..colours.rows() {
                     let b = Batch {
@@ -483,14 +515,38 @@ impl GpuBackend {
                     let at = c * align as usize;
                     batch_bytes[at..at + 16].copy_from_slice(bytemuck::bytes_of(&b));
                 }
-                spec("bars", 16 * sorted.len() as u64, Use::Storage, false, Some(bytemuck::cast_slice(&sorted).to_vec()));
-                spec("bars.batches", batch_bytes.len() as u64, Use::Uniform, false, Some(batch_bytes));
+                spec(
+                    "bars",
+                    16 * sorted.len() as u64,
+                    Use::Storage,
+                    false,
+                    Some(bytemuck::cast_slice(&sorted).to_vec()),
+                );
+                spec(
+                    "bars.batches",
+                    batch_bytes.len() as u64,
+                    Use::Uniform,
+                    false,
+                    Some(batch_bytes),
+                );
             } else {
                 let adj = bar_adjacency(plan.len(), &pairs);
                 let mut csr = adj.offsets.clone();
                 csr.extend_from_slice(&adj.items);
-                spec("bars", 16 * bar_data.len() as u64, Use::Storage, false, Some(bytemuck::cast_slice(&bar_data).to_vec()));
-                spec("bars.adjacency", 4 * csr.len() as u64, Use::Storage, false, Some(bytemuck::cast_slice(&csr).to_vec()));
+                spec(
+                    "bars",
+                    16 * bar_data.len() as u64,
+                    Use::Storage,
+                    false,
+                    Some(bytemuck::cast_slice(&bar_data).to_vec()),
+                );
+                spec(
+                    "bars.adjacency",
+                    4 * csr.len() as u64,
+                    Use::Storage,
+                    false,
+                    Some(bytemuck::cast_slice(&csr).to_vec()),
+                );
             }
         }
         let mut anchor_rows = 0;
@@ -502,8 +558,20 @@ impl GpuBackend {
                 .collect();
             let (r, rows) = sparse_rows(model.anchors.iter().map(|a| a.particle));
             anchor_rows = r;
-            spec("anchors", 16 * data.len() as u64, Use::Storage, false, Some(bytemuck::cast_slice(&data).to_vec()));
-            spec("anchors.rows", 4 * rows.len() as u64, Use::Storage, false, Some(bytemuck::cast_slice(&rows).to_vec()));
+            spec(
+                "anchors",
+                16 * data.len() as u64,
+                Use::Storage,
+                false,
+                Some(bytemuck::cast_slice(&data).to_vec()),
+            );
+            spec(
+                "anchors.rows",
+                4 * rows.len() as u64,
+                Use::Storage,
+                false,
+                Some(bytemuck::cast_slice(&rows).to_vec()),
+            );
         }
         let mut guide_rows = 0;
         if stages.has(Stage::Guides) {
@@ -562,9 +630,27 @@ impl GpuBackend {
                 .collect();
             let (r, rows) = sparse_rows(model.guides.iter().map(|g| g.particle));
             guide_rows = r;
-            spec("guides", 64 * data.len() as u64, Use::Storage, false, Some(bytemuck::cast_slice(&data).to_vec()));
-            spec("guides.rows", 4 * rows.len() as u64, Use::Storage, false, Some(bytemuck::cast_slice(&rows).to_vec()));
-            spec("guides.points", 16 * points.len() as u64, Use::Storage, false, Some(bytemuck::cast_slice(&points).to_vec()));
+            spec(
+                "guides",
+                64 * data.len() as u64,
+                Use::Storage,
+                false,
+                Some(bytemuck::cast_slice(&data).to_vec()),
+            );
+            spec(
+                "guides.rows",
+                4 * rows.len() as u64,
+                Use::Storage,
+                false,
+                Some(bytemuck::cast_slice(&rows).to_vec()),
+            );
+            spec(
+                "guides.points",
+                16 * points.len() as u64,
+                Use::Storage,
+                false,
+                Some(bytemuck::cast_slice(&points).to_vec()),
+            );
         }
         if stages.has(Stage::Colliders) {
             let data: Vec<GCollider> = model
@@ -614,14 +700,22 @@ impl GpuBackend {
                     out
                 })
                 .collect();
-            spec("colliders", 48 * data.len() as u64, Use::Storage, false, Some(bytemuck::cast_slice(&data).to_vec()));
+            spec(
+                "colliders",
+                48 * data.len() as u64,
+                Use::Storage,
+                false,
+                Some(bytemuck::cast_slice(&data).to_vec()),
+            );
         }
 
         // ---- limits, before any allocation --------------------------------
         let storage_max = limits
             .max_storage_buffer_binding_size
             .min(limits.max_buffer_size);
-        let uniform_max = limits.max_uniform_buffer_binding_size.min(limits.max_buffer_size);
+        let uniform_max = limits
+            .max_uniform_buffer_binding_size
+            .min(limits.max_buffer_size);
         for sp in &specs {
             let (limit, what) = match sp.usage {
                 Use::Storage => (storage_max, "storage buffer"),
@@ -790,9 +884,9 @@ impl GpuBackend {
                 })
             };
 
-            let integrate = stages.has(Stage::Integrate).then(|| {
-                mb(&shaders::INTEGRATE, None).kernel("integrate", "integrate")
-            });
+            let integrate = stages
+                .has(Stage::Integrate)
+                .then(|| mb(&shaders::INTEGRATE, None).kernel("integrate", "integrate"));
 
             let grid = strategy.map(|st| {
                 let counters = take("grid.counters");
@@ -804,7 +898,11 @@ impl GpuBackend {
                 });
                 let (kind, bind) = match st {
                     GridStrategy::LinkedCells => {
-                        let l = group1(&[storage_entry(0, false), storage_entry(1, false), storage_entry(15, false)]);
+                        let l = group1(&[
+                            storage_entry(0, false),
+                            storage_entry(1, false),
+                            storage_entry(15, false),
+                        ]);
                         let (head, cells) = (take("grid.head"), take("grid.cells"));
                         let bg = bind(
                             &l,
@@ -928,7 +1026,10 @@ impl GpuBackend {
                     let adj = take("bars.adjacency");
                     let bg = bind(
                         &l,
-                        &[(0, bars_buf.as_entire_binding()), (2, adj.as_entire_binding())],
+                        &[
+                            (0, bars_buf.as_entire_binding()),
+                            (2, adj.as_entire_binding()),
+                        ],
                     );
                     let kernel = mb(&shaders::BARS, Some(&l)).kernel("bars.gather", "gather");
                     BarsGpu::Gather { kernel, bind: bg }
@@ -938,7 +1039,10 @@ impl GpuBackend {
             let anchors = stages.has(Stage::Anchors).then(|| {
                 let l = group1(&[storage_entry(0, true), storage_entry(2, true)]);
                 let (a, rows) = (take("anchors"), take("anchors.rows"));
-                let bg = bind(&l, &[(0, a.as_entire_binding()), (2, rows.as_entire_binding())]);
+                let bg = bind(
+                    &l,
+                    &[(0, a.as_entire_binding()), (2, rows.as_entire_binding())],
+                );
                 let kernel = mb(&shaders::POINT, Some(&l)).kernel("anchors", "anchor");
                 SparseGpu {
                     kernel,
@@ -948,7 +1052,11 @@ impl GpuBackend {
             });
 
             let guides = stages.has(Stage::Guides).then(|| {
-                let l = group1(&[storage_entry(1, true), storage_entry(2, true), storage_entry(3, true)]);
+                let l = group1(&[
+                    storage_entry(1, true),
+                    storage_entry(2, true),
+                    storage_entry(3, true),
+                ]);
                 let (g, rows, pts) = (take("guides"), take("guides.rows"), take("guides.points"));
                 let bg = bind(
                     &l,
@@ -974,10 +1082,17 @@ impl GpuBackend {
                 (kernel, bg)
             });
 
-            (infos, x, d, g0, g0_layout, integrate, grid, bars, anchors, guides, colliders)
+            (
+                infos, x, d, g0, g0_layout, integrate, grid, bars, anchors, guides, colliders,
+            )
         })?;
-        let (buffers, x, d, g0, g0_layout, integrate, grid, bars, anchors, guides, colliders) = built;
-        let grid_bytes = buffers.iter().filter(|b| b.grid).map(|b| b.bytes).sum::<u64>() as usize;
+        let (buffers, x, d, g0, g0_layout, integrate, grid, bars, anchors, guides, colliders) =
+            built;
+        let grid_bytes = buffers
+            .iter()
+            .filter(|b| b.grid)
+            .map(|b| b.bytes)
+            .sum::<u64>() as usize;
         Ok(GpuBackend {
             plan: plan.clone(),
             ctx,
@@ -1163,12 +1278,26 @@ impl GpuBackend {
 
     /// A kernel that reads the current positions as `xa` (and, for
     /// gathers, writes the other buffer as `xb`).
-    fn read(&self, pass: &mut wgpu::ComputePass<'_>, k: &Kernel, g1: Option<&wgpu::BindGroup>, items: u32, cur: usize) {
+    fn read(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        k: &Kernel,
+        g1: Option<&wgpu::BindGroup>,
+        items: u32,
+        cur: usize,
+    ) {
         self.dispatch(pass, k, cur, g1, items.div_ceil(WG));
     }
 
     /// A kernel that works in place on the current positions (`xb`).
-    fn in_place(&self, pass: &mut wgpu::ComputePass<'_>, k: &Kernel, g1: Option<&wgpu::BindGroup>, items: u32, cur: usize) {
+    fn in_place(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        k: &Kernel,
+        g1: Option<&wgpu::BindGroup>,
+        items: u32,
+        cur: usize,
+    ) {
         self.dispatch(pass, k, 1 - cur, g1, items.div_ceil(WG));
     }
 
@@ -1244,12 +1373,19 @@ impl GpuBackend {
     }
 
     /// Copies `src` to a mappable buffer, waits and returns its bytes.
-    fn read_buffer(&self, src: &wgpu::Buffer, staging: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, BackendError> {
+    fn read_buffer(
+        &self,
+        src: &wgpu::Buffer,
+        staging: &wgpu::Buffer,
+        bytes: u64,
+    ) -> Result<Vec<u8>, BackendError> {
         let ctx = &self.ctx;
         ctx.scoped("reading back", || {
             let mut enc = ctx
                 .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("readback"),
+                });
             enc.copy_buffer_to_buffer(src, 0, staging, 0, bytes);
             ctx.queue.submit([enc.finish()]);
         })?;
@@ -1261,8 +1397,16 @@ impl GpuBackend {
         ctx.wait()?;
         match rx.recv() {
             Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(device_error(format!("mapping a readback buffer failed: {e}"))),
-            Err(_) => return Err(device_error("mapping a readback buffer never completed".into())),
+            Ok(Err(e)) => {
+                return Err(device_error(format!(
+                    "mapping a readback buffer failed: {e}"
+                )))
+            }
+            Err(_) => {
+                return Err(device_error(
+                    "mapping a readback buffer never completed".into(),
+                ))
+            }
         }
         let out = {
             let view = slice
@@ -1295,7 +1439,15 @@ impl GpuBackend {
     }
 
     fn read_vec(&mut self, which: usize, out: &mut [DVec3]) -> Result<(), BackendError> {
-        check_len(out.len(), self.plan.len(), if which == 0 { "positions" } else { "displacements" })?;
+        check_len(
+            out.len(),
+            self.plan.len(),
+            if which == 0 {
+                "positions"
+            } else {
+                "displacements"
+            },
+        )?;
         let _ = self.stats();
         if out.is_empty() {
             return Ok(());
@@ -1311,7 +1463,11 @@ impl GpuBackend {
                 })
             })?);
         }
-        let src = if which == 0 { &self.x[self.cur] } else { &self.d };
+        let src = if which == 0 {
+            &self.x[self.cur]
+        } else {
+            &self.d
+        };
         let data = self.read_buffer(src, self.readback.as_ref().expect("created above"), bytes)?;
         let v: &[[f32; 4]] = bytemuck::cast_slice(&data);
         for (o, p) in out.iter_mut().zip(v) {
@@ -1360,7 +1516,9 @@ impl Backend for GpuBackend {
             for k in 0..steps {
                 let mut enc = ctx
                     .device
-                    .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("step") });
+                    .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                        label: Some("step"),
+                    });
                 if k == 0 {
                     if let Some(g) = &self.grid {
                         enc.clear_buffer(&g.counters, 0, None);
@@ -1474,7 +1632,9 @@ impl Backend for GpuBackend {
             });
             let mut enc = ctx
                 .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("kinematic") });
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("kinematic"),
+                });
             {
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some("kinematic"),

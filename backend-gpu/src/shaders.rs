@@ -50,7 +50,16 @@ pub(crate) const GRID_LINKED: ShaderModule =
 pub(crate) const GRID_SORTED: ShaderModule = module!(
     "grid_sorted",
     true,
-    ["clear", "count", "scan_reduce", "scan_blocks", "scan_apply", "scatter", "gather", "contacts"]
+    [
+        "clear",
+        "count",
+        "scan_reduce",
+        "scan_blocks",
+        "scan_apply",
+        "scatter",
+        "gather",
+        "contacts"
+    ]
 );
 pub(crate) const GRID_MULTI: ShaderModule =
     module!("grid_multi", true, ["clear", "insert", "contacts"]);

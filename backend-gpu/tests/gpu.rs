@@ -45,7 +45,9 @@ fn gpu(test: &str) -> bool {
         }
         Err(e) => {
             if required() {
-                panic!("[{test}] a GPU adapter is required (CI=true or PARTICULA_REQUIRE_GPU=1): {e}");
+                panic!(
+                    "[{test}] a GPU adapter is required (CI=true or PARTICULA_REQUIRE_GPU=1): {e}"
+                );
             }
             eprintln!(
                 "\n================================================================\n\
@@ -58,7 +60,8 @@ fn gpu(test: &str) -> bool {
 }
 
 fn run<B: Backend>(plan: &Plan, steps: u32) -> (Vec<DVec3>, Vec<DVec3>, StepStats) {
-    let mut b = B::new(plan).unwrap_or_else(|e| panic!("{} backend: {e}", std::any::type_name::<B>()));
+    let mut b =
+        B::new(plan).unwrap_or_else(|e| panic!("{} backend: {e}", std::any::type_name::<B>()));
     b.step(steps).unwrap();
     let stats = b.stats().clone();
     let mut x = vec![DVec3::ZERO; plan.len()];
@@ -69,7 +72,10 @@ fn run<B: Backend>(plan: &Plan, steps: u32) -> (Vec<DVec3>, Vec<DVec3>, StepStat
 }
 
 fn max_err(a: &[DVec3], b: &[DVec3]) -> f64 {
-    a.iter().zip(b).map(|(p, q)| (*p - *q).abs().max_element()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (*p - *q).abs().max_element())
+        .fold(0.0, f64::max)
 }
 
 /// Runs `scene` 10 steps on both backends and checks max |x_gpu − x_cpu|
@@ -82,7 +88,10 @@ fn agree_steps(name: &str, scene: &Scene, steps: u32, tol: f64) -> f64 {
     let plan = scene.validate().unwrap();
     let (xc, dc, sc) = run::<CpuBackend>(&plan, steps);
     let (xg, dg, sg) = run::<GpuBackend>(&plan, steps);
-    assert!(xg.iter().all(|v| v.is_finite()), "{name}: non-finite GPU positions");
+    assert!(
+        xg.iter().all(|v| v.is_finite()),
+        "{name}: non-finite GPU positions"
+    );
     let ex = max_err(&xg, &xc);
     let ed = max_err(&dg, &dc);
     eprintln!(
@@ -92,7 +101,10 @@ fn agree_steps(name: &str, scene: &Scene, steps: u32, tol: f64) -> f64 {
         sg.contacts
     );
     assert!(ex <= tol, "{name}: positions differ by {ex:e} > {tol:e}");
-    assert!(ed <= tol, "{name}: displacements differ by {ed:e} > {tol:e}");
+    assert!(
+        ed <= tol,
+        "{name}: displacements differ by {ed:e} > {tol:e}"
+    );
     assert_eq!(sg.steps, sc.steps);
     assert_eq!(sg.substeps, sc.substeps);
     assert_eq!(sg.stage_runs, sc.stage_runs, "{name}: stage runs");
@@ -148,7 +160,11 @@ fn agrees_with_cpu_on_granular_box_every_strategy() {
         return;
     }
     for st in GridStrategy::ALL {
-        agree(&format!("granular_box(1500, {st:?})"), &scenes::granular_box(1500, st), TOL_GRANULAR);
+        agree(
+            &format!("granular_box(1500, {st:?})"),
+            &scenes::granular_box(1500, st),
+            TOL_GRANULAR,
+        );
     }
 }
 
@@ -170,25 +186,69 @@ fn agrees_with_cpu_on_collision_cloth_every_strategy() {
 /// and masses, on both sides of every closed collider.
 fn every_shape_scene() -> Scene {
     let mut b = SceneBuilder::new();
-    b.random_fill(DVec3::new(-3.0, 0.5, -3.0), DVec3::new(3.0, 6.0, 3.0), 150, (0.1, 0.25), 1.0, 7);
+    b.random_fill(
+        DVec3::new(-3.0, 0.5, -3.0),
+        DVec3::new(3.0, 6.0, 3.0),
+        150,
+        (0.1, 0.25),
+        1.0,
+        7,
+    );
     for i in (0..150).step_by(7) {
         b.inv_mass(i, 0.5);
     }
     let g = |i: u32| i + 150;
     for k in 0..10u32 {
-        b.particle(DVec3::new(k as f64 * 0.3 - 1.5, 7.0, 0.2 * k as f64), 0.1, 1.0);
+        b.particle(
+            DVec3::new(k as f64 * 0.3 - 1.5, 7.0, 0.2 * k as f64),
+            0.1,
+            1.0,
+        );
     }
     b.anchor(g(0), DVec3::new(-1.5, 8.0, 0.0));
     b.anchor(g(0), DVec3::new(-1.0, 8.0, 0.0));
     b.anchor(g(1), DVec3::new(0.0, 7.5, 0.0));
-    b.guide(g(2), GuideShape::Plane { point: DVec3::new(0.0, 7.0, 0.0), normal: DVec3::new(0.0, 2.0, 0.5) }, 0.1);
-    b.guide(g(3), GuideShape::Line { point: DVec3::new(0.0, 7.0, 0.0), direction: DVec3::new(1.0, 0.2, 0.0) }, 0.0);
-    b.guide(g(4), GuideShape::Segment { a: DVec3::new(-1.0, 7.0, 0.0), b: DVec3::new(1.0, 7.5, 1.0) }, 0.05);
-    b.guide(g(5), GuideShape::Circle { center: DVec3::new(0.0, 7.0, 0.0), normal: DVec3::Y, radius: 1.2 }, 0.0);
+    b.guide(
+        g(2),
+        GuideShape::Plane {
+            point: DVec3::new(0.0, 7.0, 0.0),
+            normal: DVec3::new(0.0, 2.0, 0.5),
+        },
+        0.1,
+    );
+    b.guide(
+        g(3),
+        GuideShape::Line {
+            point: DVec3::new(0.0, 7.0, 0.0),
+            direction: DVec3::new(1.0, 0.2, 0.0),
+        },
+        0.0,
+    );
+    b.guide(
+        g(4),
+        GuideShape::Segment {
+            a: DVec3::new(-1.0, 7.0, 0.0),
+            b: DVec3::new(1.0, 7.5, 1.0),
+        },
+        0.05,
+    );
+    b.guide(
+        g(5),
+        GuideShape::Circle {
+            center: DVec3::new(0.0, 7.0, 0.0),
+            normal: DVec3::Y,
+            radius: 1.2,
+        },
+        0.0,
+    );
     b.guide(
         g(6),
         GuideShape::Polyline {
-            points: vec![DVec3::new(-2.0, 7.0, 0.0), DVec3::new(0.0, 6.5, 1.0), DVec3::new(2.0, 7.0, 0.0)],
+            points: vec![
+                DVec3::new(-2.0, 7.0, 0.0),
+                DVec3::new(0.0, 6.5, 1.0),
+                DVec3::new(2.0, 7.0, 0.0),
+            ],
             closed: true,
         },
         0.0,
@@ -201,15 +261,45 @@ fn every_shape_scene() -> Scene {
         },
         0.0,
     );
-    b.guide(g(7), GuideShape::Plane { point: DVec3::new(0.0, 0.0, 0.5), normal: DVec3::Z }, 0.0);
+    b.guide(
+        g(7),
+        GuideShape::Plane {
+            point: DVec3::new(0.0, 0.0, 0.5),
+            normal: DVec3::Z,
+        },
+        0.0,
+    );
     b.bar(g(8), g(9));
     b.pin(g(9));
-    b.collider(Collider::Box { min: DVec3::new(-4.0, 0.0, -4.0), max: DVec3::new(4.0, 12.0, 4.0), side: Side::Inside });
-    b.collider(Collider::Plane { point: DVec3::new(0.0, 0.3, 0.0), normal: DVec3::new(0.1, 1.0, 0.0) });
-    b.collider(Collider::Sphere { center: DVec3::new(0.0, 1.0, 0.0), radius: 1.0, side: Side::Outside });
-    b.collider(Collider::Sphere { center: DVec3::new(0.0, 4.0, 0.0), radius: 9.0, side: Side::Inside });
-    b.collider(Collider::Box { min: DVec3::new(1.5, 0.0, 1.5), max: DVec3::new(2.5, 1.0, 2.5), side: Side::Outside });
-    b.collider(Collider::Capsule { a: DVec3::new(-3.0, 1.0, -2.0), b: DVec3::new(3.0, 1.5, -2.0), radius: 0.4 });
+    b.collider(Collider::Box {
+        min: DVec3::new(-4.0, 0.0, -4.0),
+        max: DVec3::new(4.0, 12.0, 4.0),
+        side: Side::Inside,
+    });
+    b.collider(Collider::Plane {
+        point: DVec3::new(0.0, 0.3, 0.0),
+        normal: DVec3::new(0.1, 1.0, 0.0),
+    });
+    b.collider(Collider::Sphere {
+        center: DVec3::new(0.0, 1.0, 0.0),
+        radius: 1.0,
+        side: Side::Outside,
+    });
+    b.collider(Collider::Sphere {
+        center: DVec3::new(0.0, 4.0, 0.0),
+        radius: 9.0,
+        side: Side::Inside,
+    });
+    b.collider(Collider::Box {
+        min: DVec3::new(1.5, 0.0, 1.5),
+        max: DVec3::new(2.5, 1.0, 2.5),
+        side: Side::Outside,
+    });
+    b.collider(Collider::Capsule {
+        a: DVec3::new(-3.0, 1.0, -2.0),
+        b: DVec3::new(3.0, 1.5, -2.0),
+        radius: 0.4,
+    });
     b.collisions(GridStrategy::MultiCell);
     b.damping(0.99);
     let s = b.solver();
@@ -275,11 +365,20 @@ fn strategies_find_the_same_contacts() {
             g.contacts, g.pair_tests, c.contacts, c.pair_tests
         );
         assert!(g.contacts > 100, "the scene must have many contacts");
-        assert_eq!(g.contacts, c.contacts, "{st:?}: contact count differs from the CPU's");
-        assert_eq!(g.pair_tests, c.pair_tests, "{st:?}: pair tests differ from the CPU's");
+        assert_eq!(
+            g.contacts, c.contacts,
+            "{st:?}: contact count differs from the CPU's"
+        );
+        assert_eq!(
+            g.pair_tests, c.pair_tests,
+            "{st:?}: pair tests differ from the CPU's"
+        );
         counts.push(g.contacts);
     }
-    assert!(counts.windows(2).all(|w| w[0] == w[1]), "strategies disagree: {counts:?}");
+    assert!(
+        counts.windows(2).all(|w| w[0] == w[1]),
+        "strategies disagree: {counts:?}"
+    );
 }
 
 #[test]
@@ -287,11 +386,15 @@ fn f64_and_gauss_seidel_are_unsupported() {
     // Needs no adapter: checked before the device is touched.
     let mut s = scenes::cloth(4);
     s.solver.precision = Precision::F64;
-    let e = GpuBackend::new(&s.validate().unwrap()).err().expect("f64 must be refused");
+    let e = GpuBackend::new(&s.validate().unwrap())
+        .err()
+        .expect("f64 must be refused");
     assert!(matches!(e, BackendError::Unsupported { .. }), "{e}");
     assert!(e.to_string().contains("F64"), "{e}");
     let s = scenes::rope(10, 4); // Gauss–Seidel
-    let e = GpuBackend::new(&s.validate().unwrap()).err().expect("Gauss–Seidel must be refused");
+    let e = GpuBackend::new(&s.validate().unwrap())
+        .err()
+        .expect("Gauss–Seidel must be refused");
     assert!(matches!(e, BackendError::Unsupported { .. }), "{e}");
     assert!(e.to_string().contains("GaussSeidel"), "{e}");
 }
@@ -301,12 +404,19 @@ fn oversize_scene_is_a_limit_error() {
     if !gpu("oversize_scene_is_a_limit_error") {
         return;
     }
-    let plan = scenes::granular_box(1000, GridStrategy::MultiCell).validate().unwrap();
+    let plan = scenes::granular_box(1000, GridStrategy::MultiCell)
+        .validate()
+        .unwrap();
     let opts = GpuOptions {
         max_buffer_bytes: Some(64 * 1024),
     };
     match GpuBackend::with_options(&plan, &opts) {
-        Err(BackendError::Limit { needed, limit, what, .. }) => {
+        Err(BackendError::Limit {
+            needed,
+            limit,
+            what,
+            ..
+        }) => {
             eprintln!("[limit] refused: {what} needs {needed} > {limit}");
             assert!(needed > limit && limit == 64 * 1024);
         }
@@ -326,7 +436,9 @@ fn set_kinematic_moves_pinned_and_rejects_free_particles() {
     let mut g = GpuBackend::new(&plan).unwrap();
     let mut c = CpuBackend::new(&plan).unwrap();
     // Particle 1 is free: rejected, nothing changed.
-    let e = g.set_kinematic(&[(0, DVec3::ONE), (1, DVec3::ONE)]).unwrap_err();
+    let e = g
+        .set_kinematic(&[(0, DVec3::ONE), (1, DVec3::ONE)])
+        .unwrap_err();
     assert!(matches!(e, BackendError::Input(_)), "{e}");
     assert!(g.set_kinematic(&[(0, DVec3::NAN)]).is_err());
     assert!(g.set_kinematic(&[(1000, DVec3::ZERO)]).is_err());
@@ -334,7 +446,10 @@ fn set_kinematic_moves_pinned_and_rejects_free_particles() {
     g.read_positions(&mut x).unwrap();
     assert_eq!(x[0], plan.scene().particles.positions[0]);
     // Pinned 0 and 5 move; the displacement is the move.
-    let t = [(0, DVec3::new(0.0, 0.1, 0.0)), (5, DVec3::new(0.5, 0.1, 0.0))];
+    let t = [
+        (0, DVec3::new(0.0, 0.1, 0.0)),
+        (5, DVec3::new(0.5, 0.1, 0.0)),
+    ];
     g.set_kinematic(&t).unwrap();
     c.set_kinematic(&t).unwrap();
     let mut d = vec![DVec3::ZERO; plan.len()];
@@ -365,8 +480,14 @@ fn pipelines_and_buffers_follow_the_plan() {
     let mut g = GpuBackend::new(&plan).unwrap();
     eprintln!("[plan] cloth pipelines {:?}", g.pipelines());
     assert_eq!(g.pipelines(), vec!["integrate", "bars.gather"]);
-    assert!(g.buffers().iter().all(|b| !b.grid && !b.name.starts_with("grid")));
-    assert!(!g.buffers().iter().any(|b| b.name.starts_with("colliders") || b.name.starts_with("anchors")));
+    assert!(g
+        .buffers()
+        .iter()
+        .all(|b| !b.grid && !b.name.starts_with("grid")));
+    assert!(!g
+        .buffers()
+        .iter()
+        .any(|b| b.name.starts_with("colliders") || b.name.starts_with("anchors")));
     g.step(1).unwrap();
     assert_eq!(g.stats().grid_bytes, 0);
     assert!(!g.stats().ran(Stage::Grid) && !g.stats().ran(Stage::Contacts));
@@ -380,8 +501,14 @@ fn pipelines_and_buffers_follow_the_plan() {
 
     for (st, want) in [
         (GridStrategy::LinkedCells, vec!["grid.head", "grid.cells"]),
-        (GridStrategy::SortedCells, vec!["grid.buckets", "grid.cells", "grid.slots"]),
-        (GridStrategy::MultiCell, vec!["grid.head", "grid.entries", "grid.bounds"]),
+        (
+            GridStrategy::SortedCells,
+            vec!["grid.buckets", "grid.cells", "grid.slots"],
+        ),
+        (
+            GridStrategy::MultiCell,
+            vec!["grid.head", "grid.entries", "grid.bounds"],
+        ),
     ] {
         let plan = scenes::granular_box(300, st).validate().unwrap();
         let mut g = GpuBackend::new(&plan).unwrap();
@@ -395,7 +522,12 @@ fn pipelines_and_buffers_follow_the_plan() {
         assert!(g.pipelines().contains(&"colliders"));
         g.step(1).unwrap();
         let gb = g.stats().grid_bytes;
-        let sum: u64 = g.buffers().iter().filter(|b| b.grid && b.name != "grid.counters.read").map(|b| b.bytes).sum();
+        let sum: u64 = g
+            .buffers()
+            .iter()
+            .filter(|b| b.grid && b.name != "grid.counters.read")
+            .map(|b| b.bytes)
+            .sum();
         assert_eq!(gb as u64, sum);
         assert!(gb > 0);
     }

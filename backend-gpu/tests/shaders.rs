@@ -10,14 +10,22 @@ fn every_shader_parses_and_validates_with_naga() {
         let src = m.source();
         let module = match naga::front::wgsl::parse_str(&src) {
             Ok(module) => module,
-            Err(e) => panic!("{}.wgsl does not parse:\n{}", m.name, e.emit_to_string(&src)),
+            Err(e) => panic!(
+                "{}.wgsl does not parse:\n{}",
+                m.name,
+                e.emit_to_string(&src)
+            ),
         };
         let mut v = naga::valid::Validator::new(
             naga::valid::ValidationFlags::all(),
             naga::valid::Capabilities::default(),
         );
         if let Err(e) = v.validate(&module) {
-            panic!("{}.wgsl does not validate:\n{}", m.name, e.emit_to_string(&src));
+            panic!(
+                "{}.wgsl does not validate:\n{}",
+                m.name,
+                e.emit_to_string(&src)
+            );
         }
         for ep in m.entry_points {
             assert!(
