@@ -12,7 +12,22 @@ fn add64(k: u32, v: u32) {
     }
 }
 
-fn flush_counts() {
-    add64(0u, acc_tests);
-    add64(2u, acc_contacts);
+// Per-workgroup partial sums (zero-initialised), so the global counters
+// take one atomic per workgroup rather than one per invocation.
+var<workgroup> wg_counts: array<atomic<u32>, 2>;
+
+// Adds this invocation's counts; every invocation of the workgroup must
+// call it, in uniform control flow.
+fn flush_counts(lid: u32) {
+    if (acc_tests != 0u) {
+        atomicAdd(&wg_counts[0], acc_tests);
+    }
+    if (acc_contacts != 0u) {
+        atomicAdd(&wg_counts[1], acc_contacts);
+    }
+    workgroupBarrier();
+    if (lid == 0u) {
+        add64(0u, atomicLoad(&wg_counts[0]));
+        add64(2u, atomicLoad(&wg_counts[1]));
+    }
 }

@@ -34,32 +34,31 @@ fn contacts(@builtin(workgroup_id) wid: vec3<u32>,
             @builtin(num_workgroups) nwg: vec3<u32>,
             @builtin(local_invocation_index) lid: u32) {
     let i = linear_index(wid, nwg, lid);
-    if (i >= P.n) {
-        return;
-    }
     acc_reset();
-    let xi = xa[i].xyz;
-    let ai = attr_of(i);
-    let ci = cells[i].xyz;
-    for (var k = 0u; k < 27u; k++) {
-        let c = ci + neighbour(k);
-        var j = atomicLoad(&head[cell_hash(c)]);
-        // A list holds at most N particles; the cap keeps a list rebuilt
-        // without clearing (circular) from looping forever.
-        var walked = 0u;
-        loop {
-            if (j == NONE || walked >= P.walk_cap) {
-                break;
+    if (i < P.n) {
+        let xi = xa[i].xyz;
+        let ai = attr_of(i);
+        let ci = cells[i].xyz;
+        for (var k = 0u; k < 27u; k++) {
+            let c = ci + neighbour(k);
+            var j = atomicLoad(&head[cell_hash(c)]);
+            // A list holds at most N particles; the cap keeps a list rebuilt
+            // without clearing (circular) from looping forever.
+            var walked = 0u;
+            loop {
+                if (j == NONE || walked >= P.walk_cap) {
+                    break;
+                }
+                let cj = cells[j];
+                if (j != i && same_cell(cj.xyz, c)) {
+                    let aj = attr_of(j);
+                    acc_pair(i, xi, ai.y, ai.x, j, xa[j].xyz, aj.y, aj.x);
+                }
+                j = bitcast<u32>(cj.w);
+                walked += 1u;
             }
-            let cj = cells[j];
-            if (j != i && same_cell(cj.xyz, c)) {
-                let aj = attr_of(j);
-                acc_pair(i, xi, ai.y, ai.x, j, xa[j].xyz, aj.y, aj.x);
-            }
-            j = bitcast<u32>(cj.w);
-            walked += 1u;
         }
+        acc_finish(i, xi);
     }
-    flush_counts();
-    acc_finish(i, xi);
+    flush_counts(lid);
 }

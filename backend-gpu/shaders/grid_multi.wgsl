@@ -73,46 +73,45 @@ fn contacts(@builtin(workgroup_id) wid: vec3<u32>,
             @builtin(num_workgroups) nwg: vec3<u32>,
             @builtin(local_invocation_index) lid: u32) {
     let i = linear_index(wid, nwg, lid);
-    if (i >= P.n) {
-        return;
-    }
     acc_reset();
-    let xi = xa[i].xyz;
-    let ai = attr_of(i);
-    let li = bounds[2u * i].xyz;
-    let hi_i = bounds[2u * i + 1u].xyz;
-    let c0 = cell_of(li);
-    let c1 = cell_of(hi_i);
-    let nx = select(1u, 2u, c1.x != c0.x);
-    let ny = select(1u, 2u, c1.y != c0.y);
-    let nz = select(1u, 2u, c1.z != c0.z);
-    for (var z = 0u; z < nz; z++) {
-        for (var y = 0u; y < ny; y++) {
-            for (var xx = 0u; xx < nx; xx++) {
-                let c = vec3<i32>(select(c0.x, c1.x, xx == 1u), select(c0.y, c1.y, y == 1u),
-                                  select(c0.z, c1.z, z == 1u));
-                var k = atomicLoad(&head[cell_hash(c)]);
-                var walked = 0u;
-                loop {
-                    if (k == NONE || walked >= P.walk_cap) {
-                        break;
-                    }
-                    let e = entries[k];
-                    let j = k / 8u;
-                    if (j != i && same_cell(e.xyz, c)) {
-                        let lj = bounds[2u * j].xyz;
-                        let hj = bounds[2u * j + 1u].xyz;
-                        if (owns_pair(li, hi_i, lj, hj, c)) {
-                            let aj = attr_of(j);
-                            acc_pair(i, xi, ai.y, ai.x, j, xa[j].xyz, aj.y, aj.x);
+    if (i < P.n) {
+        let xi = xa[i].xyz;
+        let ai = attr_of(i);
+        let li = bounds[2u * i].xyz;
+        let hi_i = bounds[2u * i + 1u].xyz;
+        let c0 = cell_of(li);
+        let c1 = cell_of(hi_i);
+        let nx = select(1u, 2u, c1.x != c0.x);
+        let ny = select(1u, 2u, c1.y != c0.y);
+        let nz = select(1u, 2u, c1.z != c0.z);
+        for (var z = 0u; z < nz; z++) {
+            for (var y = 0u; y < ny; y++) {
+                for (var xx = 0u; xx < nx; xx++) {
+                    let c = vec3<i32>(select(c0.x, c1.x, xx == 1u), select(c0.y, c1.y, y == 1u),
+                                      select(c0.z, c1.z, z == 1u));
+                    var k = atomicLoad(&head[cell_hash(c)]);
+                    var walked = 0u;
+                    loop {
+                        if (k == NONE || walked >= P.walk_cap) {
+                            break;
                         }
+                        let e = entries[k];
+                        let j = k / 8u;
+                        if (j != i && same_cell(e.xyz, c)) {
+                            let lj = bounds[2u * j].xyz;
+                            let hj = bounds[2u * j + 1u].xyz;
+                            if (owns_pair(li, hi_i, lj, hj, c)) {
+                                let aj = attr_of(j);
+                                acc_pair(i, xi, ai.y, ai.x, j, xa[j].xyz, aj.y, aj.x);
+                            }
+                        }
+                        k = bitcast<u32>(e.w);
+                        walked += 1u;
                     }
-                    k = bitcast<u32>(e.w);
-                    walked += 1u;
                 }
             }
         }
+        acc_finish(i, xi);
     }
-    flush_counts();
-    acc_finish(i, xi);
+    flush_counts(lid);
 }

@@ -159,28 +159,27 @@ fn contacts(@builtin(workgroup_id) wid: vec3<u32>,
             @builtin(num_workgroups) nwg: vec3<u32>,
             @builtin(local_invocation_index) lid: u32) {
     let t = linear_index(wid, nwg, lid);
-    if (t >= P.n) {
-        return;
-    }
     acc_reset();
-    let me = slots[t];
-    let i = bitcast<u32>(me.c.w);
-    let xi = me.x.xyz;
-    let ai = attr_of(i);
-    for (var k = 0u; k < 27u; k++) {
-        let c = me.c.xyz + neighbour(k);
-        let b = cell_hash(c);
-        let s0 = atomicLoad(&buckets[P.table + b]);
-        let s1 = s0 + atomicLoad(&buckets[b]);
-        for (var s = s0; s < s1; s++) {
-            let o = slots[s];
-            if (s != t && same_cell(o.c.xyz, c)) {
-                let j = bitcast<u32>(o.c.w);
-                let aj = attr_of(j);
-                acc_pair(i, xi, ai.y, ai.x, j, o.x.xyz, aj.y, aj.x);
+    if (t < P.n) {
+        let me = slots[t];
+        let i = bitcast<u32>(me.c.w);
+        let xi = me.x.xyz;
+        let ai = attr_of(i);
+        for (var k = 0u; k < 27u; k++) {
+            let c = me.c.xyz + neighbour(k);
+            let b = cell_hash(c);
+            let s0 = atomicLoad(&buckets[P.table + b]);
+            let s1 = s0 + atomicLoad(&buckets[b]);
+            for (var s = s0; s < s1; s++) {
+                let o = slots[s];
+                if (s != t && same_cell(o.c.xyz, c)) {
+                    let j = bitcast<u32>(o.c.w);
+                    let aj = attr_of(j);
+                    acc_pair(i, xi, ai.y, ai.x, j, o.x.xyz, aj.y, aj.x);
+                }
             }
         }
+        acc_finish(i, xi);
     }
-    flush_counts();
-    acc_finish(i, xi);
+    flush_counts(lid);
 }
