@@ -38,8 +38,17 @@ fn gpu(test: &str) -> bool {
             }
         }
     });
+    // Written to the process's stderr directly (not `eprintln!`, which the
+    // test harness captures and hides for passing tests), so a skip is
+    // always visible.
+    let loud = |msg: String| {
+        use std::io::Write;
+        let _ = std::io::stderr().lock().write_all(msg.as_bytes());
+    };
+    static ADAPTER: Once = Once::new();
     match particula_gpu::adapter() {
         Ok(a) => {
+            ADAPTER.call_once(|| loud(format!("particula-gpu tests: adapter {a}\n")));
             eprintln!("[{test}] adapter: {a}");
             true
         }
@@ -49,11 +58,13 @@ fn gpu(test: &str) -> bool {
                     "[{test}] a GPU adapter is required (CI=true or PARTICULA_REQUIRE_GPU=1): {e}"
                 );
             }
-            eprintln!(
+            loud(format!(
                 "\n================================================================\n\
-                 SKIPPED {test}: no GPU adapter — this test did NOT run.\n{e}\n\
+                 SKIPPED {test}: no GPU adapter — this test did NOT run (it reports\n\
+                 `ok` only because libtest cannot skip at run time).\n\
+                 Set CI=true or PARTICULA_REQUIRE_GPU=1 to make this a failure.\n{e}\n\
                  ================================================================\n"
-            );
+            ));
             false
         }
     }
