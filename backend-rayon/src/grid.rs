@@ -5,19 +5,23 @@
 //! unbounded, and compare the stored cell coordinates on every lookup so two
 //! cells that share a bucket never mix.
 //!
-//! Searches are per particle ([`Grid::for_each_partner`]): the relaxation
-//! gathers each particle's corrections itself, so the search reports every
-//! candidate partner `j ≠ p` of particle `p` exactly once (each unordered
-//! pair is therefore seen twice, once from each side).
+//! Pairs are enumerated as the serial backend (`particula-cpu`) does, so
+//! the contact pass can reproduce its order of accumulation exactly:
+//! `LinkedCells` and `SortedCells` per visiting particle over its own cell
+//! and the 13 forward neighbour cells ([`Grid::for_each_forward`]),
+//! `MultiCell` per bucket ([`Grid::for_each_bucket_pair`]).
 //!
-//! | strategy | build | order inside a bucket |
+//! | strategy | parallel build | order inside a bucket |
 //! |---|---|---|
 //! | `LinkedCells` | `head[bucket]` exchanged atomically, `next[N]` | thread interleaving (varies run to run) |
-//! | `SortedCells` | parallel counting sort | ascending particle index (deterministic) |
-//! | `MultiCell` | parallel counting sort of (particle, cell) entries | ascending (particle, corner) (deterministic) |
+//! | `SortedCells` | counting sort: atomic histogram, parallel scan, atomic scatter | thread interleaving (varies run to run) |
+//! | `MultiCell` | the same counting sort of (particle, cell) entries, then each bucket sorted | ascending (particle, corner): deterministic |
+//!
+//! Where the order inside a bucket varies, [`Grid::for_each_forward`] hands
+//! out a key that restores the serial order, so results never depend on it.
 
 use particula_core::glam::IVec3;
-use particula_core::grid::{cell_hash, offset, table_size, NEIGHBOURS, NONE};
+use particula_core::grid::{cell_hash, offset, table_size, HALF_NEIGHBOURS, NONE};
 use particula_core::scene::{Attribute, GridStrategy};
 use particula_core::{Real, Vector};
 use rayon::prelude::*;
@@ -25,31 +29,6 @@ use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 /// Particles per parallel work item in grid passes.
 const CHUNK: usize = 4096;
-
-/// The 27 neighbour offsets in search order: the cell itself, its 13
-/// forward neighbours (`HALF_NEIGHBOURS`, the serial backend's walk), then
-/// the 13 backward ones.
-const WALK: [IVec3; 27] = {
-    let mut out = [IVec3::ZERO; 27];
-    let mut i = 0;
-    while i < 27 {
-        out[i] = NEIGHBOURS[(13 + i) % 27];
-        i += 1;
-    }
-    out
-};
-
-/// The serial-order key of pair (`p`, `j`) found in `WALK[k]` (see
-/// [`Grid::for_each_partner`]).
-#[inline]
-fn serial_key(p: usize, j: usize, k: usize, seq: &mut u64) -> u64 {
-    if (1..14).contains(&k) || (k == 0 && j > p) {
-        *seq += 1;
-        ((p as u64) << 32) | *seq
-    } else {
-        (j as u64) << 32
-    }
-}
 
 /// Largest particle count `MultiCell` accepts: at most 8 entries per
 /// particle must fit in a `u32` entry index.
@@ -71,10 +50,11 @@ pub enum Grid<R: Real> {
 /// `next[i] = head[b].swap(i)`. No allocation per step.
 ///
 /// The lists are correct whatever the interleaving, but their order (who
-/// swapped first) depends on thread scheduling: a gather over a list sums a
-/// particle's contact corrections in that order, so float rounding — and
-/// thus the state after many steps — can differ in the last bits from run to
-/// run. Use `SortedCells` where bit reproducibility matters.
+/// swapped first) depends on thread scheduling. Summing a particle's
+/// contact corrections in list order would make float rounding — and,
+/// in a chaotic pile, the trajectories — vary from run to run; the search
+/// therefore keys each partner by its position in the *serial* list
+/// (descending index) and the contact pass sums in key order.
 #[derive(Debug)]
 pub struct Linked<R: Real> {
     inv_cell: R,
@@ -85,13 +65,13 @@ pub struct Linked<R: Real> {
 }
 
 /// Counting sort by bucket (DESIGN §4, Green 2008): an atomic histogram, a
-/// parallel exclusive scan, an atomic scatter, then each bucket's slice
-/// sorted by particle index. The result is the stable counting sort,
-/// independent of thread count and interleaving.
+/// parallel exclusive scan and an atomic scatter. Which particle of a
+/// bucket lands first depends on thread interleaving; the search's keys
+/// make that invisible in results.
 ///
-/// Particle data is not reordered: the gather visits particles in index
-/// order and reads neighbours through the sorted index list (see the crate
-/// docs for the measurement behind this choice).
+/// Particle data is not reordered: the pass visits particles in index
+/// order (spatially coherent in the standard scenes) and reads neighbours
+/// through the sorted index list.
 #[derive(Debug)]
 pub struct Sorted<R: Real> {
     inv_cell: R,
@@ -100,8 +80,13 @@ pub struct Sorted<R: Real> {
     start: Vec<u32>,
     /// Histogram, then scatter cursors.
     count: Vec<AtomicU32>,
-    /// Particle indices sorted by bucket (ascending index inside a bucket).
+    /// Particle indices sorted by bucket (scatter target).
     sorted: Vec<AtomicU32>,
+    /// Particle data gathered in bucket order for locality: a search reads
+    /// one contiguous run per neighbour cell instead of an index, a cell
+    /// and a position at three random places. Positions are refreshed at
+    /// the start of every contact pass ([`Grid::refresh`]).
+    packed: Vec<Entry<R::V>>,
     cell: Vec<IVec3>,
     bucket: Vec<u32>,
 }
@@ -128,6 +113,17 @@ pub struct Multi<R: Real> {
     hi: Vec<R::V>,
 }
 
+/// A particle as stored in bucket order by `SortedCells`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Entry<V> {
+    /// Position at the start of the current contact pass.
+    pub x: V,
+    /// Cell coordinates.
+    pub cell: IVec3,
+    /// Particle index.
+    pub idx: u32,
+}
+
 fn bytes<T>(v: &Vec<T>) -> usize {
     v.capacity() * std::mem::size_of::<T>()
 }
@@ -138,7 +134,7 @@ fn atomics(n: usize, v: u32) -> Vec<AtomicU32> {
 
 /// Parallel exclusive scan of `count` into `start` (length `count.len() + 1`),
 /// then `count[b] = start[b]` (the scatter cursors).
-fn scan(count: &[AtomicU32], start: &mut [u32]) {
+pub(crate) fn scan(count: &[AtomicU32], start: &mut [u32]) {
     let m = count.len();
     const BLOCK: usize = 1 << 14;
     // Block sums, a short serial scan over blocks, then each block in parallel.
@@ -239,6 +235,7 @@ impl<R: Real> Grid<R> {
                 start: vec![0; m + 1],
                 count: atomics(m, 0),
                 sorted: atomics(n, 0),
+                packed: vec![Entry::default(); n],
                 cell: vec![IVec3::ZERO; n],
                 bucket: vec![0; n],
             }),
@@ -261,7 +258,12 @@ impl<R: Real> Grid<R> {
         match self {
             Grid::Linked(g) => bytes(&g.head) + bytes(&g.next) + bytes(&g.cell),
             Grid::Sorted(g) => {
-                bytes(&g.start) + bytes(&g.count) + bytes(&g.sorted) + bytes(&g.cell) + bytes(&g.bucket)
+                bytes(&g.start)
+                    + bytes(&g.count)
+                    + bytes(&g.sorted)
+                    + bytes(&g.packed)
+                    + bytes(&g.cell)
+                    + bytes(&g.bucket)
             }
             Grid::Multi(g) => {
                 bytes(&g.start)
@@ -317,7 +319,21 @@ impl<R: Real> Grid<R> {
                     let slot = count[b as usize].fetch_add(1, Relaxed);
                     sorted[slot as usize].store(i as u32, Relaxed);
                 });
-                sort_buckets(&g.start, &g.sorted);
+                let cell = &g.cell;
+                g.packed
+                    .par_iter_mut()
+                    .zip(g.sorted.par_iter())
+                    .with_min_len(CHUNK)
+                    .for_each(|(e, s)| {
+                        let i = s.load(Relaxed);
+                        *e = Entry {
+                            x: x[i as usize],
+                            cell: cell[i as usize],
+                            idx: i,
+                        };
+                    });
+                // The order inside a bucket is left to the interleaving: the
+                // contact pass orders what it finds by serial-order keys.
             }
             Grid::Multi(g) => {
                 let (inv, mask) = (g.inv_cell, g.mask);
@@ -374,35 +390,53 @@ impl<R: Real> Grid<R> {
         }
     }
 
-    /// Calls `f(j, key)` once for every candidate partner `j ≠ p` of
-    /// particle `p`: every particle in the 27 cells around `p`'s cell
-    /// (`LinkedCells`, `SortedCells`), or every particle sharing a cell with
-    /// `p` that owns the pair there by the lower-corner rule (`MultiCell`).
+    /// Brings the positions stored with the grid up to date (`SortedCells`
+    /// keeps a copy in bucket order); call before a contact pass.
+    pub fn refresh(&mut self, x: &[R::V]) {
+        if let Grid::Sorted(g) = self {
+            g.packed
+                .par_iter_mut()
+                .with_min_len(CHUNK)
+                .for_each(|e| e.x = x[e.idx as usize]);
+        }
+    }
+
+    /// Whether pairs are enumerated per visiting particle
+    /// ([`Grid::for_each_forward`]) rather than per bucket
+    /// ([`Grid::for_each_bucket_pair`], `MultiCell`).
+    pub fn per_particle(&self) -> bool {
+        !matches!(self, Grid::Multi(_))
+    }
+
+    /// Number of buckets (`MultiCell` work is split by bucket).
+    pub fn buckets(&self) -> usize {
+        match self {
+            Grid::Linked(g) => g.head.len(),
+            Grid::Sorted(g) => g.count.len(),
+            Grid::Multi(g) => g.count.len(),
+        }
+    }
+
+    /// `LinkedCells`, `SortedCells`: calls `f(j, key)` for every candidate
+    /// pair (p, j) that the serial backend's scatter meets while visiting
+    /// `p` — partners `j > p` in `p`'s own cell and every particle of its 13
+    /// forward neighbour cells (`HALF_NEIGHBOURS`), so each unordered pair
+    /// is met from exactly one side.
     ///
-    /// `key` ranks the pair by when the serial backend's scatter
-    /// (`particula-cpu`) meets it, so that a gather summing a particle's
-    /// corrections in ascending key adds them in the serial order:
-    /// * `LinkedCells`, `SortedCells`: the serial walk visits particles in
-    ///   ascending order, each one's own cell (partners above it) and then
-    ///   its 13 forward neighbours (`HALF_NEIGHBOURS`). A pair met while
-    ///   visiting `j` gets `j << 32`; one met while visiting `p` gets
-    ///   `p << 32 | n` for the n-th such partner in walk order (this search
-    ///   walks the own cell, the forward cells, then the 13 backward ones).
-    /// * `MultiCell`: the serial loop takes buckets in order and pairs of
-    ///   entries inside a bucket in entry order, so a pair ranks by the
-    ///   slot of `j`'s entry.
-    ///
-    /// With `SortedCells` and `MultiCell` the order of entries inside a
-    /// bucket is the serial one; `LinkedCells` lists are ordered by the
-    /// interleaving of the parallel build instead.
+    /// `key` ranks the partner in the serial walk order: neighbour cell
+    /// first, then position inside the cell, which is ascending index for
+    /// the serial `SortedCells` (a stable sort) and descending index for
+    /// the serial `LinkedCells` (lists built by prepending in index order).
+    /// The parallel builds leave the order inside a bucket to thread
+    /// interleaving; sorting a particle's contacts by `key` restores the
+    /// serial order, so results are deterministic and equal to serial.
     #[inline]
-    pub fn for_each_partner(&self, p: usize, mut f: impl FnMut(u32, u64)) {
+    pub fn for_each_forward(&self, p: usize, x: &[R::V], mut f: impl FnMut(u32, u64, R::V)) {
         match self {
             Grid::Linked(g) => {
                 let n = g.next.len();
                 let cp = g.cell[p];
-                let mut seq = 0u64;
-                for (k, &o) in WALK.iter().enumerate() {
+                for (k, &o) in HALF_NEIGHBOURS.iter().enumerate() {
                     let c = offset(cp, o);
                     let mut j = g.head[cell_hash(c, g.mask) as usize].load(Relaxed);
                     // A list never holds more than N particles: the cap makes
@@ -410,8 +444,8 @@ impl<R: Real> Grid<R> {
                     let mut walked = 0;
                     while j != NONE && walked < n {
                         let ju = j as usize;
-                        if ju != p && g.cell[ju] == c {
-                            f(j, serial_key(p, ju, k, &mut seq));
+                        if (k > 0 || ju > p) && g.cell[ju] == c {
+                            f(j, ((k as u64) << 32) | (u32::MAX - j) as u64, x[ju]);
                         }
                         j = g.next[ju];
                         walked += 1;
@@ -420,32 +454,41 @@ impl<R: Real> Grid<R> {
             }
             Grid::Sorted(g) => {
                 let cp = g.cell[p];
-                let mut seq = 0u64;
-                for (k, &o) in WALK.iter().enumerate() {
+                for (k, &o) in HALF_NEIGHBOURS.iter().enumerate() {
                     let c = offset(cp, o);
                     let b = cell_hash(c, g.mask) as usize;
                     let (s, e) = (g.start[b] as usize, g.start[b + 1] as usize);
-                    for a in &g.sorted[s..e] {
-                        let j = a.load(Relaxed);
-                        let ju = j as usize;
-                        if ju != p && g.cell[ju] == c {
-                            f(j, serial_key(p, ju, k, &mut seq));
+                    for e in &g.packed[s..e] {
+                        if (k > 0 || e.idx as usize > p) && e.cell == c {
+                            f(e.idx, ((k as u64) << 32) | e.idx as u64, e.x);
                         }
                     }
                 }
             }
-            Grid::Multi(g) => {
-                let (lp, hp) = (g.lo[p], g.hi[p]);
-                box_cells(lp.cell(g.inv_cell), hp.cell(g.inv_cell), |c| {
-                    let b = cell_hash(c, g.mask) as usize;
-                    let (s, e) = (g.start[b] as usize, g.start[b + 1] as usize);
-                    for (slot, &(j, cj)) in (s..e).zip(&g.entries[s..e]) {
-                        let ju = j as usize;
-                        if ju != p && cj == c && owns_pair(lp, hp, g.lo[ju], g.hi[ju], c, g.inv_cell) {
-                            f(j, slot as u64);
-                        }
-                    }
-                });
+            Grid::Multi(_) => unreachable!("MultiCell pairs are enumerated per bucket"),
+        }
+    }
+
+    /// `MultiCell`: calls `f(i, j)` (i < j) for every pair owned by bucket
+    /// `b` (lower-corner rule), in the serial backend's order: entries in
+    /// bucket order (counting-sorted by particle, then corner), each entry
+    /// with the entries after it.
+    #[inline]
+    pub fn for_each_bucket_pair(&self, b: usize, mut f: impl FnMut(u32, u32)) {
+        let Grid::Multi(g) = self else {
+            unreachable!("only MultiCell pairs are enumerated per bucket")
+        };
+        let bucket = &g.entries[g.start[b] as usize..g.start[b + 1] as usize];
+        for (k, &(i, c)) in bucket.iter().enumerate() {
+            for &(j, cj) in &bucket[k + 1..] {
+                if cj != c {
+                    continue;
+                }
+                let (i, j) = (i.min(j), i.max(j));
+                let (iu, ju) = (i as usize, j as usize);
+                if owns_pair(g.lo[iu], g.hi[iu], g.lo[ju], g.hi[ju], c, g.inv_cell) {
+                    f(i, j);
+                }
             }
         }
     }
@@ -454,7 +497,7 @@ impl<R: Real> Grid<R> {
     #[cfg(test)]
     pub fn sorted_order(&self) -> Option<(Vec<u32>, Vec<u32>)> {
         match self {
-            Grid::Sorted(g) => Some((g.start.clone(), g.sorted.iter().map(|a| a.load(Relaxed)).collect())),
+            Grid::Sorted(g) => Some((g.start.clone(), g.packed.iter().map(|e| e.idx).collect())),
             _ => None,
         }
     }

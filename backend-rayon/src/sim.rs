@@ -1,12 +1,13 @@
 //! The parallel pipeline at one precision (DESIGN §3).
 
 use crate::grid::Grid;
-use particula_core::graph::{bar_adjacency, colour_bars, Csr};
-use particula_core::math::{guide_correction, integrate, pair_correction_a, pair_corrections, point_correction};
+use particula_core::graph::{colour_bars, Csr};
+use particula_core::math::{guide_correction, integrate, pair_corrections, point_correction};
 use particula_core::state::{collide_particle, Model, State};
 use particula_core::{Order, Plan, Real, Stage, Stages, StepStats, Vector};
 use rayon::prelude::*;
 use std::marker::PhantomData;
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering::Relaxed};
 use std::time::Instant;
 
 /// Particles per parallel work item: large enough that scheduling costs
@@ -104,19 +105,22 @@ pub struct Sim<R: Real> {
     model: Model<R>,
     stages: Stages,
     grid: Option<Grid<R>>,
-    /// The second position buffer of the contact gather (x is read, this is
-    /// written, then they swap).
-    x_new: Vec<R::V>,
+    /// Buffers of the contact pass.
+    contact: Option<ContactBuffers<R::V>>,
     /// Bar colour batches (coloured order).
     colours: Option<Csr>,
-    /// Particle → incident bars (Jacobi bars).
-    bar_adj: Option<Csr>,
-    /// Free particles with at least one bar, ascending (Jacobi bars).
+    /// Jacobi bars: free particle → slots `2k` (end a of bar k) or
+    /// `2k + 1` (end b) of its incident bars that can act (w_a + w_b > 0),
+    /// in bar order.
+    bar_refs: Csr,
+    /// Free particles with at least one such slot, ascending (Jacobi bars).
     bar_particles: Vec<u32>,
-    /// Their gathered corrections (Jacobi bars).
-    bar_delta: Vec<R::V>,
+    /// Both corrections of every bar in the current pass, by slot.
+    bar_d: Vec<R::V>,
     anchors: Option<Gather>,
     guides: Option<Gather>,
+    /// Whether the grid's copy of the positions is current (just built).
+    fresh: bool,
 }
 
 impl<R: Real> Sim<R> {
@@ -133,20 +137,27 @@ impl<R: Real> Sim<R> {
         } else {
             None
         };
-        let x_new = if grid.is_some() { vec![R::V::ZERO; n] } else { Vec::new() };
+        let contact = grid.as_ref().map(|_| ContactBuffers::new(n));
         let has_bars = stages.has(Stage::Bars);
         let colours = (has_bars && model.order == Order::Coloured).then(|| colour_bars(n, &model.bar_pairs()));
-        let (bar_adj, bar_particles) = if has_bars && model.order == Order::Jacobi {
-            let adj = bar_adjacency(n, &model.bar_pairs());
-            let ps = (0..n)
-                .filter(|&p| free[p] && !adj.row(p).is_empty())
-                .map(|p| p as u32)
-                .collect();
-            (Some(adj), ps)
+        let jacobi_bars = has_bars && model.order == Order::Jacobi;
+        let (bar_refs, bar_particles, bar_d) = if jacobi_bars {
+            // A bar with both ends pinned never acts (pair_corrections
+            // returns None exactly when w_a + w_b <= 0, a constant).
+            let w = |i: u32| state.inv_mass.get(i as usize);
+            let slots = model
+                .bars
+                .iter()
+                .enumerate()
+                .filter(|(_, b)| w(b.a) + w(b.b) > R::ZERO)
+                .flat_map(|(k, b)| [(b.a, 2 * k as u32), (b.b, 2 * k as u32 + 1)])
+                .filter(|&(p, _)| free[p as usize]);
+            let refs = Csr::build(n, slots);
+            let ps = (0..n).filter(|&p| !refs.row(p).is_empty()).map(|p| p as u32).collect();
+            (refs, ps, vec![R::V::ZERO; 2 * model.bars.len()])
         } else {
-            (None, Vec::new())
+            (Csr::default(), Vec::new(), Vec::new())
         };
-        let bar_delta = vec![R::V::ZERO; bar_particles.len()];
         let anchors = stages
             .has(Stage::Anchors)
             .then(|| Gather::new(n, model.anchors.iter().map(|a| a.particle), |p| free[p]));
@@ -158,19 +169,20 @@ impl<R: Real> Sim<R> {
             model,
             stages,
             grid,
-            x_new,
+            contact,
             colours,
-            bar_adj,
+            bar_refs,
             bar_particles,
-            bar_delta,
+            bar_d,
             anchors,
             guides,
+            fresh: false,
         }
     }
 
     /// Bytes held by the grid (0 without one).
     pub fn grid_bytes(&self) -> usize {
-        self.grid.as_ref().map_or(0, |g| g.bytes()) + std::mem::size_of_val(self.x_new.as_slice())
+        self.grid.as_ref().map_or(0, |g| g.bytes()) + self.contact.as_ref().map_or(0, |c| c.bytes())
     }
 
     fn timed(stats: &mut StepStats, stage: Stage, t: Instant) {
@@ -188,6 +200,7 @@ impl<R: Real> Sim<R> {
         if let Some(g) = self.grid.as_mut() {
             let t = Instant::now();
             g.build(&self.state.x, &self.state.radius);
+            self.fresh = true;
             Self::timed(stats, Stage::Grid, t);
         }
         if !self.stages.relaxes() {
@@ -260,53 +273,38 @@ impl<R: Real> Sim<R> {
             });
     }
 
-    /// Jacobi bars as a per-particle gather over the incident bars, in bar
-    /// order — the order in which the serial backend accumulates them, so
-    /// the sums (and the result) are bit-identical to it.
+    /// Jacobi bars in two parallel phases: every bar's pair of corrections
+    /// is computed once (`pair_corrections`, as the serial scatter), then
+    /// each particle sums its incident bars' corrections in bar order — the
+    /// order in which the serial backend accumulates them, so the result is
+    /// bit-identical to it.
     fn bars_jacobi(&mut self) {
-        let adj = self.bar_adj.as_ref().expect("bar adjacency exists for Jacobi bars");
         let State { x, d, inv_mass, .. } = &mut self.state;
         let (bars, model) = (&self.model.bars, &self.model);
-        let xr = &*x;
-        let inv_mass = &*inv_mass;
-        let gather = |p: u32| -> R::V {
-            let pu = p as usize;
-            let mut sum = R::V::ZERO;
-            let mut count = 0u32;
-            for &k in adj.row(pu) {
-                let b = &bars[k as usize];
+        let (xr, inv_mass) = (&*x, &*inv_mass);
+        // Plain loops inside fixed chunks: the compiler inlines the math
+        // and the core overlaps the square roots and divisions of
+        // neighbouring bars.
+        self.bar_d.par_chunks_mut(2 * CHUNK).enumerate().for_each(|(c, out)| {
+            for (o, b) in out.chunks_exact_mut(2).zip(&bars[c * CHUNK..]) {
                 let (a, bb) = (b.a as usize, b.b as usize);
-                let (wa, wb) = (inv_mass.get(a), inv_mass.get(bb));
-                // The b side is the exact mirror of pair_corrections' second value.
-                let dx = if b.a == p {
-                    pair_correction_a(xr[a], xr[bb], wa, wb, b.rest, false, b.a, b.b)
-                } else {
-                    pair_correction_a(xr[bb], xr[a], wb, wa, b.rest, false, b.b, b.a)
-                };
-                if let Some(dx) = dx {
-                    sum += dx;
-                    count += 1;
+                if let Some((da, db)) =
+                    pair_corrections(xr[a], xr[bb], inv_mass.get(a), inv_mass.get(bb), b.rest, false, b.a, b.b)
+                {
+                    o[0] = da;
+                    o[1] = db;
                 }
             }
-            if count == 0 {
-                R::V::ZERO
-            } else {
-                sum * model.jacobi_scale(count)
+        });
+        let (bar_d, refs) = (&self.bar_d, &self.bar_refs);
+        per_particle(x, d, &self.bar_particles, |p, _| {
+            let row = &refs.items[refs.offsets[p] as usize..refs.offsets[p + 1] as usize];
+            let mut sum = R::V::ZERO;
+            for &slot in row {
+                sum += bar_d[slot as usize];
             }
-        };
-        let ps = &self.bar_particles;
-        if ps.len() < SERIAL_BELOW {
-            for (dst, &p) in self.bar_delta.iter_mut().zip(ps) {
-                *dst = gather(p);
-            }
-        } else {
-            self.bar_delta
-                .par_iter_mut()
-                .zip(ps.par_iter())
-                .with_min_len(CHUNK)
-                .for_each(|(dst, &p)| *dst = gather(p));
-        }
-        apply_list(x, d, ps, &self.bar_delta);
+            Some(sum * model.jacobi_scale(row.len() as u32))
+        });
     }
 
     /// Coloured bars: batch after batch, each batch's bars in parallel, in
@@ -364,7 +362,7 @@ impl<R: Real> Sim<R> {
                 let a = &anchors[k as usize];
                 sum += point_correction(xp, a.point, a.distance, a.particle);
             }
-            sum * model.jacobi_scale(row.len() as u32)
+            Some(sum * model.jacobi_scale(row.len() as u32))
         });
     }
 
@@ -380,7 +378,7 @@ impl<R: Real> Sim<R> {
                 let gd = &guides[k as usize];
                 sum += guide_correction(xp, &gd.shape, gd.distance, gd.particle);
             }
-            sum * model.jacobi_scale(row.len() as u32)
+            Some(sum * model.jacobi_scale(row.len() as u32))
         });
     }
 
@@ -388,96 +386,215 @@ impl<R: Real> Sim<R> {
     /// every particle reads the positions of the stage start (`x`) and
     /// writes its new position into `x_new`; then the buffers swap.
     ///
-    /// Corrections are summed in the order the serial backend's scatter
-    /// accumulates them (the keys of [`Grid::for_each_partner`]), so with
-    /// `SortedCells` and `MultiCell` the result is bit-identical to serial
-    /// Jacobi; with `LinkedCells` it is too unless two particles of one
-    /// cell were inserted by different threads in the other order.
+    /// Contacts (a Jacobi stage) in two parallel phases, reproducing the
+    /// serial scatter's order of accumulation (so results are bit-identical
+    /// to serial Jacobi for every strategy, and independent of threads):
     ///
-    /// Statistics count each unordered pair once, from its lower index.
+    /// 1. *Find*: work units (chunks of visiting particles, or of buckets
+    ///    for `MultiCell`) enumerate their pairs as the serial backend does
+    ///    — each unordered pair once, from the half neighbourhood — and
+    ///    record every projected pair `(a, b, Δx_a, Δx_b)` from
+    ///    `pair_corrections`, computed once per pair. A visitor's contacts
+    ///    are sorted by the search's serial-order key, so the records, unit
+    ///    after unit, are in exactly the serial order.
+    /// 2. *Apply*: a counting sort by particle (histogram, scan, scatter of
+    ///    record references) transposes the records; each particle sorts
+    ///    its few references by record order, sums them in that order
+    ///    (the serial accumulation), scales by `jacobi_scale(count)` and
+    ///    updates x and d in place.
+    ///
+    /// Statistics count each unordered pair once, as the serial backend.
     fn contacts(&mut self, stats: &mut StepStats) {
-        let grid = self.grid.as_ref().expect("a grid exists when contacts run");
+        let grid = self.grid.as_mut().expect("a grid exists when contacts run");
+        if !self.fresh {
+            grid.refresh(&self.state.x);
+        }
+        self.fresh = false;
+        let grid = &*grid;
+        let cs = self.contact.as_mut().expect("contact buffers exist with a grid");
         let State { x, d, radius, inv_mass } = &mut self.state;
         let (xr, radius, inv_mass, model) = (&*x, &*radius, &*inv_mass, &self.model);
-        let (tests, contacts) = self
-            .x_new
-            .par_chunks_mut(CHUNK)
+        let n = xr.len();
+        let project = |i: u32, j: u32, xi: R::V, xj: R::V| {
+            let (a, b) = (i as usize, j as usize);
+            let rest = radius.get(a) + radius.get(b);
+            pair_corrections(xi, xj, inv_mass.get(a), inv_mass.get(b), rest, true, i, j)
+        };
+
+        // Phase 1: find, unit by unit.
+        let units = if grid.per_particle() {
+            n.div_ceil(CHUNK)
+        } else {
+            grid.buckets().div_ceil(CHUNK)
+        };
+        if cs.recs.len() < units {
+            cs.recs.resize_with(units, Vec::new);
+        }
+        let tests: u64 = cs.recs[..units]
+            .par_iter_mut()
+            .enumerate()
+            .map(|(u, out)| {
+                out.clear();
+                let mut tests = 0u64;
+                let lo = u * CHUNK;
+                if grid.per_particle() {
+                    let mut mine: Vec<(u64, Rec<R::V>)> = Vec::new();
+                    for p in lo..(lo + CHUNK).min(n) {
+                        mine.clear();
+                        let xp = xr[p];
+                        grid.for_each_forward(p, xr, |j, key, xj| {
+                            tests += 1;
+                            let (a, b) = ((p as u32).min(j), (p as u32).max(j));
+                            let (xa, xb) = if j > p as u32 { (xp, xj) } else { (xj, xp) };
+                            if let Some((da, db)) = project(a, b, xa, xb) {
+                                mine.push((key, Rec { a, b, da, db }));
+                            }
+                        });
+                        if mine.len() > 1 {
+                            mine.sort_unstable_by_key(|e| e.0);
+                        }
+                        out.extend(mine.iter().map(|e| e.1));
+                    }
+                } else {
+                    for b in lo..(lo + CHUNK).min(grid.buckets()) {
+                        grid.for_each_bucket_pair(b, |i, j| {
+                            tests += 1;
+                            if let Some((da, db)) = project(i, j, xr[i as usize], xr[j as usize]) {
+                                out.push(Rec { a: i, b: j, da, db });
+                            }
+                        });
+                    }
+                }
+                tests
+            })
+            .sum();
+        let recs = &cs.recs[..units];
+        let contacts: usize = recs.iter().map(Vec::len).sum();
+        stats.pair_tests += tests;
+        stats.contacts += contacts as u64;
+        if contacts == 0 {
+            return;
+        }
+
+        // Phase 2: transpose by particle (free particles only, as serial).
+        let free = |i: u32| inv_mass.get(i as usize) > R::ZERO;
+        let count = &cs.count;
+        count
+            .par_chunks(CHUNK)
+            .for_each(|c| c.iter().for_each(|a| a.store(0, Relaxed)));
+        recs.par_iter().for_each(|u| {
+            for r in u {
+                if free(r.a) {
+                    count[r.a as usize].fetch_add(1, Relaxed);
+                }
+                if free(r.b) {
+                    count[r.b as usize].fetch_add(1, Relaxed);
+                }
+            }
+        });
+        crate::grid::scan(&cs.count, &mut cs.start);
+        let total = cs.start[n] as usize;
+        if cs.refs.len() < total {
+            let more = total - cs.refs.len();
+            cs.refs.extend((0..more).map(|_| AtomicU64::new(0)));
+        }
+        let (count, refs) = (&cs.count, &cs.refs);
+        recs.par_iter().enumerate().for_each(|(u, v)| {
+            for (k, r) in v.iter().enumerate() {
+                // Reference = record order (unit, index) and side.
+                let key = ((u as u64) << 32) | ((k as u64) << 1);
+                if free(r.a) {
+                    let slot = count[r.a as usize].fetch_add(1, Relaxed);
+                    refs[slot as usize].store(key, Relaxed);
+                }
+                if free(r.b) {
+                    let slot = count[r.b as usize].fetch_add(1, Relaxed);
+                    refs[slot as usize].store(key | 1, Relaxed);
+                }
+            }
+        });
+        let start = &cs.start;
+        x.par_chunks_mut(CHUNK)
             .zip(d.par_chunks_mut(CHUNK))
             .enumerate()
-            .map(|(c, (xn, dc))| {
-                // Corrections with their serial-order keys.
-                let mut found: Vec<(u64, R::V)> = Vec::with_capacity(32);
-                let (mut tests, mut contacts) = (0u64, 0u64);
-                for (k, (xo, dp)) in xn.iter_mut().zip(dc).enumerate() {
+            .for_each_init(Vec::new, |buf: &mut Vec<u64>, (c, (xs, ds))| {
+                for (k, (xp, dp)) in xs.iter_mut().zip(ds).enumerate() {
                     let p = c * CHUNK + k;
-                    let (xp, wp, rp) = (xr[p], inv_mass.get(p), radius.get(p));
-                    let free = wp > R::ZERO;
-                    found.clear();
-                    grid.for_each_partner(p, |j, key| {
-                        let ju = j as usize;
-                        let up = ju > p;
-                        tests += up as u64;
-                        let rest = rp + radius.get(ju);
-                        if let Some(dx) =
-                            pair_correction_a(xp, xr[ju], wp, inv_mass.get(ju), rest, true, p as u32, j)
-                        {
-                            contacts += up as u64;
-                            if free {
-                                found.push((key, dx));
-                            }
-                        }
-                    });
-                    *xo = if found.is_empty() {
-                        xp
-                    } else {
-                        found.sort_unstable_by_key(|e| e.0);
-                        let mut sum = R::V::ZERO;
-                        for e in &found {
-                            sum += e.1;
-                        }
-                        let dx = sum * model.jacobi_scale(found.len() as u32);
-                        *dp += dx;
-                        xp + dx
-                    };
+                    let (s, e) = (start[p] as usize, start[p + 1] as usize);
+                    if s == e {
+                        continue;
+                    }
+                    buf.clear();
+                    buf.extend(refs[s..e].iter().map(|a| a.load(Relaxed)));
+                    if buf.len() > 1 {
+                        buf.sort_unstable();
+                    }
+                    let mut sum = R::V::ZERO;
+                    for &key in buf.iter() {
+                        let r = &recs[(key >> 32) as usize][((key & 0xffff_ffff) >> 1) as usize];
+                        sum += if key & 1 == 0 { r.da } else { r.db };
+                    }
+                    let dx = sum * model.jacobi_scale(buf.len() as u32);
+                    *xp += dx;
+                    *dp += dx;
                 }
-                (tests, contacts)
-            })
-            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-        std::mem::swap(x, &mut self.x_new);
-        stats.pair_tests += tests;
-        stats.contacts += contacts;
+            });
     }
 }
 
-/// Adds `delta[k]` to x and d of particle `list[k]` (a strictly ascending
-/// list), in parallel when long.
-fn apply_list<V: Vector>(x: &mut [V], d: &mut [V], list: &[u32], delta: &[V]) {
-    debug_assert!(list.windows(2).all(|w| w[0] < w[1]));
-    if list.len() < SERIAL_BELOW {
-        for (&p, &dx) in list.iter().zip(delta) {
-            x[p as usize] += dx;
-            d[p as usize] += dx;
+/// A projected contact: particles a < b and their corrections.
+#[derive(Clone, Copy, Debug)]
+struct Rec<V> {
+    a: u32,
+    b: u32,
+    da: V,
+    db: V,
+}
+
+/// Buffers of the contact pass, kept between passes (no allocation once
+/// warm).
+#[derive(Debug)]
+struct ContactBuffers<V> {
+    /// Records per work unit.
+    recs: Vec<Vec<Rec<V>>>,
+    /// Per-particle reference counts, then scatter cursors.
+    count: Vec<AtomicU32>,
+    /// Per-particle reference starts (length N + 1).
+    start: Vec<u32>,
+    /// References (unit << 32 | index << 1 | side), grouped by particle.
+    refs: Vec<AtomicU64>,
+}
+
+impl<V> ContactBuffers<V> {
+    fn new(n: usize) -> Self {
+        ContactBuffers {
+            recs: Vec::new(),
+            count: (0..n).map(|_| AtomicU32::new(0)).collect(),
+            start: vec![0; n + 1],
+            refs: Vec::new(),
         }
-        return;
     }
-    let shared = Disjoint::new(x, d);
-    list.par_iter().zip(delta.par_iter()).with_min_len(CHUNK).for_each(|(&p, &dx)| {
-        // SAFETY: `list` is strictly ascending (built by filtering 0..n), so
-        // every index is handled by exactly one task.
-        unsafe { shared.add(p as usize, dx) }
-    });
+
+    fn bytes(&self) -> usize {
+        self.recs.iter().map(|v| v.capacity() * std::mem::size_of::<Rec<V>>()).sum::<usize>()
+            + self.count.capacity() * 4
+            + self.start.capacity() * 4
+            + self.refs.capacity() * 8
+    }
 }
 
 /// For each particle of a strictly ascending `list`, computes a correction
-/// from its own position (`f(p, x_p)`) and adds it to x_p and d_p, in place.
-fn per_particle<V: Vector>(x: &mut [V], d: &mut [V], list: &[u32], f: impl Fn(usize, V) -> V + Sync) {
+/// from its own position (`f(p, x_p)`) and adds it to x_p and d_p, in place
+/// (nothing when `f` returns `None`).
+fn per_particle<V: Vector>(x: &mut [V], d: &mut [V], list: &[u32], f: impl Fn(usize, V) -> Option<V> + Sync) {
     debug_assert!(list.windows(2).all(|w| w[0] < w[1]));
     if list.len() < SERIAL_BELOW {
         for &p in list {
             let p = p as usize;
-            let dx = f(p, x[p]);
-            x[p] += dx;
-            d[p] += dx;
+            if let Some(dx) = f(p, x[p]) {
+                x[p] += dx;
+                d[p] += dx;
+            }
         }
         return;
     }
@@ -487,8 +604,9 @@ fn per_particle<V: Vector>(x: &mut [V], d: &mut [V], list: &[u32], f: impl Fn(us
         // SAFETY: `list` is strictly ascending, so index p belongs to this
         // task alone; f reads only x_p.
         unsafe {
-            let dx = f(p, shared.x(p));
-            shared.add(p, dx);
+            if let Some(dx) = f(p, shared.x(p)) {
+                shared.add(p, dx);
+            }
         }
     });
 }
