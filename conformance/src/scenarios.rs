@@ -13,9 +13,9 @@
 //! carried into every later `x`), plus ε·(distance travelled) for rounding
 //! the constant a·h² once. [`ballistic_tolerance`] is that bound; it is a
 //! worst case (errors of independent roundings mostly cancel), yet it is
-//! 10⁴–10⁵ times smaller than the quantities checked, and a textbook
-//! position-Verlet at |x| = 1000 m (which does not fall at all in f32)
-//! fails it by metres.
+//! 10³–10⁵ times smaller than the quantities checked (for the particle at
+//! 1000 m from the origin, ≈ 7e-3 m against a 5 m fall; the measured error
+//! is below 1e-6 m).
 
 use crate::harness::{Ctx, Stop};
 use crate::reference;
@@ -109,7 +109,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "unequal_masses",
-        summary: "overlapping contact and stretched bar between masses 1 and 4: corrections split 4:1 by inverse mass",
+        summary: "overlapping contact and a bar 0.5 m too short between masses 1 and 4: corrections split 4:1 by inverse mass",
         metric: "max correction error (m)",
         scene: unequal_masses_scene,
         steps: 1,
@@ -377,7 +377,8 @@ fn damping_scene() -> Scene {
 /// to the terminal g·h/(1 − δ). Both against the closed form
 /// (`reference::damped`) with [`ballistic_tolerance`] (which also covers δ
 /// rounded to f32: relative n·ε/2 in δⁿ). Also checks the decay ratio
-/// |d_n|/|d_0| = δⁿ to n·ε relative.
+/// |d_n|/|d_0| = δⁿ to 2·n·ε relative (δ's own rounding, n·ε/2, plus one
+/// rounding of the product per step, n·ε/2, times a margin of 2).
 fn damping(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut c = Checks::new();
     let scene = damping_scene();
@@ -392,7 +393,7 @@ fn damping(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         "|d_60|/|d_0| against δ^60",
         d.length() / d0.length(),
         DAMPING.powi(60),
-        64.0 * e,
+        2.0 * 60.0 * e * DAMPING.powi(60),
     );
     // With gravity: terminal velocity.
     let mut g = scene.clone();
@@ -403,12 +404,15 @@ fn damping(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let h = g.solver.h();
     let v = sim.displacements()?[1].y / h;
     let terminal = -9.81 * h / (1.0 - DAMPING);
-    // After 300 steps δ^300 ≈ 2e-7: the velocity is terminal to 1e-6 relative.
+    // v_n = terminal + δⁿ·(v0 − terminal): after 300 steps δ^300 ≈ 2e-7 of
+    // the initial difference is left. Rounding of d is damped too: at most
+    // (ε/2)·|d|/(1 − δ) = 10·ε·|d| ≈ 1.2e-6 relative; 1e-5 relative allows 8×.
+    let v0 = -4.0;
     c.near(
         "velocity after 300 steps (m/s) against terminal g·h/(1−δ)",
         v,
         terminal,
-        1e-5 * terminal.abs() + 1e-4 * 4.0 * DAMPING.powi(300),
+        1e-5 * terminal.abs() + DAMPING.powi(300) * (v0 - terminal).abs(),
     );
     c.key(worst);
     Ok(c)
@@ -720,7 +724,7 @@ fn unequal_masses_scene() -> Scene {
     // Contact: overlap 0.2 between r = 0.5 spheres of mass 1 (w = 1) and 4 (w = 0.25).
     b.particle(DVec3::ZERO, 0.5, 1.0);
     b.particle(DVec3::new(0.8, 0.0, 0.0), 0.5, 0.25);
-    // Bar of rest length 1.5 stretched... compressed to 1.0, same masses, 10 m away.
+    // A bar of rest length 1.5 held at 1.0 (0.5 m too short), same masses, 10 m away.
     b.particle(DVec3::new(0.0, 0.0, 10.0), 0.1, 1.0);
     b.particle(DVec3::new(1.0, 0.0, 10.0), 0.1, 0.25);
     b.bar(2, 3);
