@@ -492,13 +492,125 @@ impl<R: Real> Grid<R> {
             }
         }
     }
+}
 
-    /// Particle indices in bucket order, for tests (`SortedCells` only).
-    #[cfg(test)]
-    pub fn sorted_order(&self) -> Option<(Vec<u32>, Vec<u32>)> {
-        match self {
-            Grid::Sorted(g) => Some((g.start.clone(), g.packed.iter().map(|e| e.idx).collect())),
-            _ => None,
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use particula_core::glam::Vec3;
+
+    /// A deterministic cloud: positions in a 12³ box (dense: many particles
+    /// per cell), radii 0.2–0.5, a few exact duplicates and far outliers.
+    fn cloud(n: usize) -> (Vec<Vec3>, Attribute<f32>) {
+        let mut s = 0x1234_5678_u64;
+        let mut next = || {
+            s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut x: Vec<Vec3> = (0..n).map(|_| Vec3::new(next(), next(), next()) * 12.0 - 6.0).collect();
+        let r: Vec<f32> = (0..n).map(|_| 0.2 + 0.3 * next()).collect();
+        x[7] = x[3];
+        x[11] = Vec3::new(1e7, -3e6, 2e7);
+        x[12] = Vec3::new(1e7, -3e6, 2e7);
+        (x, Attribute::PerParticle(r))
+    }
+
+    fn brute(x: &[Vec3], r: &Attribute<f32>) -> Vec<(u32, u32)> {
+        let mut out = vec![];
+        for i in 0..x.len() {
+            for j in i + 1..x.len() {
+                let rest = r.get(i) + r.get(j);
+                if (x[j] - x[i]).length_squared() < rest * rest {
+                    out.push((i as u32, j as u32));
+                }
+            }
         }
+        out
+    }
+
+    #[test]
+    fn every_strategy_finds_each_overlapping_pair_exactly_once() {
+        let (x, r) = cloud(3000);
+        let expected = brute(&x, &r);
+        assert!(expected.len() > 1000);
+        for strategy in GridStrategy::ALL {
+            let mut g = Grid::<f32>::new(strategy, x.len(), 1.0001);
+            g.build(&x, &r);
+            let mut pairs = vec![];
+            if g.per_particle() {
+                for p in 0..x.len() {
+                    g.for_each_forward(p, &x, |j, _, xj| {
+                        assert_eq!(xj, x[j as usize]);
+                        pairs.push(((p as u32).min(j), (p as u32).max(j)));
+                    });
+                }
+            } else {
+                for b in 0..g.buckets() {
+                    g.for_each_bucket_pair(b, |i, j| {
+                        assert!(i < j);
+                        pairs.push((i, j));
+                    });
+                }
+            }
+            let candidates = pairs.len();
+            pairs.sort_unstable();
+            pairs.dedup();
+            assert_eq!(pairs.len(), candidates, "{strategy:?}: a pair reported twice");
+            let found: Vec<_> = pairs
+                .into_iter()
+                .filter(|&(i, j)| {
+                    let rest = r.get(i as usize) + r.get(j as usize);
+                    (x[j as usize] - x[i as usize]).length_squared() < rest * rest
+                })
+                .collect();
+            assert_eq!(found, expected, "{strategy:?}");
+            assert!(g.bytes() > 0);
+        }
+    }
+
+    #[test]
+    fn rebuilds_follow_moving_particles() {
+        let (mut x, r) = cloud(500);
+        for strategy in GridStrategy::ALL {
+            let mut g = Grid::<f32>::new(strategy, x.len(), 1.0001);
+            for round in 0..3 {
+                for p in x.iter_mut() {
+                    *p += Vec3::new(0.37, -0.21, 0.05) * round as f32;
+                }
+                g.build(&x, &r);
+                g.refresh(&x);
+                let mut n = 0;
+                if g.per_particle() {
+                    for p in 0..x.len() {
+                        g.for_each_forward(p, &x, |j, _, _| {
+                            let rest = r.get(p) + r.get(j as usize);
+                            n += ((x[j as usize] - x[p]).length_squared() < rest * rest) as usize;
+                        });
+                    }
+                } else {
+                    for b in 0..g.buckets() {
+                        g.for_each_bucket_pair(b, |i, j| {
+                            let rest = r.get(i as usize) + r.get(j as usize);
+                            n += ((x[j as usize] - x[i as usize]).length_squared() < rest * rest) as usize;
+                        });
+                    }
+                }
+                assert_eq!(n, brute(&x, &r).len(), "{strategy:?} round {round}");
+            }
+        }
+    }
+
+    #[test]
+    fn scan_is_exclusive_and_sets_cursors() {
+        let count: Vec<AtomicU32> = (0..40_000u32).map(|i| AtomicU32::new(i % 3)).collect();
+        let mut start = vec![0u32; count.len() + 1];
+        scan(&count, &mut start);
+        let mut acc = 0;
+        for (i, c) in count.iter().enumerate() {
+            assert_eq!(start[i], acc);
+            assert_eq!(c.load(Relaxed), acc);
+            acc += i as u32 % 3;
+        }
+        assert_eq!(start[count.len()], acc);
     }
 }
