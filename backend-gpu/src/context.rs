@@ -132,6 +132,12 @@ pub fn adapter() -> Result<AdapterSummary, BackendError> {
     context().map(|c| c.summary.clone())
 }
 
+/// The limits of the shared device (the adapter's own limits, which the
+/// backend requests in full), creating the device on first use.
+pub fn limits() -> Result<wgpu::Limits, BackendError> {
+    context().map(|c| c.limits.clone())
+}
+
 fn create() -> Result<Context, String> {
     let instance =
         wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());

@@ -54,7 +54,7 @@
 mod context;
 pub mod shaders;
 
-pub use context::{adapter, AdapterSummary};
+pub use context::{adapter, limits, AdapterSummary};
 
 use context::{context, device_error, Context, NAME};
 use particula_core::backend::{check_kinematic, check_len};

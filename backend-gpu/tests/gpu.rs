@@ -436,6 +436,40 @@ fn oversize_scene_is_a_limit_error() {
     }
     // The same plan under the device's own limits is accepted.
     GpuBackend::new(&plan).unwrap();
+
+    // A scene beyond the device's own storage binding limit: MultiCell
+    // entries take 128 bytes per particle, so limit / 128 + 1 particles
+    // need a larger binding. Only tried when that scene is small enough
+    // to build on the host (e.g. a 128 MiB limit: 1 048 577 particles).
+    let l = particula_gpu::limits().unwrap();
+    let limit = l.max_storage_buffer_binding_size.min(l.max_buffer_size);
+    eprintln!(
+        "[limit] device max_storage_buffer_binding_size {} max_buffer_size {}",
+        l.max_storage_buffer_binding_size, l.max_buffer_size
+    );
+    let n = limit / 128 + 1;
+    if n <= 3_000_000 {
+        let plan = scenes::granular_box(n as u32, GridStrategy::MultiCell)
+            .validate()
+            .unwrap();
+        match GpuBackend::new(&plan) {
+            Err(BackendError::Limit {
+                what,
+                needed,
+                limit: l2,
+                ..
+            }) => {
+                eprintln!(
+                    "[limit] N = {n} refused by the device limit: {what} needs {needed} > {l2}"
+                );
+                assert_eq!(l2, limit);
+            }
+            Err(e) => panic!("expected a Limit error, got {e}"),
+            Ok(_) => panic!("N = {n} should exceed the device limit {limit}"),
+        }
+    } else {
+        eprintln!("[limit] device limit {limit} B needs N = {n} to exceed: not built on the host");
+    }
 }
 
 #[test]
