@@ -600,3 +600,46 @@ fn empty_and_single_particle_scenes_run() {
     assert!(max_err(&xg, &xc) < 1e-5, "free fall {xg:?} vs {xc:?}");
     assert!(xg[0].y < 10.0);
 }
+
+#[test]
+fn sorted_cells_scan_handles_many_blocks() {
+    if !gpu("sorted_cells_scan_handles_many_blocks") {
+        return;
+    }
+    // 140 000 particles: a table of 2^18 buckets, 512 scan blocks, so the
+    // single-workgroup block scan loops (two blocks per invocation). One
+    // substep and one iteration keep it cheap on a software adapter.
+    let mut base = scenes::granular_box(140_000, GridStrategy::SortedCells);
+    base.solver.substeps = 1;
+    base.solver.iterations = 1;
+    // Squeeze the lattice so that neighbours overlap from the start.
+    for p in &mut base.particles.positions {
+        *p *= 0.97;
+    }
+    let mut seen = Vec::new();
+    for st in [GridStrategy::SortedCells, GridStrategy::LinkedCells] {
+        let mut s = base.clone();
+        s.collisions.strategy = st;
+        let plan = s.validate().unwrap();
+        let (xg, _, g) = run::<GpuBackend>(&plan, 1);
+        let (xc, _, c) = run::<CpuBackend>(&plan, 1);
+        let e = max_err(&xg, &xc);
+        eprintln!(
+            "[scan] {st:?}: N = {} gpu pair tests {} contacts {}; cpu {} {}; max |dx| {e:.3e}",
+            plan.len(),
+            g.pair_tests,
+            g.contacts,
+            c.pair_tests,
+            c.contacts
+        );
+        assert!(g.contacts > 100_000);
+        assert_eq!(
+            (g.pair_tests, g.contacts),
+            (c.pair_tests, c.contacts),
+            "{st:?}"
+        );
+        assert!(e <= TOL_GRANULAR, "{st:?}: {e}");
+        seen.push((g.pair_tests, g.contacts));
+    }
+    assert_eq!(seen[0], seen[1]);
+}
