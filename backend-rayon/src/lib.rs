@@ -123,6 +123,12 @@ impl RayonBackend {
     }
 }
 
+/// Threads of the rayon pool a call made here would run on (the global
+/// pool, or the pool being installed).
+pub fn threads() -> usize {
+    rayon::current_num_threads()
+}
+
 fn read<V: Vector>(src: &[V], out: &mut [DVec3]) {
     out.par_iter_mut()
         .zip(src.par_iter())
