@@ -280,8 +280,8 @@ pub fn agreement_scene(s: &Scenario) -> Scene {
 
 /// Cross-backend agreement: runs the scenario's [`agreement_scene`] for
 /// [`AGREEMENT_STEPS`] steps on the cpu reference and on `B`, and compares
-/// positions after every step. The metric is the largest position
-/// difference (m); it must not exceed `tolerance` (m). `None` uses the
+/// positions and displacements after every step. The metric is the largest
+/// difference of either (m); it must not exceed `tolerance` (m). `None` uses the
 /// scenario's [`Scenario::agreement_tol`].
 pub fn agreement<B: Backend + 'static>(s: &Scenario, tolerance: Option<f64>) -> ScenarioResult {
     agreement_with(s, &boxed::<B>, short_type_name::<B>(), tolerance)
@@ -313,13 +313,17 @@ pub fn agreement_with(
         name = Some(other.name());
         let n = plan.len();
         let (mut xr, mut xo) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+        let (mut dr, mut d_o) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
         let mut worst = 0.0f64;
         for _ in 0..AGREEMENT_STEPS {
             reference.step(1)?;
             other.step(1)?;
             reference.read_positions(&mut xr)?;
             other.read_positions(&mut xo)?;
-            for (a, b) in xr.iter().zip(&xo) {
+            reference.read_displacements(&mut dr)?;
+            other.read_displacements(&mut d_o)?;
+            // Positions and displacements (velocity · h) alike.
+            for (a, b) in xr.iter().zip(&xo).chain(dr.iter().zip(&d_o)) {
                 let e = a.distance(*b);
                 // NaN must count as a disagreement.
                 worst = if e.is_nan() {
@@ -336,7 +340,7 @@ pub fn agreement_with(
         Ok(Ok(worst)) if worst <= tol => (Outcome::Pass, Some(worst)),
         Ok(Ok(worst)) => (
             Outcome::Fail(format!(
-                "positions differ from cpu by {worst:.3e} m over {AGREEMENT_STEPS} steps (tolerance {tol:.1e} m)"
+                "positions or displacements differ from cpu by {worst:.3e} m over {AGREEMENT_STEPS} steps (tolerance {tol:.1e} m)"
             )),
             Some(worst),
         ),
@@ -348,7 +352,7 @@ pub fn agreement_with(
         scenario: s.name,
         backend: name.map(str::to_string).unwrap_or(fallback_name),
         outcome,
-        metric_name: "max |x - x_cpu| (m)",
+        metric_name: "max |x - x_cpu|, |d - d_cpu| (m)",
         metric,
         ms,
     }

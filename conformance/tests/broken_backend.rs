@@ -29,9 +29,13 @@ struct Sabotaged<const BUG: u8> {
 
 const MASS_BLIND: u8 = 0;
 const SUBSTEPS_IGNORED: u8 = 1;
+/// Not a bug: a backend that supports nothing, to show that `Unsupported`
+/// is reported as not run and never as a pass.
+const REFUSES: u8 = 2;
 
 type MassBlind = Sabotaged<MASS_BLIND>;
 type SubstepsIgnored = Sabotaged<SUBSTEPS_IGNORED>;
+type Refuses = Sabotaged<REFUSES>;
 
 fn sabotage(bug: u8, scene: &Scene) -> Scene {
     let mut s = scene.clone();
@@ -52,6 +56,12 @@ fn sabotage(bug: u8, scene: &Scene) -> Scene {
 
 impl<const BUG: u8> Backend for Sabotaged<BUG> {
     fn new(plan: &Plan) -> Result<Self, BackendError> {
+        if BUG == REFUSES {
+            return Err(BackendError::Unsupported {
+                backend: "refuses",
+                option: "anything".into(),
+            });
+        }
         let broken = sabotage(BUG, plan.scene()).validate()?;
         Ok(Sabotaged {
             plan: plan.clone(),
@@ -138,4 +148,20 @@ fn suite_fails_on_a_backend_that_ignores_substeps() {
     let r = agreement::<SubstepsIgnored>(s, None);
     println!("agreement on projectile: {}", r.outcome);
     assert!(r.outcome.failed());
+}
+
+#[test]
+fn unsupported_is_not_run_and_never_a_pass() {
+    let report = Report {
+        rows: run_suite::<Refuses>(),
+    };
+    println!("{}", report.text());
+    let t = report.tally();
+    assert_eq!((t.pass, t.fail), (0, 0));
+    assert_eq!(t.not_run, particula_conformance::scenarios::all().len());
+    assert!(report
+        .rows
+        .iter()
+        .all(|r| r.backend == "refuses" && r.metric.is_none()));
+    assert!(!report.any_failed());
 }
