@@ -281,8 +281,10 @@ pub fn agreement_scene(s: &Scenario) -> Scene {
 /// Cross-backend agreement: runs the scenario's [`agreement_scene`] for
 /// [`AGREEMENT_STEPS`] steps on the cpu reference and on `B`, and compares
 /// positions and displacements after every step. The metric is the largest
-/// difference of either (m); it must not exceed `tolerance` (m). `None` uses the
-/// scenario's [`Scenario::agreement_tol`].
+/// difference of either (m); each must stay within `tolerance` (m) plus a
+/// rounding allowance of 2·steps·ε_f32·|value| (for values far from the
+/// origin; none when `tolerance` is 0, which demands bit-identical
+/// results). `None` uses the scenario's [`Scenario::agreement_tol`].
 pub fn agreement<B: Backend + 'static>(s: &Scenario, tolerance: Option<f64>) -> ScenarioResult {
     agreement_with(s, &boxed::<B>, short_type_name::<B>(), tolerance)
 }
@@ -297,56 +299,81 @@ pub fn agreement_with(
     let tol = tolerance.unwrap_or(s.agreement_tol);
     let t0 = Instant::now();
     let mut name = None;
-    let r = catch_unwind(AssertUnwindSafe(|| -> Result<f64, Stop> {
-        let scene = agreement_scene(s);
-        let plan = scene.validate()?;
-        let mut reference = particula_cpu::CpuBackend::new(&plan)?;
-        let mut other = match factory(&plan) {
-            Ok(b) => b,
-            Err(e) => {
-                if let BackendError::Unsupported { backend, .. } = &e {
-                    name = Some(*backend);
+    // Rounding allowance on top of `tol`: devices may fuse multiply–adds and
+    // round sqrt and division differently, one f32 rounding (ε/2 relative) of
+    // a value per step at most; 2·steps·ε·|value| allows 4× that. It matters
+    // only far from the origin (ulp(1000 m) = 6e-5 m). None for tol = 0
+    // (bit-identical demanded).
+    let rel = if tol > 0.0 {
+        2.0 * AGREEMENT_STEPS as f64 * f32::EPSILON as f64
+    } else {
+        0.0
+    };
+    let r = catch_unwind(AssertUnwindSafe(
+        || -> Result<(f64, Option<String>), Stop> {
+            let scene = agreement_scene(s);
+            let plan = scene.validate()?;
+            let mut reference = particula_cpu::CpuBackend::new(&plan)?;
+            let mut other = match factory(&plan) {
+                Ok(b) => b,
+                Err(e) => {
+                    if let BackendError::Unsupported { backend, .. } = &e {
+                        name = Some(*backend);
+                    }
+                    return Err(e.into());
                 }
-                return Err(e.into());
+            };
+            name = Some(other.name());
+            let n = plan.len();
+            let (mut xr, mut xo) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+            let (mut dr, mut d_o) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+            let mut worst = 0.0f64;
+            let mut first_failure = None;
+            for step in 1..=AGREEMENT_STEPS {
+                reference.step(1)?;
+                other.step(1)?;
+                reference.read_positions(&mut xr)?;
+                other.read_positions(&mut xo)?;
+                reference.read_displacements(&mut dr)?;
+                other.read_displacements(&mut d_o)?;
+                // Positions and displacements (velocity · h) alike.
+                let pairs = xr
+                    .iter()
+                    .zip(&xo)
+                    .map(|p| ("x", p))
+                    .chain(dr.iter().zip(&d_o).map(|p| ("d", p)));
+                for (k, (what, (a, b))) in pairs.enumerate() {
+                    let e = a.distance(*b);
+                    // NaN must count as a disagreement.
+                    let e = if e.is_nan() { f64::INFINITY } else { e };
+                    worst = worst.max(e);
+                    let allowed = tol + rel * a.length();
+                    if e > allowed && first_failure.is_none() {
+                        first_failure = Some(format!(
+                        "step {step}, particle {}: {what} differs from cpu by {e:.3e} m (allowed {allowed:.1e} m: tolerance {tol:.1e} m + rounding)",
+                        k % n
+                    ));
+                    }
+                }
             }
-        };
-        name = Some(other.name());
-        let n = plan.len();
-        let (mut xr, mut xo) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
-        let (mut dr, mut d_o) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
-        let mut worst = 0.0f64;
-        for _ in 0..AGREEMENT_STEPS {
-            reference.step(1)?;
-            other.step(1)?;
-            reference.read_positions(&mut xr)?;
-            other.read_positions(&mut xo)?;
-            reference.read_displacements(&mut dr)?;
-            other.read_displacements(&mut d_o)?;
-            // Positions and displacements (velocity · h) alike.
-            for (a, b) in xr.iter().zip(&xo).chain(dr.iter().zip(&d_o)) {
-                let e = a.distance(*b);
-                // NaN must count as a disagreement.
-                worst = if e.is_nan() {
-                    f64::INFINITY
-                } else {
-                    worst.max(e)
-                };
-            }
-        }
-        Ok(worst)
-    }));
+            Ok((worst, first_failure))
+        },
+    ));
     let ms = t0.elapsed().as_secs_f64() * 1e3;
     let (outcome, metric) = match r {
-        Ok(Ok(worst)) if worst <= tol => (Outcome::Pass, Some(worst)),
-        Ok(Ok(worst)) => (
+        Ok(Ok((worst, None))) => (Outcome::Pass, Some(worst)),
+        Ok(Ok((worst, Some(why)))) => (
             Outcome::Fail(format!(
-                "positions or displacements differ from cpu by {worst:.3e} m over {AGREEMENT_STEPS} steps (tolerance {tol:.1e} m)"
+                "{why}; max difference over {AGREEMENT_STEPS} steps {worst:.3e} m"
             )),
             Some(worst),
         ),
         Ok(Err(Stop::NotRun(r))) => (Outcome::NotRun(r), None),
         Ok(Err(Stop::Error(r))) => (Outcome::Fail(r), None),
-        Err(p) => (Outcome::Fail(format!("panicked: {}", panic_message(&*p))), None),
+        Err(p) => (
+            Outcome::Fail(format!("panicked: {}", panic_message(&*p))),
+            None,
+        ),
     };
     ScenarioResult {
         scenario: s.name,

@@ -17,6 +17,20 @@
 //! 1000 m from the origin, ≈ 7e-3 m against a 5 m fall; the measured error
 //! is below 1e-6 m).
 
+//!
+//! Cross-backend agreement tolerances (`agreement_tol`, 10 steps of the
+//! primary scene in f32 Jacobi, positions and displacements, plus a rounding
+//! allowance 2·steps·ε·|value| added by the harness): 1e-5 m for pure
+//! integration (the same two additions per step; only fused multiply–adds
+//! can differ); 1e-6 m for `unequal_masses` (one projection); 1e-4 m for
+//! constraints (normalisations: device sqrt and division may round
+//! differently, and relaxation iterates them); 1e-3 m for contact-rich
+//! scenes (a GPU sums a particle's contact corrections in grid-build order,
+//! and a pair within rounding of touching may switch in or out). Measured:
+//! rayon is bit-identical to cpu everywhere; the gpu backend on llvmpipe is
+//! bit-identical except `sphere_container` (6e-8 m), `grid_strategies`
+//! (1e-6 m) and `dense_cluster` (4e-6 m).
+
 use crate::harness::{Ctx, Stop};
 use crate::reference;
 use crate::scenario::{eps, Checks, Scenario};
