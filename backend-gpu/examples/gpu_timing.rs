@@ -7,6 +7,11 @@ use particula_gpu::GpuBackend;
 use std::time::Instant;
 
 fn time(label: &str, scene: &Scene, steps: u32) {
+    if let Some(only) = std::env::args().nth(3) {
+        if !label.contains(&only) {
+            return;
+        }
+    }
     let plan = scene.validate().expect("valid scene");
     let mut gpu = match GpuBackend::new(&plan) {
         Ok(g) => g,

@@ -47,7 +47,23 @@
 //! Results agree with the serial reference within f32 rounding, not bit for
 //! bit: the order in which a particle's contact corrections are summed
 //! depends on the (atomic) grid build order, and the device's `sqrt`,
-//! division, `sin`/`cos` and fused multiply–adds may round differently.
+//! division, `sin`/`cos` and fused multiply–adds may round differently. For
+//! the same reason two runs on one GPU need not agree bit for bit when a
+//! particle has three or more contacts. (On Mesa's lavapipe the tests
+//! measured bit-identical results on the rope, cloth and granular box.)
+//!
+//! ## Device
+//!
+//! One device per process is created on first use and shared by every
+//! backend ([`adapter`] and [`limits`] describe it). The adapter is chosen
+//! by wgpu from the environment: `WGPU_BACKEND=vulkan|gl|metal|dx12`,
+//! `WGPU_ADAPTER_NAME`, `WGPU_POWER_PREF`. The device is created with the
+//! adapter's own limits (the defaults would cap storage bindings), and every
+//! buffer is checked against them before anything is allocated. Without an
+//! adapter, [`BackendError::Device`] says how to get one (a GPU driver, or
+//! Mesa's lavapipe: `apt-get install mesa-vulkan-drivers`). wgpu validation
+//! and out-of-memory errors are caught with error scopes and a lost device
+//! is recorded by a callback; both become [`BackendError::Device`].
 
 #![warn(missing_docs)]
 
