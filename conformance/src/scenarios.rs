@@ -114,7 +114,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "head_on",
-        summary: "two head-on collisions (±5 m/s, and 6 vs −2 m/s): no overlap, momentum kept, symmetric, inelastic",
+        summary: "two head-on collisions (±5 m/s; masses 1 and 3 at 6 and −1 m/s): no overlap, momentum kept, symmetric, inelastic",
         metric: "|ΔP| (kg·m/s)",
         scene: head_on_scene,
         steps: 60,
@@ -677,11 +677,12 @@ fn head_on_scene() -> Scene {
     let a1 = b.particle(DVec3::new(1.0, 0.0, 0.0), 0.25, 1.0);
     b.velocity(a0, DVec3::new(5.0, 0.0, 0.0));
     b.velocity(a1, DVec3::new(-5.0, 0.0, 0.0));
-    // Pair B, 5 m away: +6 against −2 m/s, common velocity +2 m/s after.
+    // Pair B, 5 m away: mass 1 at +6 m/s against mass 3 at −1 m/s, so
+    // P = 3 kg·m/s and the common velocity after is P / 4 kg = 0.75 m/s.
     let b0 = b.particle(DVec3::new(-1.0, 0.0, 5.0), 0.25, 1.0);
-    let b1 = b.particle(DVec3::new(1.0, 0.0, 5.0), 0.25, 1.0);
+    let b1 = b.particle(DVec3::new(1.0, 0.0, 5.0), 0.25, 1.0 / 3.0);
     b.velocity(b0, DVec3::new(6.0, 0.0, 0.0));
-    b.velocity(b1, DVec3::new(-2.0, 0.0, 0.0));
+    b.velocity(b1, DVec3::new(-1.0, 0.0, 0.0));
     b.gravity(DVec3::ZERO);
     b.collisions(GridStrategy::LinkedCells);
     jacobi(&mut b);
@@ -689,16 +690,20 @@ fn head_on_scene() -> Scene {
     b.build()
 }
 
-/// Two head-on collisions of equal spheres (r = 0.25), no gravity, 60
-/// steps (contact at ≈ 0.15 s and 0.19 s). Contacts have zero restitution
+/// Two head-on collisions of spheres (r = 0.25), no gravity, 60 steps
+/// (contact at ≈ 0.15 s and 0.21 s): pair A equal masses at ±5 m/s, pair B
+/// masses 1 and 3 at +6 and −1 m/s. Contacts have zero restitution
 /// (seed §3.3), so the pairs end touching and moving together.
 /// * No overlap after: max penetration ≤ 1e-4·r (touching pairs sit at
 ///   exactly 2r up to f32 rounding of positions ≈ 1e-7 m = 4e-7·r).
-/// * Momentum: |P_end − P_0| ≤ 1e-5·Σ m|v0| (each correction pair is
-///   bit-exactly opposite; only the rounding of x and d remains).
+/// * Momentum: |P_end − P_0| ≤ 1e-5·Σ m|v0| = 1.9e-4 kg·m/s (the pair
+///   corrections are opposite and weighted by inverse mass, so Σ m·Δx = 0;
+///   only the rounding of x, d and w = 1/3 in f32 remains).
 /// * Symmetry of pair A: |x_0 + x_1| ≤ 1e-5 m, both at rest (|v| ≤ 1e-3 m/s).
-/// * Pair B moves together at +2 m/s (perfectly inelastic): |v − 2| ≤
+/// * Pair B moves together at 0.75 m/s (perfectly inelastic): |v − 0.75| ≤
 ///   1e-3 m/s (velocity d/h carries position rounding ≈ ε·|x|/h ≈ 2e-5 m/s).
+///   A backend splitting corrections half-and-half whatever the masses
+///   ends at 2.5 m/s and breaks momentum.
 fn head_on(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = head_on_scene();
     let mut sim = ctx.sim(&scene)?;
@@ -710,7 +715,7 @@ fn head_on(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut c = Checks::new();
     c.le("max penetration / r", m.penetration_max, 1e-4);
     let dp = (m.momentum - p0).length();
-    c.le("|P_end - P_0| (kg·m/s)", dp, 1e-5 * 18.0);
+    c.le("|P_end - P_0| (kg·m/s)", dp, 1e-5 * 19.0);
     c.le("pair A: |x_0 + x_1| (m)", (x[0] + x[1]).length(), 1e-5);
     c.le("pair A: |v_0| (m/s)", d[0].length() / h, 1e-3);
     c.le("pair A: |v_1| (m/s)", d[1].length() / h, 1e-3);
@@ -723,7 +728,7 @@ fn head_on(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         c.near(
             &format!("pair B: v_x of particle {i} (m/s)"),
             d[i].x / h,
-            2.0,
+            0.75,
             1e-3,
         );
     }

@@ -120,10 +120,12 @@ fn suite_fails_on_a_mass_blind_backend() {
         !failed.is_empty(),
         "the suite passed a backend that ignores masses"
     );
-    assert!(
-        failed.contains(&"unequal_masses"),
-        "unequal_masses must catch it; failed: {failed:?}"
-    );
+    for must in ["unequal_masses", "head_on"] {
+        assert!(
+            failed.contains(&must),
+            "{must} must catch a mass-blind backend; failed: {failed:?}"
+        );
+    }
     assert!(report
         .rows
         .iter()
