@@ -977,9 +977,10 @@ fn sphere_container_scene() -> Scene {
 /// steps.
 /// * All inside: |x| ≤ R − r + 1e-5 m (the sphere projection runs last in
 ///   every iteration; f32 rounding of |x| ≈ 1e-7 m).
-/// * Overlaps after settling: max penetration ≤ 0.3·r (Jacobi with
-///   averaging leaves overlaps in a pile pressed against a curved wall; a
-///   missing contact stage shows penetrations near 2r).
+/// * Overlaps after settling: max penetration ≤ 0.1·r (Jacobi with
+///   averaging leaves overlaps in a pile pressed against a curved wall:
+///   measured 0.017·r on cpu; a missing contact stage shows penetrations
+///   near 2r).
 fn sphere_container(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = sphere_container_scene();
     let mut sim = ctx.sim(&scene)?;
@@ -994,7 +995,7 @@ fn sphere_container(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     c.that("finite", m.finite, || "NaN or infinity in the state".into());
     c.le("max |x| - (R - r) (m)", outside, 1e-5);
     c.le("collider violation (m)", m.collider_violation_max, 1e-5);
-    c.le("max penetration / r", m.penetration_max, 0.3);
+    c.le("max penetration / r", m.penetration_max, 0.1);
     c.key(m.collider_violation_max.max(outside));
     Ok(c)
 }
@@ -1211,12 +1212,15 @@ fn granular_pile_scene() -> Scene {
 /// gravity, 4 substeps at 60 Hz, 2 Jacobi iterations with constraint
 /// averaging (DESIGN §7's setting), 240 steps (4 s) to settle.
 /// * None escapes: every centre inside the box shrunk by r, to 1e-5 m.
-/// * Max penetration ≤ 0.25·r after settling: with averaging at two
+/// * Max penetration ≤ 0.1·r after settling: with averaging at two
 ///   iterations an 8-layer pile compresses its bottom layers (DESIGN §7
-///   measured 3–10× the penetration of plain Jacobi); 0.25 is about twice a
-///   correct run and far below a pile without working contacts (≈ 1–2).
-/// * No NaN; residual max speed ≤ 1 m/s (few iterations never quite rest,
-///   DESIGN §7: this records that it does not boil).
+///   measured 3–10× the penetration of plain Jacobi). Measured 0.026·r on
+///   cpu and rayon, 0.037·r on the gpu backend (llvmpipe; a different but
+///   valid contact summation order); 0.1 is 2.7× the larger, below a run
+///   with too few relaxation passes (ignoring the 4 substeps gives 0.34)
+///   and far below a pile without working contacts (≈ 1–2).
+/// * No NaN; residual max speed ≤ 1 m/s (measured 0.34 m/s: few iterations
+///   never quite rest, DESIGN §7; this checks that the pile does not boil).
 fn granular_pile(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = granular_pile_scene();
     let mut sim = ctx.sim(&scene)?;
@@ -1233,7 +1237,7 @@ fn granular_pile(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut c = Checks::new();
     c.that("finite", m.finite, || "NaN or infinity in the state".into());
     c.le("max distance outside the box (m)", out, 1e-5);
-    c.le("max penetration / r", m.penetration_max, 0.25);
+    c.le("max penetration / r", m.penetration_max, 0.1);
     c.le("max residual speed (m/s)", m.max_speed, 1.0);
     c.key(m.penetration_max);
     Ok(c)
@@ -1271,7 +1275,8 @@ fn dense_cluster_scene() -> Scene {
 /// 120 steps.
 /// * Never NaN (checked after 1 step too: coincident centres are the
 ///   dangerous case).
-/// * Separates: max penetration ≤ 0.05·r at the end (initially ≈ 2, i.e.
+/// * Separates: max penetration ≤ 0.05·r at the end (measured: no overlap
+///   left on cpu, rayon and gpu; initially ≈ 2, i.e.
 ///   complete overlap); the coincident group spread to ≥ 1.9·r apart.
 fn dense_cluster(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = dense_cluster_scene();
