@@ -26,7 +26,9 @@ fn main() {
                 c.solver.order = Order::Jacobi;
                 c.validate().unwrap()
             } else {
-                scenes::granular_box(a.parse().unwrap(), GridStrategy::SortedCells).validate().unwrap()
+                scenes::granular_box(a.parse().unwrap(), GridStrategy::SortedCells)
+                    .validate()
+                    .unwrap()
             };
             let steps = (2_000_000 / plan.len().max(1)).clamp(2, 50) as u32;
             let ms = if which == "serial" {
@@ -42,7 +44,14 @@ fn main() {
     println!("threads {}", rayon::current_num_threads());
     let mut cases: Vec<(String, Plan)> = ns
         .iter()
-        .map(|&n| (format!("granular {n}"), scenes::granular_box(n, GridStrategy::SortedCells).validate().unwrap()))
+        .map(|&n| {
+            (
+                format!("granular {n}"),
+                scenes::granular_box(n, GridStrategy::SortedCells)
+                    .validate()
+                    .unwrap(),
+            )
+        })
         .collect();
     let mut c = scenes::cloth(256);
     c.solver.order = Order::Jacobi;
@@ -50,7 +59,10 @@ fn main() {
     for (name, plan) in cases {
         let steps = (2_000_000 / plan.len().max(1)).clamp(2, 50) as u32;
         // Interleaved repeats, best of each: the machine is shared.
-        let reps: usize = std::env::var("REPS").ok().and_then(|v| v.parse().ok()).unwrap_or(3);
+        let reps: usize = std::env::var("REPS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(3);
         let (mut s, mut cpu) = ms_per_step::<CpuBackend>(&plan, steps);
         let (mut r, mut ray) = ms_per_step::<RayonBackend>(&plan, steps);
         for _ in 1..reps {
@@ -63,11 +75,19 @@ fn main() {
                 (r, ray) = (r2, b2);
             }
         }
-        println!("{name:>16}: serial {s:8.2} ms  rayon {r:8.2} ms  ratio {:.2}", s / r);
+        println!(
+            "{name:>16}: serial {s:8.2} ms  rayon {r:8.2} ms  ratio {:.2}",
+            s / r
+        );
         for st in Stage::ALL {
             let (a, b) = (cpu.stats().time(st), ray.stats().time(st));
             if cpu.stats().ran(st) {
-                println!("    {:>10} serial {:8.2} rayon {:8.2} ms/step", st.name(), a.as_secs_f64() * 1e3 / steps as f64, b.as_secs_f64() * 1e3 / steps as f64);
+                println!(
+                    "    {:>10} serial {:8.2} rayon {:8.2} ms/step",
+                    st.name(),
+                    a.as_secs_f64() * 1e3 / steps as f64,
+                    b.as_secs_f64() * 1e3 / steps as f64
+                );
             }
         }
     }

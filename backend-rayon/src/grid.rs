@@ -167,22 +167,27 @@ pub(crate) fn scan(count: &[AtomicU32], start: &mut [u32]) {
 /// Sorts every bucket's slice of `sorted` (delimited by `start`) ascending.
 fn sort_buckets(start: &[u32], sorted: &[AtomicU32]) {
     let m = start.len() - 1;
-    (0..m).into_par_iter().with_min_len(CHUNK).for_each_init(Vec::new, |buf: &mut Vec<u32>, b| {
-        let (s, e) = (start[b] as usize, start[b + 1] as usize);
-        if e - s < 2 {
-            return;
-        }
-        buf.clear();
-        buf.extend(sorted[s..e].iter().map(|a| a.load(Relaxed)));
-        buf.sort_unstable();
-        for (a, &v) in sorted[s..e].iter().zip(buf.iter()) {
-            a.store(v, Relaxed);
-        }
-    });
+    (0..m)
+        .into_par_iter()
+        .with_min_len(CHUNK)
+        .for_each_init(Vec::new, |buf: &mut Vec<u32>, b| {
+            let (s, e) = (start[b] as usize, start[b + 1] as usize);
+            if e - s < 2 {
+                return;
+            }
+            buf.clear();
+            buf.extend(sorted[s..e].iter().map(|a| a.load(Relaxed)));
+            buf.sort_unstable();
+            for (a, &v) in sorted[s..e].iter().zip(buf.iter()) {
+                a.store(v, Relaxed);
+            }
+        });
 }
 
 fn zero(count: &[AtomicU32]) {
-    count.par_chunks(CHUNK).for_each(|c| c.iter().for_each(|a| a.store(0, Relaxed)));
+    count
+        .par_chunks(CHUNK)
+        .for_each(|c| c.iter().for_each(|a| a.store(0, Relaxed)));
 }
 
 /// The cells a bounding box `[lo, hi]` touches (cell edge ≥ diameter: at
@@ -315,10 +320,14 @@ impl<R: Real> Grid<R> {
                     });
                 scan(&g.count, &mut g.start);
                 let (count, sorted) = (&g.count, &g.sorted);
-                g.bucket.par_iter().enumerate().with_min_len(CHUNK).for_each(|(i, &b)| {
-                    let slot = count[b as usize].fetch_add(1, Relaxed);
-                    sorted[slot as usize].store(i as u32, Relaxed);
-                });
+                g.bucket
+                    .par_iter()
+                    .enumerate()
+                    .with_min_len(CHUNK)
+                    .for_each(|(i, &b)| {
+                        let slot = count[b as usize].fetch_add(1, Relaxed);
+                        sorted[slot as usize].store(i as u32, Relaxed);
+                    });
                 let cell = &g.cell;
                 g.packed
                     .par_iter_mut()
@@ -337,8 +346,7 @@ impl<R: Real> Grid<R> {
             }
             Grid::Multi(g) => {
                 let (inv, mask) = (g.inv_cell, g.mask);
-                g.lo
-                    .par_iter_mut()
+                g.lo.par_iter_mut()
                     .zip(g.hi.par_iter_mut())
                     .zip(x.par_iter())
                     .enumerate()
@@ -351,34 +359,41 @@ impl<R: Real> Grid<R> {
                 // Entries in particle order (par_extend keeps it).
                 g.scratch.clear();
                 let (lo, hi) = (&g.lo, &g.hi);
-                g.scratch.par_extend((0..x.len()).into_par_iter().with_min_len(CHUNK).flat_map_iter(|i| {
-                    let mut out = [(0u32, 0u32, IVec3::ZERO); 8];
-                    let mut k = 0;
-                    box_cells(lo[i].cell(inv), hi[i].cell(inv), |c| {
-                        out[k] = (cell_hash(c, mask), i as u32, c);
-                        k += 1;
-                    });
-                    out.into_iter().take(k)
-                }));
+                g.scratch.par_extend(
+                    (0..x.len())
+                        .into_par_iter()
+                        .with_min_len(CHUNK)
+                        .flat_map_iter(|i| {
+                            let mut out = [(0u32, 0u32, IVec3::ZERO); 8];
+                            let mut k = 0;
+                            box_cells(lo[i].cell(inv), hi[i].cell(inv), |c| {
+                                out[k] = (cell_hash(c, mask), i as u32, c);
+                                k += 1;
+                            });
+                            out.into_iter().take(k)
+                        }),
+                );
                 zero(&g.count);
                 let count = &g.count;
-                g.scratch
-                    .par_iter()
-                    .with_min_len(CHUNK)
-                    .for_each(|e| {
-                        count[e.0 as usize].fetch_add(1, Relaxed);
-                    });
+                g.scratch.par_iter().with_min_len(CHUNK).for_each(|e| {
+                    count[e.0 as usize].fetch_add(1, Relaxed);
+                });
                 scan(&g.count, &mut g.start);
                 let total = g.scratch.len();
                 g.order.truncate(total);
                 if g.order.len() < total {
-                    g.order.extend((g.order.len()..total).map(|_| AtomicU32::new(0)));
+                    g.order
+                        .extend((g.order.len()..total).map(|_| AtomicU32::new(0)));
                 }
                 let (count, order) = (&g.count, &g.order);
-                g.scratch.par_iter().enumerate().with_min_len(CHUNK).for_each(|(k, e)| {
-                    let slot = count[e.0 as usize].fetch_add(1, Relaxed);
-                    order[slot as usize].store(k as u32, Relaxed);
-                });
+                g.scratch
+                    .par_iter()
+                    .enumerate()
+                    .with_min_len(CHUNK)
+                    .for_each(|(k, e)| {
+                        let slot = count[e.0 as usize].fetch_add(1, Relaxed);
+                        order[slot as usize].store(k as u32, Relaxed);
+                    });
                 sort_buckets(&g.start, &g.order);
                 let scratch = &g.scratch;
                 g.entries.clear();
@@ -504,10 +519,14 @@ mod tests {
     fn cloud(n: usize) -> (Vec<Vec3>, Attribute<f32>) {
         let mut s = 0x1234_5678_u64;
         let mut next = || {
-            s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            s = s
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
             (s >> 40) as f32 / (1u64 << 24) as f32
         };
-        let mut x: Vec<Vec3> = (0..n).map(|_| Vec3::new(next(), next(), next()) * 12.0 - 6.0).collect();
+        let mut x: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(next(), next(), next()) * 12.0 - 6.0)
+            .collect();
         let r: Vec<f32> = (0..n).map(|_| 0.2 + 0.3 * next()).collect();
         x[7] = x[3];
         x[11] = Vec3::new(1e7, -3e6, 2e7);
@@ -555,7 +574,11 @@ mod tests {
             let candidates = pairs.len();
             pairs.sort_unstable();
             pairs.dedup();
-            assert_eq!(pairs.len(), candidates, "{strategy:?}: a pair reported twice");
+            assert_eq!(
+                pairs.len(),
+                candidates,
+                "{strategy:?}: a pair reported twice"
+            );
             let found: Vec<_> = pairs
                 .into_iter()
                 .filter(|&(i, j)| {
@@ -591,7 +614,8 @@ mod tests {
                     for b in 0..g.buckets() {
                         g.for_each_bucket_pair(b, |i, j| {
                             let rest = r.get(i as usize) + r.get(j as usize);
-                            n += ((x[j as usize] - x[i as usize]).length_squared() < rest * rest) as usize;
+                            n += ((x[j as usize] - x[i as usize]).length_squared() < rest * rest)
+                                as usize;
                         });
                     }
                 }

@@ -62,10 +62,12 @@
 pub mod grid;
 mod sim;
 
-use particula_core::glam::DVec3;
 use particula_core::backend::{check_kinematic, check_len};
+use particula_core::glam::DVec3;
 use particula_core::scene::GridStrategy;
-use particula_core::{Backend, BackendError, Capabilities, Order, Plan, Precision, Stage, StepStats, Vector};
+use particula_core::{
+    Backend, BackendError, Capabilities, Order, Plan, Precision, Stage, StepStats, Vector,
+};
 use rayon::prelude::*;
 use sim::Sim;
 use std::time::Instant;

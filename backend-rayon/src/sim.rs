@@ -88,7 +88,11 @@ struct Gather {
 }
 
 impl Gather {
-    fn new(n: usize, owners: impl Iterator<Item = u32> + Clone, free: impl Fn(usize) -> bool) -> Self {
+    fn new(
+        n: usize,
+        owners: impl Iterator<Item = u32> + Clone,
+        free: impl Fn(usize) -> bool,
+    ) -> Self {
         let csr = Csr::build(n, owners.enumerate().map(|(k, p)| (p, k as u32)));
         let particles = (0..n)
             .filter(|&p| free(p) && !csr.row(p).is_empty())
@@ -139,7 +143,8 @@ impl<R: Real> Sim<R> {
         };
         let contact = grid.as_ref().map(|_| ContactBuffers::new(n));
         let has_bars = stages.has(Stage::Bars);
-        let colours = (has_bars && model.order == Order::Coloured).then(|| colour_bars(n, &model.bar_pairs()));
+        let colours = (has_bars && model.order == Order::Coloured)
+            .then(|| colour_bars(n, &model.bar_pairs()));
         let jacobi_bars = has_bars && model.order == Order::Jacobi;
         let (bar_refs, bar_particles, bar_d) = if jacobi_bars {
             // A bar with both ends pinned never acts (pair_corrections
@@ -153,7 +158,10 @@ impl<R: Real> Sim<R> {
                 .flat_map(|(k, b)| [(b.a, 2 * k as u32), (b.b, 2 * k as u32 + 1)])
                 .filter(|&(p, _)| free[p as usize]);
             let refs = Csr::build(n, slots);
-            let ps = (0..n).filter(|&p| !refs.row(p).is_empty()).map(|p| p as u32).collect();
+            let ps = (0..n)
+                .filter(|&p| !refs.row(p).is_empty())
+                .map(|p| p as u32)
+                .collect();
             (refs, ps, vec![R::V::ZERO; 2 * model.bars.len()])
         } else {
             (Csr::default(), Vec::new(), Vec::new())
@@ -257,7 +265,12 @@ impl<R: Real> Sim<R> {
 
     /// Colliders: each free particle, each collider in scene order, in place.
     fn colliders(&mut self) {
-        let State { x, d, radius, inv_mass } = &mut self.state;
+        let State {
+            x,
+            d,
+            radius,
+            inv_mass,
+        } = &mut self.state;
         let (radius, inv_mass) = (&*radius, &*inv_mass);
         let colliders = &self.model.colliders;
         x.par_chunks_mut(CHUNK)
@@ -285,17 +298,27 @@ impl<R: Real> Sim<R> {
         // Plain loops inside fixed chunks: the compiler inlines the math
         // and the core overlaps the square roots and divisions of
         // neighbouring bars.
-        self.bar_d.par_chunks_mut(2 * CHUNK).enumerate().for_each(|(c, out)| {
-            for (o, b) in out.chunks_exact_mut(2).zip(&bars[c * CHUNK..]) {
-                let (a, bb) = (b.a as usize, b.b as usize);
-                if let Some((da, db)) =
-                    pair_corrections(xr[a], xr[bb], inv_mass.get(a), inv_mass.get(bb), b.rest, false, b.a, b.b)
-                {
-                    o[0] = da;
-                    o[1] = db;
+        self.bar_d
+            .par_chunks_mut(2 * CHUNK)
+            .enumerate()
+            .for_each(|(c, out)| {
+                for (o, b) in out.chunks_exact_mut(2).zip(&bars[c * CHUNK..]) {
+                    let (a, bb) = (b.a as usize, b.b as usize);
+                    if let Some((da, db)) = pair_corrections(
+                        xr[a],
+                        xr[bb],
+                        inv_mass.get(a),
+                        inv_mass.get(bb),
+                        b.rest,
+                        false,
+                        b.a,
+                        b.b,
+                    ) {
+                        o[0] = da;
+                        o[1] = db;
+                    }
                 }
-            }
-        });
+            });
         let (bar_d, refs) = (&self.bar_d, &self.bar_refs);
         per_particle(x, d, &self.bar_particles, |p, _| {
             let row = &refs.items[refs.offsets[p] as usize..refs.offsets[p + 1] as usize];
@@ -311,7 +334,10 @@ impl<R: Real> Sim<R> {
     /// place and unscaled — bit-identical to the serial coloured order,
     /// since bars of one batch share no particle.
     fn bars_coloured(&mut self) {
-        let colours = self.colours.as_ref().expect("colours exist for the coloured order");
+        let colours = self
+            .colours
+            .as_ref()
+            .expect("colours exist for the coloured order");
         let State { x, d, inv_mass, .. } = &mut self.state;
         let inv_mass = &*inv_mass;
         let bars = &self.model.bars;
@@ -343,7 +369,9 @@ impl<R: Real> Sim<R> {
             if row.len() < SERIAL_BELOW {
                 row.iter().for_each(|&k| project(k));
             } else {
-                row.par_iter().with_min_len(CHUNK / 4).for_each(|&k| project(k));
+                row.par_iter()
+                    .with_min_len(CHUNK / 4)
+                    .for_each(|&k| project(k));
             }
         }
     }
@@ -355,15 +383,20 @@ impl<R: Real> Sim<R> {
         let g = self.anchors.as_ref().expect("anchor lists exist");
         let anchors = &self.model.anchors;
         let model = &self.model;
-        per_particle(&mut self.state.x, &mut self.state.d, &g.particles, |p, xp| {
-            let mut sum = R::V::ZERO;
-            let row = g.csr.row(p);
-            for &k in row {
-                let a = &anchors[k as usize];
-                sum += point_correction(xp, a.point, a.distance, a.particle);
-            }
-            Some(sum * model.jacobi_scale(row.len() as u32))
-        });
+        per_particle(
+            &mut self.state.x,
+            &mut self.state.d,
+            &g.particles,
+            |p, xp| {
+                let mut sum = R::V::ZERO;
+                let row = g.csr.row(p);
+                for &k in row {
+                    let a = &anchors[k as usize];
+                    sum += point_correction(xp, a.point, a.distance, a.particle);
+                }
+                Some(sum * model.jacobi_scale(row.len() as u32))
+            },
+        );
     }
 
     /// Guides (a Jacobi stage), as anchors.
@@ -371,15 +404,20 @@ impl<R: Real> Sim<R> {
         let g = self.guides.as_ref().expect("guide lists exist");
         let guides = &self.model.guides;
         let model = &self.model;
-        per_particle(&mut self.state.x, &mut self.state.d, &g.particles, |p, xp| {
-            let mut sum = R::V::ZERO;
-            let row = g.csr.row(p);
-            for &k in row {
-                let gd = &guides[k as usize];
-                sum += guide_correction(xp, &gd.shape, gd.distance, gd.particle);
-            }
-            Some(sum * model.jacobi_scale(row.len() as u32))
-        });
+        per_particle(
+            &mut self.state.x,
+            &mut self.state.d,
+            &g.particles,
+            |p, xp| {
+                let mut sum = R::V::ZERO;
+                let row = g.csr.row(p);
+                for &k in row {
+                    let gd = &guides[k as usize];
+                    sum += guide_correction(xp, &gd.shape, gd.distance, gd.particle);
+                }
+                Some(sum * model.jacobi_scale(row.len() as u32))
+            },
+        );
     }
 
     /// Contacts (a Jacobi stage) as a per-particle gather over the grid:
@@ -411,8 +449,16 @@ impl<R: Real> Sim<R> {
         }
         self.fresh = false;
         let grid = &*grid;
-        let cs = self.contact.as_mut().expect("contact buffers exist with a grid");
-        let State { x, d, radius, inv_mass } = &mut self.state;
+        let cs = self
+            .contact
+            .as_mut()
+            .expect("contact buffers exist with a grid");
+        let State {
+            x,
+            d,
+            radius,
+            inv_mass,
+        } = &mut self.state;
         let (xr, radius, inv_mass, model) = (&*x, &*radius, &*inv_mass, &self.model);
         let n = xr.len();
         let project = |i: u32, j: u32, xi: R::V, xj: R::V| {
@@ -478,10 +524,8 @@ impl<R: Real> Sim<R> {
 
         // Phase 2: transpose by particle (free particles only, as serial).
         let free = |i: u32| inv_mass.get(i as usize) > R::ZERO;
+        // `count` is all zero here: new, or reset by the last apply pass.
         let count = &cs.count;
-        count
-            .par_chunks(CHUNK)
-            .for_each(|c| c.iter().for_each(|a| a.store(0, Relaxed)));
         recs.par_iter().for_each(|u| {
             for r in u {
                 if free(r.a) {
@@ -513,13 +557,15 @@ impl<R: Real> Sim<R> {
                 }
             }
         });
-        let start = &cs.start;
+        let (start, count) = (&cs.start, &cs.count);
         x.par_chunks_mut(CHUNK)
             .zip(d.par_chunks_mut(CHUNK))
             .enumerate()
             .for_each_init(Vec::new, |buf: &mut Vec<u64>, (c, (xs, ds))| {
                 for (k, (xp, dp)) in xs.iter_mut().zip(ds).enumerate() {
                     let p = c * CHUNK + k;
+                    // Reset the cursor for the next pass (saves a pass).
+                    count[p].store(0, Relaxed);
                     let (s, e) = (start[p] as usize, start[p + 1] as usize);
                     if s == e {
                         continue;
@@ -576,7 +622,10 @@ impl<V> ContactBuffers<V> {
     }
 
     fn bytes(&self) -> usize {
-        self.recs.iter().map(|v| v.capacity() * std::mem::size_of::<Rec<V>>()).sum::<usize>()
+        self.recs
+            .iter()
+            .map(|v| v.capacity() * std::mem::size_of::<Rec<V>>())
+            .sum::<usize>()
             + self.count.capacity() * 4
             + self.start.capacity() * 4
             + self.refs.capacity() * 8
@@ -586,7 +635,12 @@ impl<V> ContactBuffers<V> {
 /// For each particle of a strictly ascending `list`, computes a correction
 /// from its own position (`f(p, x_p)`) and adds it to x_p and d_p, in place
 /// (nothing when `f` returns `None`).
-fn per_particle<V: Vector>(x: &mut [V], d: &mut [V], list: &[u32], f: impl Fn(usize, V) -> Option<V> + Sync) {
+fn per_particle<V: Vector>(
+    x: &mut [V],
+    d: &mut [V],
+    list: &[u32],
+    f: impl Fn(usize, V) -> Option<V> + Sync,
+) {
     debug_assert!(list.windows(2).all(|w| w[0] < w[1]));
     if list.len() < SERIAL_BELOW {
         for &p in list {

@@ -6,7 +6,8 @@ mod common;
 use common::*;
 use particula_core::glam::DVec3;
 use particula_core::{
-    measure, scenes, Backend, BackendError, GridStrategy, Order, Precision, Scene, SceneBuilder, Stage,
+    measure, scenes, Backend, BackendError, GridStrategy, Order, Precision, Scene, SceneBuilder,
+    Stage,
 };
 use particula_cpu::CpuBackend;
 use particula_rayon::RayonBackend;
@@ -40,7 +41,10 @@ fn agree(name: &str, s: &Scene, steps: u32) {
     };
     let (dx, dd) = (max_diff(&xa, &xb), max_diff(&da, &db));
     println!("{name}: max |Δx| = {dx:e} m, max |Δd| = {dd:e} m");
-    assert!(dx <= tol && dd <= tol, "{name}: {dx:e} / {dd:e} above {tol:e}");
+    assert!(
+        dx <= tol && dd <= tol,
+        "{name}: {dx:e} / {dd:e} above {tol:e}"
+    );
     assert!(
         same_bits(&xa, &xb) && same_bits(&da, &db),
         "{name}: within tolerance but not bit-identical to serial (did a summation order change?)"
@@ -60,10 +64,18 @@ fn jacobi_matches_serial_on_rope_and_cloth() {
 #[test]
 fn jacobi_matches_serial_on_granular_box_every_strategy() {
     for strategy in GridStrategy::ALL {
-        agree(&format!("granular_box(3000, {strategy:?})"), &scenes::granular_box(3000, strategy), 10);
+        agree(
+            &format!("granular_box(3000, {strategy:?})"),
+            &scenes::granular_box(3000, strategy),
+            10,
+        );
     }
     // Longer, once the pile is dense: still bit-identical.
-    agree("granular_box(2000, SortedCells) × 60", &scenes::granular_box(2000, GridStrategy::SortedCells), 60);
+    agree(
+        "granular_box(2000, SortedCells) × 60",
+        &scenes::granular_box(2000, GridStrategy::SortedCells),
+        60,
+    );
 }
 
 #[test]
@@ -198,7 +210,11 @@ fn gauss_seidel_is_unsupported_when_anything_relaxes() {
     let mut sim = RayonBackend::new(&p).unwrap();
     sim.step(60).unwrap();
     let (x, _, _) = read(&mut sim);
-    assert!((x[0].y + 0.5 * 9.81).abs() < 0.1, "free fall for 1 s: {}", x[0].y);
+    assert!(
+        (x[0].y + 0.5 * 9.81).abs() < 0.1,
+        "free fall for 1 s: {}",
+        x[0].y
+    );
 }
 
 #[test]
@@ -208,15 +224,21 @@ fn set_kinematic_checks_and_moves_pinned_particles() {
     sim.step(2).unwrap();
     let (x0, d0, _) = read(&mut sim);
     let bad = [
-        vec![(1u32, DVec3::ONE)],                        // a free particle
-        vec![(99u32, DVec3::ONE)],                       // out of range
-        vec![(0u32, DVec3::new(f64::NAN, 0.0, 0.0))],    // not finite
-        vec![(0u32, DVec3::ONE), (1u32, DVec3::ONE)],    // one bad target of two
+        vec![(1u32, DVec3::ONE)],                     // a free particle
+        vec![(99u32, DVec3::ONE)],                    // out of range
+        vec![(0u32, DVec3::new(f64::NAN, 0.0, 0.0))], // not finite
+        vec![(0u32, DVec3::ONE), (1u32, DVec3::ONE)], // one bad target of two
     ];
     for targets in bad {
-        assert!(matches!(sim.set_kinematic(&targets), Err(BackendError::Input(_))), "{targets:?}");
+        assert!(
+            matches!(sim.set_kinematic(&targets), Err(BackendError::Input(_))),
+            "{targets:?}"
+        );
         let (x, d, _) = read(&mut sim);
-        assert!(same_bits(&x, &x0) && same_bits(&d, &d0), "state changed by rejected {targets:?}");
+        assert!(
+            same_bits(&x, &x0) && same_bits(&d, &d0),
+            "state changed by rejected {targets:?}"
+        );
     }
     let target = DVec3::new(0.0, 0.25, 0.0);
     sim.set_kinematic(&[(0, target)]).unwrap();
@@ -263,7 +285,13 @@ fn empty_single_and_all_pinned_scenes_run() {
     assert!((sim.time() - 3.0 / 60.0).abs() < 1e-12);
 
     let mut b = SceneBuilder::new();
-    b.block(DVec3::ZERO, particula_core::glam::UVec3::new(4, 4, 4), 0.5, 0.3, 0.0);
+    b.block(
+        DVec3::ZERO,
+        particula_core::glam::UVec3::new(4, 4, 4),
+        0.5,
+        0.3,
+        0.0,
+    );
     b.collisions(GridStrategy::MultiCell);
     b.solver().order = Order::Jacobi;
     let p = plan(&b.build());

@@ -18,13 +18,19 @@ use particula_cpu::CpuBackend;
 use particula_rayon::RayonBackend;
 use std::time::Duration;
 
-fn bench_backend<B: Backend>(c: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>, label: &str, case: &particula_benches::rayon_vs_serial::Case) {
+fn bench_backend<B: Backend>(
+    c: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    label: &str,
+    case: &particula_benches::rayon_vs_serial::Case,
+) {
     // One persistent simulation per backend: every iteration is one more
     // step of the same run (the pile settles as the bench goes on, the same
     // way for both backends).
     let mut sim = B::new(&case.plan).expect("backend");
     sim.step(1).expect("step");
-    c.bench_function(BenchmarkId::new(label, case.n), |b| b.iter(|| sim.step(1).expect("step")));
+    c.bench_function(BenchmarkId::new(label, case.n), |b| {
+        b.iter(|| sim.step(1).expect("step"))
+    });
 }
 
 fn main() {

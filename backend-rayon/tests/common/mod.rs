@@ -25,14 +25,19 @@ pub fn read<B: Backend>(b: &mut B) -> (Vec<DVec3>, Vec<DVec3>, StepStats) {
 /// Largest |a_i − b_i| over two lists of vectors.
 pub fn max_diff(a: &[DVec3], b: &[DVec3]) -> f64 {
     assert_eq!(a.len(), b.len());
-    a.iter().zip(b).map(|(p, q)| (*p - *q).length()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (*p - *q).length())
+        .fold(0.0, f64::max)
 }
 
 /// Whether two lists are bit-identical.
 pub fn same_bits(a: &[DVec3], b: &[DVec3]) -> bool {
     a.len() == b.len()
         && a.iter().zip(b).all(|(p, q)| {
-            p.x.to_bits() == q.x.to_bits() && p.y.to_bits() == q.y.to_bits() && p.z.to_bits() == q.z.to_bits()
+            p.x.to_bits() == q.x.to_bits()
+                && p.y.to_bits() == q.y.to_bits()
+                && p.z.to_bits() == q.z.to_bits()
         })
 }
 
