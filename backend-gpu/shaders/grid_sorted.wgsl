@@ -1,11 +1,16 @@
 // SortedCells: counting sort of particles by bucket (histogram with atomic
-// ranks, a three-pass exclusive prefix scan, scatter), positions gathered
-// into sorted order before each contact search (memory locality, Green 2008).
+// ranks, a three-pass exclusive prefix scan, scatter), then each bucket put
+// in particle-index order (`settle`, `order`) so the result does not depend
+// on the order in which the atomics were served: the contact sums are then
+// reproducible run to run. Positions are gathered into sorted order before
+// each contact search (memory locality, Green 2008).
 
 // [0, T): particles per bucket; [T, 2T): bucket starts; [2T, 2T + G): block
 // sums of the scan (G = ceil(T / 512)).
 @group(1) @binding(0) var<storage, read_write> buckets: array<atomic<u32>>;
-// Per particle: xyz its cell, w its rank inside its bucket.
+// Per particle: xyz its cell, w its rank inside its bucket (count to
+// scatter); per slot after `settle`: xyz the cell, w the particle (settled
+// order).
 @group(1) @binding(1) var<storage, read_write> pcell: array<vec4<i32>>;
 
 struct Slot {
@@ -138,6 +143,42 @@ fn scatter(@builtin(workgroup_id) wid: vec3<u32>,
     let pc = pcell[i];
     let s = atomicLoad(&buckets[P.table + cell_hash(pc.xyz)]) + bitcast<u32>(pc.w);
     slots[s].c = vec4<i32>(pc.xyz, bitcast<i32>(i));
+}
+
+// Each slot's final place: its bucket's start plus the number of slots of
+// the bucket holding a smaller particle index (O(k) per slot for a bucket
+// of k particles, the same order as the contact search over that bucket).
+@compute @workgroup_size(64)
+fn settle(@builtin(workgroup_id) wid: vec3<u32>,
+          @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_index) lid: u32) {
+    let t = linear_index(wid, nwg, lid);
+    if (t >= P.n) {
+        return;
+    }
+    let me = slots[t].c;
+    let i = bitcast<u32>(me.w);
+    let b = cell_hash(me.xyz);
+    let s0 = atomicLoad(&buckets[P.table + b]);
+    let s1 = s0 + atomicLoad(&buckets[b]);
+    var rank = 0u;
+    for (var s = s0; s < s1; s++) {
+        if (bitcast<u32>(slots[s].c.w) < i) {
+            rank += 1u;
+        }
+    }
+    pcell[s0 + rank] = me;
+}
+
+@compute @workgroup_size(64)
+fn order(@builtin(workgroup_id) wid: vec3<u32>,
+         @builtin(num_workgroups) nwg: vec3<u32>,
+         @builtin(local_invocation_index) lid: u32) {
+    let t = linear_index(wid, nwg, lid);
+    if (t >= P.n) {
+        return;
+    }
+    slots[t].c = pcell[t];
 }
 
 // Positions into sorted order (before every contact search: earlier stages

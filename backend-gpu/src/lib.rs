@@ -40,17 +40,21 @@
 //!   colliders, coloured bar batches) work in place.
 //! - Grid: `LinkedCells` (clear + `atomicExchange` on bucket heads, `next`
 //!   per particle, walks capped at N), `SortedCells` (histogram with atomic
-//!   ranks, three-pass prefix scan, scatter; positions gathered into sorted
+//!   ranks, three-pass prefix scan, scatter, each bucket then put in
+//!   particle-index order so sums are reproducible; positions gathered into sorted
 //!   order before each search), `MultiCell` (up to 8 entries per particle,
 //!   lower-corner rule). Cells are hashed exactly as `particula_core::grid`.
 //!
 //! Results agree with the serial reference within f32 rounding, not bit for
 //! bit: the order in which a particle's contact corrections are summed
 //! depends on the (atomic) grid build order, and the device's `sqrt`,
-//! division, `sin`/`cos` and fused multiply–adds may round differently. For
-//! the same reason two runs on one GPU need not agree bit for bit when a
-//! particle has three or more contacts. (On Mesa's lavapipe the tests
-//! measured bit-identical results on the rope, cloth and granular box.)
+//! division, `sin`/`cos` and fused multiply–adds may round differently. With
+//! `LinkedCells` and `MultiCell` two runs on one GPU need not agree bit for
+//! bit either when a particle has three or more contacts (the list order is
+//! set by the atomics); `SortedCells` settles every bucket into
+//! particle-index order, so its runs are reproducible. (On Mesa's lavapipe
+//! the tests measured bit-identical results to the serial reference on the
+//! rope, cloth and granular box.)
 //!
 //! ## Device
 //!
@@ -241,6 +245,8 @@ enum GridKind {
         scan_blocks: Kernel,
         scan_apply: Kernel,
         scatter: Kernel,
+        settle: Kernel,
+        order: Kernel,
         gather: Kernel,
         contacts: Kernel,
     },
@@ -965,6 +971,8 @@ impl GpuBackend {
                                 scan_blocks: b.kernel("grid.sorted.scan_blocks", "scan_blocks"),
                                 scan_apply: b.kernel("grid.sorted.scan_apply", "scan_apply"),
                                 scatter: b.kernel("grid.sorted.scatter", "scatter"),
+                                settle: b.kernel("grid.sorted.settle", "settle"),
+                                order: b.kernel("grid.sorted.order", "order"),
                                 gather: b.kernel("grid.sorted.gather", "gather"),
                                 contacts: b.kernel("contacts.sorted", "contacts"),
                             },
@@ -1184,6 +1192,8 @@ impl GpuBackend {
                     scan_blocks,
                     scan_apply,
                     scatter,
+                    settle,
+                    order,
                     gather,
                     contacts,
                 } => {
@@ -1194,6 +1204,8 @@ impl GpuBackend {
                         scan_blocks,
                         scan_apply,
                         scatter,
+                        settle,
+                        order,
                         gather,
                         contacts,
                     ] {
@@ -1336,6 +1348,8 @@ impl GpuBackend {
                     scan_blocks,
                     scan_apply,
                     scatter,
+                    settle,
+                    order,
                     ..
                 } => {
                     let blocks = g.table.div_ceil(SCAN_BLOCK);
@@ -1345,6 +1359,8 @@ impl GpuBackend {
                     self.dispatch(pass, scan_blocks, *cur, bg, 1);
                     self.dispatch(pass, scan_apply, *cur, bg, blocks);
                     self.read(pass, scatter, bg, n, *cur);
+                    self.read(pass, settle, bg, n, *cur);
+                    self.read(pass, order, bg, n, *cur);
                 }
             }
         }

@@ -57,6 +57,8 @@ pub(crate) const GRID_SORTED: ShaderModule = module!(
         "scan_blocks",
         "scan_apply",
         "scatter",
+        "settle",
+        "order",
         "gather",
         "contacts"
     ]

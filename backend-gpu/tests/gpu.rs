@@ -643,3 +643,21 @@ fn sorted_cells_scan_handles_many_blocks() {
     }
     assert_eq!(seen[0], seen[1]);
 }
+
+#[test]
+fn sorted_cells_runs_are_reproducible() {
+    if !gpu("sorted_cells_runs_are_reproducible") {
+        return;
+    }
+    // SortedCells settles every bucket into particle-index order after the
+    // atomic scatter, so a particle's contact sum has a fixed order and two
+    // runs agree bit for bit, even in the demo's dense pile.
+    let mut s = jacobi(scenes::demo());
+    s.collisions.strategy = GridStrategy::SortedCells;
+    let plan = s.validate().unwrap();
+    let (a, da, sa) = run::<GpuBackend>(&plan, 6);
+    let (b, db, sb) = run::<GpuBackend>(&plan, 6);
+    assert_eq!(a, b);
+    assert_eq!(da, db);
+    assert_eq!(sa.contacts, sb.contacts);
+}
