@@ -164,7 +164,7 @@ pub trait Backend {
     fn read_displacements(&mut self, out: &mut [DVec3]) -> Result<(), BackendError>;
     /// Moves pinned particles (inverse mass 0) to new positions; their
     /// displacement becomes the move, so contacts see their velocity.
-    /// A free particle, an index out of range or a non-finite target is an
+    /// A free particle, an index out of range or repeated, or a non-finite target is an
     /// error naming it, and nothing is changed.
     fn set_kinematic(&mut self, targets: &[(u32, DVec3)]) -> Result<(), BackendError>;
     /// Statistics of the last `step` call.
@@ -189,13 +189,24 @@ pub fn check_len(out_len: usize, n: usize, field: &str) -> Result<(), BackendErr
     }
 }
 
-/// Validates kinematic targets against a plan: every index in range, every
-/// particle pinned, every target finite. Shared by all backends so they
+/// Validates kinematic targets against a plan: every index in range and
+/// given once, every particle pinned, every target finite. Shared by all backends so they
 /// reject exactly the same input.
 pub fn check_kinematic(plan: &Plan, targets: &[(u32, DVec3)]) -> Result<(), BackendError> {
     let p = &plan.scene().particles;
+    let mut seen = std::collections::HashSet::with_capacity(targets.len());
     for &(i, x) in targets {
         let item = crate::plan::Item::Particle;
+        if !seen.insert(i) {
+            return Err(SceneError::new(
+                item,
+                Some(i as usize),
+                "index",
+                i,
+                "kinematic target given more than once in one call",
+            )
+            .into());
+        }
         if i as usize >= p.len() {
             return Err(SceneError::new(
                 item,
