@@ -11,40 +11,61 @@
 //!   exchange on the cell heads, `SortedCells` by a parallel counting sort,
 //!   `MultiCell` by a parallel counting sort of (particle, cell) entries
 //!   with the lower-corner rule ([`grid`]).
-//! * **Jacobi stages** (bars, anchors, guides, contacts) are per-particle
-//!   *gathers*: each particle computes its own corrections from the
-//!   positions at the stage start, so no two threads ever write one
-//!   particle and no atomics on floats are needed. Each correction is the
-//!   exact mirror of the serial scatter (`pair_correction_a`), and
-//!   corrections are summed in the serial backend's order, so bars,
-//!   anchors, guides and `SortedCells` contacts give **bit-identical**
-//!   results to serial Jacobi. `LinkedCells` and `MultiCell` contacts sum
-//!   some corrections in a different order (float rounding, ~1 ulp per
-//!   step, growing with the chaos of a granular pile).
+//! * **Jacobi bars and contacts** run in two parallel phases. *Find*:
+//!   every bar, or every candidate pair of the grid (each unordered pair
+//!   once, from the half neighbourhood, exactly as the serial scatter
+//!   enumerates them), is projected once with `pair_corrections` and the
+//!   pair of corrections recorded. *Apply*: each particle sums the
+//!   corrections that concern it — bars through a precomputed
+//!   particle → bar-slot list, contacts through a parallel counting sort of
+//!   record references by particle — and updates itself. No two threads
+//!   ever write one particle, no atomics on floats are needed, and each
+//!   particle adds its corrections **in the serial backend's order** (bar
+//!   order; the order of the serial pair walk, restored by a key per
+//!   partner), so results are **bit-identical** to serial Jacobi for every
+//!   grid strategy, f32 and f64.
+//! * **Anchors and guides** (Jacobi) read only the particle's own position:
+//!   each anchored particle sums its anchors in scene order and updates
+//!   itself in place.
 //! * **Coloured bars**: colour batches (`particula_core::graph::colour_bars`,
 //!   computed once) in sequence, the bars of one batch in parallel and in
 //!   place — bit-identical to serial coloured.
 //! * `Order::GaussSeidel` is inherently serial: [`RayonBackend::new`]
 //!   returns `BackendError::Unsupported` for a plan that relaxes anything
-//!   with it.
+//!   with it (through `Capabilities::check`).
 //!
 //! ## Determinism
 //!
-//! With `SortedCells` (and for scenes without contacts) the state after any
-//! number of steps is bit-identical run to run and for every thread count:
-//! every value is computed by one task with a fixed order of operations.
-//! With `LinkedCells` the order of a cell's list depends on which thread's
-//! atomic exchange came first; the contact gather sums a particle's
-//! higher-index partners in list order, so float rounding — and after many
-//! steps of a chaotic pile, visibly the trajectories — varies from run to
-//! run. `MultiCell` is deterministic (its entries are counting-sorted) but
-//! sums in a different order from the serial backend.
+//! The state after any number of steps is bit-identical run to run and for
+//! every thread count, for every strategy: every value is computed by one
+//! task with a fixed order of operations (tested with 1, 2 and 8 threads).
+//!
+//! What varies is only memory layout: with `LinkedCells` the order of a
+//! cell's list depends on which thread's atomic exchange on `head` came
+//! first, and with `SortedCells` the order inside a bucket on which
+//! thread's atomic cursor increment came first. Summed in that order, a
+//! particle's contact corrections would be rounded differently from run to
+//! run (and a chaotic pile would amplify the last-bit differences into
+//! visibly different trajectories), so the pair search hands out a key —
+//! neighbour cell, then the particle's position in the *serial* list
+//! (descending index for linked cells, ascending for sorted cells) — and
+//! each visitor's contacts are sorted by it before they are recorded.
+//! `MultiCell` sorts each bucket by (particle, corner) during the build.
 //!
 //! ## Statistics
 //!
 //! `stage_time` is wall time per stage (all threads); `pair_tests` and
-//! `contacts` count each unordered pair once, as the serial backend does,
-//! although the gather tests each pair from both sides.
+//! `contacts` count each unordered pair once and equal the serial
+//! backend's. `grid_bytes` includes the contact pass's buffers; it is 0
+//! for a plan without contacts, which builds no grid.
+//!
+//! ## Performance (2-core AMD EPYC, shared)
+//!
+//! Single-threaded, this backend spends about 1.3× the serial CPU time on
+//! the granular box (the apply phase's counting sort ≈ 15 %, the parallel
+//! grid build's atomics and packed copy ≈ 5 %), and about 1.1× on the
+//! cloth; `examples/speed.rs` prints per-stage times. See the
+//! `rayon_vs_serial` bench in particula-benches.
 //!
 //! ```
 //! use particula_core::{scenes, Backend, GridStrategy};
