@@ -416,6 +416,16 @@ impl<R: Real> Grid<R> {
         }
     }
 
+    /// `SortedCells` internals for a specialised search loop: bucket
+    /// starts, packed entries, per-particle cells and the bucket mask.
+    #[allow(clippy::type_complexity)]
+    pub fn sorted_parts(&self) -> Option<(&[u32], &[Entry<R::V>], &[IVec3], u32)> {
+        match self {
+            Grid::Sorted(g) => Some((&g.start, &g.packed, &g.cell, g.mask)),
+            _ => None,
+        }
+    }
+
     /// Whether pairs are enumerated per visiting particle
     /// ([`Grid::for_each_forward`]) rather than per bucket
     /// ([`Grid::for_each_bucket_pair`], `MultiCell`).

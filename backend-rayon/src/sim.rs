@@ -2,6 +2,7 @@
 
 use crate::grid::Grid;
 use particula_core::graph::{colour_bars, Csr};
+use particula_core::grid::{cell_hash, offset, HALF_NEIGHBOURS};
 use particula_core::math::{guide_correction, integrate, pair_corrections, point_correction};
 use particula_core::state::{collide_particle, Model, State};
 use particula_core::{Order, Plan, Real, Stage, Stages, StepStats, Vector};
@@ -483,7 +484,57 @@ impl<R: Real> Sim<R> {
                 out.clear();
                 let mut tests = 0u64;
                 let lo = u * CHUNK;
-                if grid.per_particle() {
+                if let Some((start, packed, cell, mask)) = grid.sorted_parts() {
+                    // The same walk as Grid::for_each_forward, written out so
+                    // the overlap test stays in registers (the hot loop).
+                    let mut mine: Vec<(u64, Rec<R::V>)> = Vec::new();
+                    for p in lo..(lo + CHUNK).min(n) {
+                        mine.clear();
+                        let (xp, rp) = (xr[p], radius.get(p));
+                        let cp = cell[p];
+                        for (k, &o) in HALF_NEIGHBOURS.iter().enumerate() {
+                            let c = offset(cp, o);
+                            let b = cell_hash(c, mask) as usize;
+                            for e in &packed[start[b] as usize..start[b + 1] as usize] {
+                                let j = e.idx;
+                                let up = j as usize > p;
+                                if (k > 0 || up) && e.cell == c {
+                                    tests += 1;
+                                    let (a, b, xa, xb) = if up {
+                                        (p as u32, j, xp, e.x)
+                                    } else {
+                                        (j, p as u32, e.x, xp)
+                                    };
+                                    let rest = rp + radius.get(j as usize);
+                                    // pair_corrections' own inequality test
+                                    // (operands in its order), then the call.
+                                    if (xb - xa).length_squared() < rest * rest {
+                                        let (ra, rb) =
+                                            (radius.get(a as usize), radius.get(b as usize));
+                                        if let Some((da, db)) = project_contact(
+                                            xa,
+                                            xb,
+                                            inv_mass.get(a as usize),
+                                            inv_mass.get(b as usize),
+                                            ra + rb,
+                                            a,
+                                            b,
+                                        ) {
+                                            mine.push((
+                                                ((k as u64) << 32) | j as u64,
+                                                Rec { a, b, da, db },
+                                            ));
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                        if mine.len() > 1 {
+                            mine.sort_unstable_by_key(|e| e.0);
+                        }
+                        out.extend(mine.iter().map(|e| e.1));
+                    }
+                } else if grid.per_particle() {
                     let mut mine: Vec<(u64, Rec<R::V>)> = Vec::new();
                     for p in lo..(lo + CHUNK).min(n) {
                         mine.clear();
@@ -586,6 +637,20 @@ impl<R: Real> Sim<R> {
                 }
             });
     }
+}
+
+/// The contact projection, out of line so the search loop stays small.
+#[inline(never)]
+fn project_contact<V: Vector>(
+    xa: V,
+    xb: V,
+    wa: V::S,
+    wb: V::S,
+    rest: V::S,
+    a: u32,
+    b: u32,
+) -> Option<(V, V)> {
+    pair_corrections(xa, xb, wa, wb, rest, true, a, b)
 }
 
 /// A projected contact: particles a < b and their corrections.
