@@ -14,11 +14,12 @@
 //! | strategy | parallel build | order inside a bucket |
 //! |---|---|---|
 //! | `LinkedCells` | `head[bucket]` exchanged atomically, `next[N]` | thread interleaving (varies run to run) |
-//! | `SortedCells` | counting sort: atomic histogram, parallel scan, atomic scatter | thread interleaving (varies run to run) |
+//! | `SortedCells` | stable counting sort, one bucket range per thread, no atomics | ascending index: deterministic |
 //! | `MultiCell` | the same counting sort of (particle, cell) entries, then each bucket sorted | ascending (particle, corner): deterministic |
 //!
-//! Where the order inside a bucket varies, [`Grid::for_each_forward`] hands
-//! out a key that restores the serial order, so results never depend on it.
+//! Where the order inside a bucket varies (`LinkedCells`),
+//! [`Grid::for_each_forward`] hands out a key that restores the serial
+//! order, so results never depend on it.
 
 use particula_core::glam::IVec3;
 use particula_core::grid::{cell_hash, offset, table_size, HALF_NEIGHBOURS, NONE};
@@ -64,24 +65,20 @@ pub struct Linked<R: Real> {
     cell: Vec<IVec3>,
 }
 
-/// Counting sort by bucket (DESIGN §4, Green 2008): an atomic histogram, a
-/// parallel exclusive scan and an atomic scatter. Which particle of a
-/// bucket lands first depends on thread interleaving; the search's keys
-/// make that invisible in results.
+/// Counting sort by bucket (DESIGN §4, Green 2008), in parallel without
+/// atomics: the bucket table is split into one contiguous range per unit;
+/// each unit counts and places only the particles of its range, visiting
+/// all particles in index order, so the sort is stable (ascending index
+/// inside a bucket, the serial order) and the same for any thread count.
 ///
-/// Particle data is not reordered: the pass visits particles in index
-/// order (spatially coherent in the standard scenes) and reads neighbours
-/// through the sorted index list.
+/// Particle data (position, cell, index) is gathered in bucket order
+/// ([`Entry`]) for locality; the pass still visits particles in index order.
 #[derive(Debug)]
 pub struct Sorted<R: Real> {
     inv_cell: R,
     mask: u32,
     /// Bucket starts, length buckets + 1.
     start: Vec<u32>,
-    /// Histogram, then scatter cursors.
-    count: Vec<AtomicU32>,
-    /// Particle indices sorted by bucket (scatter target).
-    sorted: Vec<AtomicU32>,
     /// Particle data gathered in bucket order for locality: a search reads
     /// one contiguous run per neighbour cell instead of an index, a cell
     /// and a position at three random places. Positions are refreshed at
@@ -238,8 +235,6 @@ impl<R: Real> Grid<R> {
                 inv_cell,
                 mask,
                 start: vec![0; m + 1],
-                count: atomics(m, 0),
-                sorted: atomics(n, 0),
                 packed: vec![Entry::default(); n],
                 cell: vec![IVec3::ZERO; n],
                 bucket: vec![0; n],
@@ -263,12 +258,7 @@ impl<R: Real> Grid<R> {
         match self {
             Grid::Linked(g) => bytes(&g.head) + bytes(&g.next) + bytes(&g.cell),
             Grid::Sorted(g) => {
-                bytes(&g.start)
-                    + bytes(&g.count)
-                    + bytes(&g.sorted)
-                    + bytes(&g.packed)
-                    + bytes(&g.cell)
-                    + bytes(&g.bucket)
+                bytes(&g.start) + bytes(&g.packed) + bytes(&g.cell) + bytes(&g.bucket)
             }
             Grid::Multi(g) => {
                 bytes(&g.start)
@@ -306,8 +296,6 @@ impl<R: Real> Grid<R> {
             }
             Grid::Sorted(g) => {
                 let (inv, mask) = (g.inv_cell, g.mask);
-                zero(&g.count);
-                let count = &g.count;
                 g.cell
                     .par_iter_mut()
                     .zip(g.bucket.par_iter_mut())
@@ -316,33 +304,84 @@ impl<R: Real> Grid<R> {
                     .for_each(|((c, b), p)| {
                         *c = p.cell(inv);
                         *b = cell_hash(*c, mask);
-                        count[*b as usize].fetch_add(1, Relaxed);
                     });
-                scan(&g.count, &mut g.start);
-                let (count, sorted) = (&g.count, &g.sorted);
-                g.bucket
-                    .par_iter()
+                // A counting sort without atomics (a locked read-modify-write
+                // per particle made the build slower than the serial one):
+                // each unit owns a contiguous range of buckets, reads every
+                // particle's bucket in index order and counts, then places,
+                // only its own. Placing in index order makes the sort stable
+                // — ascending index inside a bucket, the serial order — and
+                // the result independent of the number of units.
+                let m = g.start.len() - 1;
+                let units = rayon::current_num_threads().clamp(1, 16).min(m);
+                let span = m.div_ceil(units);
+                let bucket = &g.bucket;
+                let totals: Vec<u32> = g.start[..m]
+                    .par_chunks_mut(span)
                     .enumerate()
-                    .with_min_len(CHUNK)
-                    .for_each(|(i, &b)| {
-                        let slot = count[b as usize].fetch_add(1, Relaxed);
-                        sorted[slot as usize].store(i as u32, Relaxed);
-                    });
+                    .map(|(u, st)| {
+                        let lo = u * span;
+                        let hi = lo + st.len();
+                        st.fill(0);
+                        for &b in bucket {
+                            let b = b as usize;
+                            if (lo..hi).contains(&b) {
+                                st[b - lo] += 1;
+                            }
+                        }
+                        let mut acc = 0u32;
+                        for s in st.iter_mut() {
+                            let c = *s;
+                            *s = acc;
+                            acc += c;
+                        }
+                        acc
+                    })
+                    .collect();
+                let mut bases = Vec::with_capacity(totals.len());
+                let mut acc = 0u32;
+                for &t in &totals {
+                    bases.push(acc);
+                    acc += t;
+                }
+                g.start[m] = acc;
+                // Each unit's output: a disjoint slice of the packed entries.
+                let mut rest: &mut [Entry<R::V>] = &mut g.packed[..];
+                let mut outs = Vec::with_capacity(totals.len());
+                for &t in &totals {
+                    let (a, b) = std::mem::take(&mut rest).split_at_mut(t as usize);
+                    outs.push(a);
+                    rest = b;
+                }
                 let cell = &g.cell;
-                g.packed
-                    .par_iter_mut()
-                    .zip(g.sorted.par_iter())
-                    .with_min_len(CHUNK)
-                    .for_each(|(e, s)| {
-                        let i = s.load(Relaxed);
-                        *e = Entry {
-                            x: x[i as usize],
-                            cell: cell[i as usize],
-                            idx: i,
-                        };
+                g.start[..m]
+                    .par_chunks_mut(span)
+                    .zip(outs.into_par_iter())
+                    .zip(bases.par_iter())
+                    .enumerate()
+                    .for_each(|(u, ((st, out), &base))| {
+                        let lo = u * span;
+                        let hi = lo + st.len();
+                        // The local starts serve as cursors ...
+                        for (i, &b) in bucket.iter().enumerate() {
+                            let b = b as usize;
+                            if (lo..hi).contains(&b) {
+                                let slot = &mut st[b - lo];
+                                out[*slot as usize] = Entry {
+                                    x: x[i],
+                                    cell: cell[i],
+                                    idx: i as u32,
+                                };
+                                *slot += 1;
+                            }
+                        }
+                        // ... and end as the next bucket's start: shift back
+                        // and make them global.
+                        for k in (1..st.len()).rev() {
+                            st[k] = st[k - 1] + base;
+                        }
+                        st[0] = base;
                     });
-                // The order inside a bucket is left to the interleaving: the
-                // contact pass orders what it finds by serial-order keys.
             }
             Grid::Multi(g) => {
                 let (inv, mask) = (g.inv_cell, g.mask);
@@ -437,7 +476,7 @@ impl<R: Real> Grid<R> {
     pub fn buckets(&self) -> usize {
         match self {
             Grid::Linked(g) => g.head.len(),
-            Grid::Sorted(g) => g.count.len(),
+            Grid::Sorted(g) => g.start.len() - 1,
             Grid::Multi(g) => g.count.len(),
         }
     }
