@@ -321,17 +321,16 @@ impl<R: Real> Grid<R> {
                     .enumerate()
                     .map(|(u, st)| {
                         let lo = u * span;
-                        let hi = lo + st.len();
-                        st.fill(0);
+                        let len = st.len();
+                        // Branch-free: buckets outside the range count into
+                        // a sentinel slot (membership is a coin flip per
+                        // particle, a branch would mispredict half the time).
+                        let mut counts = vec![0u32; len + 1];
                         for &b in bucket {
-                            let b = b as usize;
-                            if (lo..hi).contains(&b) {
-                                st[b - lo] += 1;
-                            }
+                            counts[(b as usize).wrapping_sub(lo).min(len)] += 1;
                         }
                         let mut acc = 0u32;
-                        for s in st.iter_mut() {
-                            let c = *s;
+                        for (s, &c) in st.iter_mut().zip(&counts) {
                             *s = acc;
                             acc += c;
                         }
