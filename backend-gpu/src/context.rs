@@ -11,7 +11,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 /// The backend's name in errors and capabilities.
 pub(crate) const NAME: &str = "gpu";
 
-/// What to do when no adapter is found (part of every `Device` error about it).
+/// What to do when no adapter is found (part of every `NoDevice` error).
 pub(crate) const HOW_TO_GET_AN_ADAPTER: &str = "install a GPU driver with Vulkan, Metal, DX12 or \
 OpenGL ES support, or a software adapter such as Mesa's lavapipe (Debian/Ubuntu: \
 `apt-get install mesa-vulkan-drivers`); WGPU_BACKEND=vulkan|gl|metal|dx12 selects a backend, \
@@ -123,11 +123,14 @@ pub(crate) fn context() -> Result<Arc<Context>, BackendError> {
     CONTEXT
         .get_or_init(|| create().map(Arc::new))
         .clone()
-        .map_err(device_error)
+        .map_err(|message| BackendError::NoDevice {
+            backend: NAME,
+            message,
+        })
 }
 
 /// The adapter the shared device runs on (creating the device on first
-/// use), or [`BackendError::Device`] saying how to get one.
+/// use), or [`BackendError::NoDevice`] saying how to get one.
 pub fn adapter() -> Result<AdapterSummary, BackendError> {
     context().map(|c| c.summary.clone())
 }

@@ -15,10 +15,7 @@ use particula_cpu::CpuBackend;
 use particula_gpu::{GpuBackend, GpuOptions};
 use std::sync::Once;
 
-fn required() -> bool {
-    std::env::var("CI").is_ok_and(|v| v == "true")
-        || std::env::var("PARTICULA_REQUIRE_GPU").is_ok_and(|v| v == "1")
-}
+use particula_core::backend::device_required as required;
 
 /// `true` when a device is available; otherwise prints a banner (or
 /// panics when a GPU is required).

@@ -49,7 +49,7 @@ pub use scenario::{Checks, Scenario};
 /// `agreement_tol = Some(0.0)` demands bit-identical agreement (cpu
 /// against itself: determinism); `None` uses each scenario's tolerance.
 ///
-/// ```ignore
+/// ```
 /// particula_conformance::backend_tests!(cpu, particula_cpu::CpuBackend, strict = true, agreement_tol = Some(0.0));
 /// ```
 #[macro_export]

@@ -84,7 +84,17 @@ pub enum BackendError {
         /// The device limit.
         limit: u64,
     },
-    /// The device (GPU) could not be used.
+    /// There is no device the backend can run on (no GPU adapter); the
+    /// message says how to get one. Test suites report this as *not run*
+    /// unless [`device_required`] says a device must be there.
+    #[error("backend `{backend}`: {message}")]
+    NoDevice {
+        /// The backend.
+        backend: &'static str,
+        /// What is missing and how to get it.
+        message: String,
+    },
+    /// The device (GPU) failed while in use.
     #[error("backend `{backend}`: {message}")]
     Device {
         /// The backend.
@@ -171,6 +181,13 @@ pub trait Backend {
     fn stats(&self) -> &StepStats;
     /// Simulated time since creation (s).
     fn time(&self) -> f64;
+}
+
+/// Whether a missing device must fail tests rather than skip them: true
+/// when `CI=true` or `PARTICULA_REQUIRE_GPU=1` is set.
+pub fn device_required() -> bool {
+    std::env::var("CI").is_ok_and(|v| v == "true")
+        || std::env::var("PARTICULA_REQUIRE_GPU").is_ok_and(|v| v == "1")
 }
 
 /// Checks a read buffer's length.
