@@ -64,7 +64,7 @@
 //! `WGPU_ADAPTER_NAME`, `WGPU_POWER_PREF`. The device is created with the
 //! adapter's own limits (the defaults would cap storage bindings), and every
 //! buffer is checked against them before anything is allocated. Without an
-//! adapter, [`BackendError::Device`] says how to get one (a GPU driver, or
+//! adapter, [`BackendError::NoDevice`] says how to get one (a GPU driver, or
 //! Mesa's lavapipe: `apt-get install mesa-vulkan-drivers`). wgpu validation
 //! and out-of-memory errors are caught with error scopes and a lost device
 //! is recorded by a callback; both become [`BackendError::Device`].
