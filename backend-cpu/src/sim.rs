@@ -86,20 +86,7 @@ impl<R: Real> Sim<R> {
 
     /// Applies the accumulated Jacobi corrections (x and d), then clears.
     fn apply_jacobi(&mut self) {
-        let acc = self
-            .acc
-            .as_mut()
-            .expect("Jacobi buffers exist when a Jacobi stage runs");
-        let State { x, d, .. } = &mut self.state;
-        for &i in &acc.touched {
-            let k = i as usize;
-            let dx = acc.sum[k] * self.model.jacobi_scale(acc.count[k]);
-            x[k] += dx;
-            d[k] += dx;
-            acc.sum[k] = R::V::ZERO;
-            acc.count[k] = 0;
-        }
-        acc.touched.clear();
+        apply_jacobi(&mut self.state, &mut self.acc, &self.model);
     }
 
     fn timed(stats: &mut StepStats, stage: Stage, t: Instant) {
@@ -233,51 +220,23 @@ impl<R: Real> Sim<R> {
     }
 
     fn anchors(&mut self) {
-        let gs = self.gauss_seidel();
-        let State { x, d, inv_mass, .. } = &mut self.state;
-        for a in &self.model.anchors {
-            let i = a.particle as usize;
-            if inv_mass.get(i) <= R::ZERO {
-                continue;
-            }
-            let dx = point_correction(x[i], a.point, a.distance, a.particle);
-            if gs {
-                x[i] += dx;
-                d[i] += dx;
-            } else {
-                self.acc
-                    .as_mut()
-                    .expect("Jacobi buffers")
-                    .add(a.particle, dx);
-            }
-        }
-        if !gs {
-            self.apply_jacobi();
-        }
+        let model = &self.model;
+        let items = model.anchors.iter().map(|a| {
+            (a.particle, move |x: R::V| {
+                point_correction(x, a.point, a.distance, a.particle)
+            })
+        });
+        single_particle_stage(&mut self.state, &mut self.acc, model, items);
     }
 
     fn guides(&mut self) {
-        let gs = self.gauss_seidel();
-        let State { x, d, inv_mass, .. } = &mut self.state;
-        for g in &self.model.guides {
-            let i = g.particle as usize;
-            if inv_mass.get(i) <= R::ZERO {
-                continue;
-            }
-            let dx = guide_correction(x[i], &g.shape, g.distance, g.particle);
-            if gs {
-                x[i] += dx;
-                d[i] += dx;
-            } else {
-                self.acc
-                    .as_mut()
-                    .expect("Jacobi buffers")
-                    .add(g.particle, dx);
-            }
-        }
-        if !gs {
-            self.apply_jacobi();
-        }
+        let model = &self.model;
+        let items = model.guides.iter().map(|g| {
+            (g.particle, move |x: R::V| {
+                guide_correction(x, &g.shape, g.distance, g.particle)
+            })
+        });
+        single_particle_stage(&mut self.state, &mut self.acc, model, items);
     }
 
     /// Particle–particle contacts from the grid: inequality projections
@@ -332,5 +291,52 @@ impl<R: Real> Sim<R> {
             self.apply_jacobi();
         }
         stats.contacts += contacts;
+    }
+}
+
+/// Applies the accumulated Jacobi corrections (x and d), then clears.
+fn apply_jacobi<R: Real>(state: &mut State<R>, acc: &mut Option<Accum<R::V>>, model: &Model<R>) {
+    let acc = acc
+        .as_mut()
+        .expect("Jacobi buffers exist when a Jacobi stage runs");
+    let State { x, d, .. } = state;
+    for &i in &acc.touched {
+        let k = i as usize;
+        let dx = acc.sum[k] * model.jacobi_scale(acc.count[k]);
+        x[k] += dx;
+        d[k] += dx;
+        acc.sum[k] = R::V::ZERO;
+        acc.count[k] = 0;
+    }
+    acc.touched.clear();
+}
+
+/// A stage of constraints on one particle each (anchors, guides): in place
+/// for Gauss–Seidel, accumulated and applied for the other orders.
+fn single_particle_stage<R: Real, F: Fn(R::V) -> R::V>(
+    state: &mut State<R>,
+    acc: &mut Option<Accum<R::V>>,
+    model: &Model<R>,
+    items: impl Iterator<Item = (u32, F)>,
+) {
+    let gs = model.order == Order::GaussSeidel;
+    {
+        let State { x, d, inv_mass, .. } = &mut *state;
+        for (particle, correction) in items {
+            let i = particle as usize;
+            if inv_mass.get(i) <= R::ZERO {
+                continue;
+            }
+            let dx = correction(x[i]);
+            if gs {
+                x[i] += dx;
+                d[i] += dx;
+            } else {
+                acc.as_mut().expect("Jacobi buffers").add(particle, dx);
+            }
+        }
+    }
+    if !gs {
+        apply_jacobi(state, acc, model);
     }
 }

@@ -382,7 +382,9 @@ fn bad_runtime_input_is_an_error_not_a_panic() {
     );
     let e = b.set_kinematic(&[(9, DVec3::ZERO)]).unwrap_err();
     assert!(e.to_string().contains("out of range"), "{e}");
-    let e = b.set_kinematic(&[(0, DVec3::ONE), (0, DVec3::ZERO)]).unwrap_err();
+    let e = b
+        .set_kinematic(&[(0, DVec3::ONE), (0, DVec3::ZERO)])
+        .unwrap_err();
     assert!(e.to_string().contains("more than once"), "{e}");
     let e = b.set_kinematic(&[(0, DVec3::NAN)]).unwrap_err();
     assert!(matches!(e, BackendError::Input(_)), "{e}");
