@@ -9,7 +9,12 @@ use std::time::Instant;
 
 fn ms_per_step<B: Backend>(plan: &Plan, steps: u32) -> (f64, B) {
     let mut b = B::new(plan).unwrap();
-    b.step(1).unwrap();
+    // WARM=k: k warm-up steps (a settled, contact-heavy pile), default 1.
+    let warm = std::env::var("WARM")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1);
+    b.step(warm).unwrap();
     let t = Instant::now();
     b.step(steps).unwrap();
     (t.elapsed().as_secs_f64() * 1e3 / steps as f64, b)
