@@ -31,10 +31,12 @@ impl Csr {
         Csr { offsets, items }
     }
     /// Row `i`.
+    #[inline]
     pub fn row(&self, i: usize) -> &[u32] {
         &self.items[self.offsets[i] as usize..self.offsets[i + 1] as usize]
     }
     /// Number of rows.
+    #[inline]
     pub fn rows(&self) -> usize {
         self.offsets.len().saturating_sub(1)
     }
