@@ -23,9 +23,9 @@ mod sim;
 
 use glam::DVec3;
 use particula_core::backend::{check_kinematic, check_len};
+use particula_core::state::run_steps;
 use particula_core::{Backend, BackendError, Capabilities, Plan, Precision, StepStats, Vector};
 use sim::Sim;
-use std::time::Instant;
 
 enum Inner {
     F32(Sim<f32>),
@@ -77,15 +77,6 @@ fn read<V: Vector>(src: &[V], out: &mut [DVec3]) {
     }
 }
 
-fn kinematic<V: Vector>(x: &mut [V], d: &mut [V], targets: &[(u32, DVec3)]) {
-    for &(i, p) in targets {
-        let k = i as usize;
-        let new = V::from_dvec3(p);
-        d[k] = new - x[k];
-        x[k] = new;
-    }
-}
-
 impl Backend for CpuBackend {
     fn new(plan: &Plan) -> Result<Self, BackendError> {
         Self::supported().check(plan)?;
@@ -118,21 +109,12 @@ impl Backend for CpuBackend {
     }
 
     fn step(&mut self, steps: u32) -> Result<(), BackendError> {
-        let start = Instant::now();
-        let mut stats = StepStats::default();
-        let substeps = self.plan.scene().solver.substeps;
-        with_sim!(&mut self.inner, s => {
-            for _ in 0..steps {
-                for _ in 0..substeps {
-                    s.substep(&mut stats);
-                }
-            }
+        let plan = &self.plan;
+        self.stats = with_sim!(&mut self.inner, s => {
+            let mut stats = run_steps(plan, steps, |st| s.substep(st));
             stats.grid_bytes = s.grid_bytes();
+            stats
         });
-        stats.steps = steps as u64;
-        stats.substeps = steps as u64 * substeps as u64;
-        stats.total_time = start.elapsed();
-        self.stats = stats;
         self.time += self.plan.scene().solver.dt * steps as f64;
         Ok(())
     }
@@ -151,7 +133,7 @@ impl Backend for CpuBackend {
 
     fn set_kinematic(&mut self, targets: &[(u32, DVec3)]) -> Result<(), BackendError> {
         check_kinematic(&self.plan, targets)?;
-        with_sim!(&mut self.inner, s => kinematic(&mut s.state.x, &mut s.state.d, targets));
+        with_sim!(&mut self.inner, s => s.state.apply_kinematic(targets));
         Ok(())
     }
 

@@ -58,6 +58,18 @@ impl<R: Real> State<R> {
         self.x.is_empty()
     }
 
+    /// Moves particles to kinematic targets (already checked with
+    /// [`crate::backend::check_kinematic`]): each displacement becomes the
+    /// move, so contacts and metrics see the velocity.
+    pub fn apply_kinematic(&mut self, targets: &[(u32, glam::DVec3)]) {
+        for &(i, p) in targets {
+            let k = i as usize;
+            let new = R::V::from_dvec3(p);
+            self.d[k] = new - self.x[k];
+            self.x[k] = new;
+        }
+    }
+
     /// Bytes held by the particle state (x, d and the attributes).
     pub fn bytes(&self) -> usize {
         std::mem::size_of_val(self.x.as_slice())
@@ -222,4 +234,27 @@ pub fn collide_particle<R: Real>(
         *x += dx;
         *d += dx;
     }
+}
+
+/// Runs `steps` steps of the plan's `substeps` substeps each, calling
+/// `substep` for every one, and returns the statistics of the call (steps,
+/// substeps, total time, plus whatever `substep` recorded). The CPU
+/// backends' `Backend::step` is this loop.
+pub fn run_steps(
+    plan: &Plan,
+    steps: u32,
+    mut substep: impl FnMut(&mut crate::StepStats),
+) -> crate::StepStats {
+    let start = std::time::Instant::now();
+    let substeps = plan.scene().solver.substeps;
+    let mut stats = crate::StepStats::default();
+    for _ in 0..steps {
+        for _ in 0..substeps {
+            substep(&mut stats);
+        }
+    }
+    stats.steps = steps as u64;
+    stats.substeps = steps as u64 * substeps as u64;
+    stats.total_time = start.elapsed();
+    stats
 }
