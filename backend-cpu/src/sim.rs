@@ -3,9 +3,8 @@
 use crate::grid::Grid;
 use particula_core::graph::{colour_bars, Csr};
 use particula_core::math::{guide_correction, pair_corrections, point_correction};
-use particula_core::state::{collide_particle, integrate_all, Model, State};
+use particula_core::state::{collide_particle, integrate_all, run_substep, Model, State};
 use particula_core::{Order, Plan, Real, Stage, StepStats, Vector};
-use std::time::Instant;
 
 /// Per-particle Jacobi accumulator: summed correction, constraint count,
 /// and the list of particles touched (so a stage that touches few
@@ -89,67 +88,45 @@ impl<R: Real> Sim<R> {
         apply_jacobi(&mut self.state, &mut self.acc, &self.model);
     }
 
-    fn timed(stats: &mut StepStats, stage: Stage, t: Instant) {
-        stats.stage_runs[stage.index()] += 1;
-        stats.stage_time[stage.index()] += t.elapsed();
-    }
-
     /// One substep: integrate, grid, `iterations` relaxation sweeps.
     pub fn substep(&mut self, stats: &mut StepStats) {
-        if self.stages.has(Stage::Integrate) {
-            let t = Instant::now();
-            integrate_all(&mut self.state, &self.model);
-            Self::timed(stats, Stage::Integrate, t);
-        }
-        if let Some(g) = self.grid.as_mut() {
-            let t = Instant::now();
-            g.build(&self.state.x, &self.state.radius);
-            Self::timed(stats, Stage::Grid, t);
-        }
-        for _ in 0..self.model.iterations.max(1) {
-            if !self.stages.relaxes() {
-                break;
-            }
-            if self.stages.has(Stage::Bars) {
-                let t = Instant::now();
-                self.bars();
-                Self::timed(stats, Stage::Bars, t);
-            }
-            if self.stages.has(Stage::Anchors) {
-                let t = Instant::now();
-                self.anchors();
-                Self::timed(stats, Stage::Anchors, t);
-            }
-            if self.stages.has(Stage::Guides) {
-                let t = Instant::now();
-                self.guides();
-                Self::timed(stats, Stage::Guides, t);
-            }
-            if self.stages.has(Stage::Contacts) {
-                let t = Instant::now();
-                self.contacts(stats);
-                Self::timed(stats, Stage::Contacts, t);
-            }
-            if self.stages.has(Stage::Colliders) {
-                let t = Instant::now();
-                let State {
-                    x,
-                    d,
-                    radius,
-                    inv_mass,
-                } = &mut self.state;
-                for i in 0..x.len() {
-                    if inv_mass.get(i) > R::ZERO {
-                        collide_particle(
-                            &mut x[i],
-                            &mut d[i],
-                            radius.get(i),
-                            &self.model.colliders,
-                            i as u32,
-                        );
+        run_substep(
+            self.stages,
+            self.model.iterations,
+            stats,
+            |stage, stats| match stage {
+                Stage::Integrate => integrate_all(&mut self.state, &self.model),
+                Stage::Grid => {
+                    if let Some(g) = self.grid.as_mut() {
+                        g.build(&self.state.x, &self.state.radius);
                     }
                 }
-                Self::timed(stats, Stage::Colliders, t);
+                Stage::Bars => self.bars(),
+                Stage::Anchors => self.anchors(),
+                Stage::Guides => self.guides(),
+                Stage::Contacts => self.contacts(stats),
+                Stage::Colliders => self.colliders(),
+            },
+        );
+    }
+
+    /// Every collider on every free particle, in place.
+    fn colliders(&mut self) {
+        let State {
+            x,
+            d,
+            radius,
+            inv_mass,
+        } = &mut self.state;
+        for i in 0..x.len() {
+            if inv_mass.get(i) > R::ZERO {
+                collide_particle(
+                    &mut x[i],
+                    &mut d[i],
+                    radius.get(i),
+                    &self.model.colliders,
+                    i as u32,
+                );
             }
         }
     }

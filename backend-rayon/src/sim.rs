@@ -4,12 +4,11 @@ use crate::grid::Grid;
 use particula_core::graph::{colour_bars, Csr};
 use particula_core::grid::{cell_hash, offset, HALF_NEIGHBOURS};
 use particula_core::math::{guide_correction, integrate, pair_corrections, point_correction};
-use particula_core::state::{collide_particle, Model, State};
+use particula_core::state::{collide_particle, run_substep, Model, State};
 use particula_core::{Order, Plan, Real, Stage, Stages, StepStats, Vector};
 use rayon::prelude::*;
 use std::marker::PhantomData;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering::Relaxed};
-use std::time::Instant;
 
 /// Particles per parallel work item: large enough that scheduling costs
 /// little next to the work, small enough to balance two to many cores.
@@ -194,57 +193,30 @@ impl<R: Real> Sim<R> {
         self.grid.as_ref().map_or(0, |g| g.bytes()) + self.contact.as_ref().map_or(0, |c| c.bytes())
     }
 
-    fn timed(stats: &mut StepStats, stage: Stage, t: Instant) {
-        stats.stage_runs[stage.index()] += 1;
-        stats.stage_time[stage.index()] += t.elapsed();
-    }
-
     /// One substep: integrate, grid, `iterations` relaxation sweeps.
     pub fn substep(&mut self, stats: &mut StepStats) {
-        if self.stages.has(Stage::Integrate) {
-            let t = Instant::now();
-            self.integrate();
-            Self::timed(stats, Stage::Integrate, t);
-        }
-        if let Some(g) = self.grid.as_mut() {
-            let t = Instant::now();
-            g.build(&self.state.x, &self.state.radius);
-            self.fresh = true;
-            Self::timed(stats, Stage::Grid, t);
-        }
-        if !self.stages.relaxes() {
-            return;
-        }
-        for _ in 0..self.model.iterations {
-            if self.stages.has(Stage::Bars) {
-                let t = Instant::now();
-                match self.model.order {
+        run_substep(
+            self.stages,
+            self.model.iterations,
+            stats,
+            |stage, stats| match stage {
+                Stage::Integrate => self.integrate(),
+                Stage::Grid => {
+                    if let Some(g) = self.grid.as_mut() {
+                        g.build(&self.state.x, &self.state.radius);
+                        self.fresh = true;
+                    }
+                }
+                Stage::Bars => match self.model.order {
                     Order::Coloured => self.bars_coloured(),
                     _ => self.bars_jacobi(),
-                }
-                Self::timed(stats, Stage::Bars, t);
-            }
-            if self.stages.has(Stage::Anchors) {
-                let t = Instant::now();
-                self.anchors();
-                Self::timed(stats, Stage::Anchors, t);
-            }
-            if self.stages.has(Stage::Guides) {
-                let t = Instant::now();
-                self.guides();
-                Self::timed(stats, Stage::Guides, t);
-            }
-            if self.stages.has(Stage::Contacts) {
-                let t = Instant::now();
-                self.contacts(stats);
-                Self::timed(stats, Stage::Contacts, t);
-            }
-            if self.stages.has(Stage::Colliders) {
-                let t = Instant::now();
-                self.colliders();
-                Self::timed(stats, Stage::Colliders, t);
-            }
-        }
+                },
+                Stage::Anchors => self.anchors(),
+                Stage::Guides => self.guides(),
+                Stage::Contacts => self.contacts(stats),
+                Stage::Colliders => self.colliders(),
+            },
+        );
     }
 
     /// Integration (seed eq. 7), every free particle, in parallel.

@@ -258,3 +258,45 @@ pub fn run_steps(
     stats.total_time = start.elapsed();
     stats
 }
+
+/// One substep of the pipeline (DESIGN §3) in order: integrate and grid
+/// once, then `iterations` sweeps over the relaxation stages (bars,
+/// anchors, guides, contacts, colliders), each only if the plan has it.
+/// `run(stage, stats)` does the work of one stage; this loop times it and
+/// counts it in `stats`, so every CPU backend reports stages the same way.
+pub fn run_substep(
+    stages: crate::Stages,
+    iterations: u32,
+    stats: &mut crate::StepStats,
+    mut run: impl FnMut(crate::Stage, &mut crate::StepStats),
+) {
+    use crate::Stage;
+    let mut timed = |stage: Stage, stats: &mut crate::StepStats| {
+        let t = std::time::Instant::now();
+        run(stage, stats);
+        stats.stage_runs[stage.index()] += 1;
+        stats.stage_time[stage.index()] += t.elapsed();
+    };
+    for stage in [Stage::Integrate, Stage::Grid] {
+        if stages.has(stage) {
+            timed(stage, stats);
+        }
+    }
+    if !stages.relaxes() {
+        return;
+    }
+    const RELAX: [Stage; 5] = [
+        Stage::Bars,
+        Stage::Anchors,
+        Stage::Guides,
+        Stage::Contacts,
+        Stage::Colliders,
+    ];
+    for _ in 0..iterations {
+        for stage in RELAX {
+            if stages.has(stage) {
+                timed(stage, stats);
+            }
+        }
+    }
+}
