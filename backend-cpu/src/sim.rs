@@ -138,16 +138,7 @@ impl<R: Real> Sim<R> {
         let apply = |x: &mut [R::V], d: &mut [R::V], k: usize| {
             let b = &self.model.bars[k];
             let (a, bb) = (b.a as usize, b.b as usize);
-            if let Some((da, db)) = pair_corrections(
-                x[a],
-                x[bb],
-                inv_mass.get(a),
-                inv_mass.get(bb),
-                b.rest,
-                false,
-                b.a,
-                b.b,
-            ) {
+            if let Some((da, db)) = b.corrections(x[a], x[bb], inv_mass) {
                 x[a] += da;
                 d[a] += da;
                 x[bb] += db;
@@ -176,9 +167,7 @@ impl<R: Real> Sim<R> {
                 for b in &self.model.bars {
                     let (a, bb) = (b.a as usize, b.b as usize);
                     let (wa, wb) = (inv_mass.get(a), inv_mass.get(bb));
-                    if let Some((da, db)) =
-                        pair_corrections(x[a], x[bb], wa, wb, b.rest, false, b.a, b.b)
-                    {
+                    if let Some((da, db)) = b.corrections(x[a], x[bb], inv_mass) {
                         if wa > R::ZERO {
                             acc.add(b.a, da);
                         }

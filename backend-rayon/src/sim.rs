@@ -277,16 +277,7 @@ impl<R: Real> Sim<R> {
             .for_each(|(c, out)| {
                 for (o, b) in out.chunks_exact_mut(2).zip(&bars[c * CHUNK..]) {
                     let (a, bb) = (b.a as usize, b.b as usize);
-                    if let Some((da, db)) = pair_corrections(
-                        xr[a],
-                        xr[bb],
-                        inv_mass.get(a),
-                        inv_mass.get(bb),
-                        b.rest,
-                        false,
-                        b.a,
-                        b.b,
-                    ) {
+                    if let Some((da, db)) = b.corrections(xr[a], xr[bb], inv_mass) {
                         o[0] = da;
                         o[1] = db;
                     }
@@ -322,16 +313,7 @@ impl<R: Real> Sim<R> {
             // (colour_bars' contract, checked by its tests), so this task is
             // the only one reading or writing a and bb while the batch runs.
             unsafe {
-                if let Some((da, db)) = pair_corrections(
-                    shared.x(a),
-                    shared.x(bb),
-                    inv_mass.get(a),
-                    inv_mass.get(bb),
-                    b.rest,
-                    false,
-                    b.a,
-                    b.b,
-                ) {
+                if let Some((da, db)) = b.corrections(shared.x(a), shared.x(bb), inv_mass) {
                     shared.add(a, da);
                     shared.add(bb, db);
                 }
@@ -355,42 +337,20 @@ impl<R: Real> Sim<R> {
     fn anchors(&mut self) {
         let g = self.anchors.as_ref().expect("anchor lists exist");
         let anchors = &self.model.anchors;
-        let model = &self.model;
-        per_particle(
-            &mut self.state.x,
-            &mut self.state.d,
-            &g.particles,
-            |p, xp| {
-                let mut sum = R::V::ZERO;
-                let row = g.csr.row(p);
-                for &k in row {
-                    let a = &anchors[k as usize];
-                    sum += point_correction(xp, a.point, a.distance, a.particle);
-                }
-                Some(sum * model.jacobi_scale(row.len() as u32))
-            },
-        );
+        own_position_stage(&mut self.state, &self.model, g, |k, xp| {
+            let a = &anchors[k as usize];
+            point_correction(xp, a.point, a.distance, a.particle)
+        });
     }
 
     /// Guides (a Jacobi stage), as anchors.
     fn guides(&mut self) {
         let g = self.guides.as_ref().expect("guide lists exist");
         let guides = &self.model.guides;
-        let model = &self.model;
-        per_particle(
-            &mut self.state.x,
-            &mut self.state.d,
-            &g.particles,
-            |p, xp| {
-                let mut sum = R::V::ZERO;
-                let row = g.csr.row(p);
-                for &k in row {
-                    let gd = &guides[k as usize];
-                    sum += guide_correction(xp, &gd.shape, gd.distance, gd.particle);
-                }
-                Some(sum * model.jacobi_scale(row.len() as u32))
-            },
-        );
+        own_position_stage(&mut self.state, &self.model, g, |k, xp| {
+            let gd = &guides[k as usize];
+            guide_correction(xp, &gd.shape, gd.distance, gd.particle)
+        });
     }
 
     /// Contacts (a Jacobi stage) as a per-particle gather over the grid:
@@ -699,5 +659,25 @@ fn per_particle<V: Vector>(
                 shared.add(p, dx);
             }
         }
+    });
+}
+
+/// A Jacobi stage of constraints that read only their own particle
+/// (anchors, guides): each listed particle sums `correction(k, x_p)` over its
+/// constraints `k` in scene order, scales by `jacobi_scale(count)` and
+/// updates itself in place.
+fn own_position_stage<R: Real>(
+    state: &mut State<R>,
+    model: &Model<R>,
+    g: &Gather,
+    correction: impl Fn(u32, R::V) -> R::V + Sync,
+) {
+    per_particle(&mut state.x, &mut state.d, &g.particles, |p, xp| {
+        let mut sum = R::V::ZERO;
+        let row = g.csr.row(p);
+        for &k in row {
+            sum += correction(k, xp);
+        }
+        Some(sum * model.jacobi_scale(row.len() as u32))
     });
 }

@@ -90,6 +90,25 @@ pub struct BarR<R: Real> {
     pub rest: R,
 }
 
+impl<R: Real> BarR<R> {
+    /// The bar's corrections `(Δx_a, Δx_b)` for end positions `xa`, `xb`:
+    /// the equality pair projection of DESIGN §3
+    /// ([`crate::math::pair_corrections`]); `None` when both ends are pinned.
+    #[inline]
+    pub fn corrections(&self, xa: R::V, xb: R::V, inv_mass: &Attribute<R>) -> Option<(R::V, R::V)> {
+        crate::math::pair_corrections(
+            xa,
+            xb,
+            inv_mass.get(self.a as usize),
+            inv_mass.get(self.b as usize),
+            self.rest,
+            false,
+            self.a,
+            self.b,
+        )
+    }
+}
+
 /// An anchor resolved to the solver precision.
 #[derive(Clone, Copy, Debug)]
 pub struct AnchorR<R: Real> {
