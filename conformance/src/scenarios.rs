@@ -258,7 +258,8 @@ fn ballistic(
     let h = sim.plan().h();
     let e = eps(sim.plan());
     let g = scene.forces.gravity;
-    let delta = scene.forces.damping;
+    // Per substep: δ_h = δ^(h/dt) (docs/MODEL.md §2).
+    let delta = scene.forces.damping_per_substep(scene.solver.substeps);
     let substeps = scene.solver.substeps as u64;
     let mut done = 0;
     let mut worst = 0.0f64;
@@ -545,7 +546,8 @@ fn catenary_scene() -> Scene {
     }
     b.pin(0);
     b.pin(n);
-    b.damping(0.96);
+    // δ = 0.96 per substep, given per base step (4 substeps): 0.96⁴.
+    b.damping(0.96f64.powi(4));
     jacobi(&mut b);
     let s = b.solver();
     s.substeps = 4;

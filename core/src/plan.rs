@@ -208,6 +208,15 @@ impl Plan {
     pub fn h(&self) -> f64 {
         self.scene.solver.h()
     }
+    /// The damping factor applied per substep, δ_h = δ^(h/dt) (docs/MODEL.md
+    /// §2): the scene's δ is per base step dt, so s substeps of δ_h damp
+    /// exactly as one step of δ and the substep count — a speed/accuracy
+    /// knob — does not change the model. δ = 0 and δ = 1 are kept exactly.
+    pub fn damping_per_substep(&self) -> f64 {
+        self.scene
+            .forces
+            .damping_per_substep(self.scene.solver.substeps)
+    }
 }
 
 /// Relative margin added to the automatic cell size (the largest diameter,

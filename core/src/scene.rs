@@ -251,8 +251,25 @@ pub struct Forces {
     /// Constant acceleration (m/s²).
     pub gravity: DVec3,
     /// Damping factor δ of seed eq. 7, in [0, 1]: 1 keeps all momentum, 0
-    /// keeps none. Applied once per integration step (per substep).
+    /// keeps none. It is the factor per base step `dt`; with s substeps each
+    /// substep applies δ^(1/s) ([`Forces::damping_per_substep`]), so the
+    /// model does not depend on the substep count (docs/MODEL.md §2).
     pub damping: f64,
+}
+
+impl Forces {
+    /// δ_h = δ^(1/substeps): the per-substep factor whose `substeps`-th
+    /// power is the scene's δ per base step (docs/MODEL.md §2). The terminal
+    /// speed g·h/(1 − δ_h) then tends to g·dt/(s·(1 − δ^(1/s))) → g·dt/(−ln δ)
+    /// as s grows, one trajectory instead of one per substep count.
+    pub fn damping_per_substep(&self, substeps: u32) -> f64 {
+        let s = substeps.max(1);
+        if s == 1 || self.damping == 0.0 || self.damping == 1.0 {
+            self.damping
+        } else {
+            self.damping.powf(1.0 / s as f64)
+        }
+    }
 }
 
 impl Default for Forces {

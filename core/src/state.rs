@@ -144,7 +144,7 @@ pub struct Model<R: Real> {
     pub colliders: Vec<Collider<R::V>>,
     /// a·h² per substep (seed eq. 7).
     pub accel_h2: R::V,
-    /// Damping δ.
+    /// Damping per substep δ_h = δ^(h/dt) (docs/MODEL.md §2).
     pub damping: R,
     /// Jacobi relaxation factor ω.
     pub omega: R,
@@ -197,7 +197,7 @@ impl<R: Real> Model<R> {
                 .collect(),
             colliders: s.colliders.iter().map(|c| c.convert()).collect(),
             accel_h2: R::V::from_dvec3(s.forces.gravity * (h * h)),
-            damping: R::from_f64(s.forces.damping),
+            damping: R::from_f64(plan.damping_per_substep()),
             omega: R::from_f64(s.solver.omega),
             averaging: s.solver.averaging,
             order: s.solver.order,
