@@ -20,7 +20,12 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|");
     for n in ns {
+        // STRATEGY=SortedCells (etc.) runs one strategy only (for profiles).
+        let only = std::env::var("STRATEGY").ok();
         for strategy in GridStrategy::ALL {
+            if only.as_ref().is_some_and(|o| *o != format!("{strategy:?}")) {
+                continue;
+            }
             let plan = scenes::granular_box(n, strategy).validate().unwrap();
             let mut b = CpuBackend::new(&plan).unwrap();
             b.step(5).unwrap(); // warm up and let the pile start moving

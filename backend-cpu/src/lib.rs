@@ -18,13 +18,12 @@
 
 #![warn(missing_docs)]
 
-pub mod grid;
 mod sim;
 
 use glam::DVec3;
 use particula_core::backend::{check_kinematic, check_len};
 use particula_core::state::run_steps;
-use particula_core::{Backend, BackendError, Capabilities, Plan, Precision, StepStats, Vector};
+use particula_core::{Backend, BackendError, Capabilities, Plan, Precision, StepStats};
 use sim::Sim;
 
 enum Inner {
@@ -68,12 +67,6 @@ impl CpuBackend {
     /// and inverse mass, the latter two once when uniform).
     pub fn state_bytes(&self) -> usize {
         with_sim!(&self.inner, s => s.state.bytes())
-    }
-}
-
-fn read<V: Vector>(src: &[V], out: &mut [DVec3]) {
-    for (o, v) in out.iter_mut().zip(src) {
-        *o = v.to_dvec3();
     }
 }
 
@@ -121,19 +114,19 @@ impl Backend for CpuBackend {
 
     fn read_positions(&mut self, out: &mut [DVec3]) -> Result<(), BackendError> {
         check_len(out.len(), self.plan.len(), "positions")?;
-        with_sim!(&self.inner, s => read(&s.state.x, out));
+        with_sim!(&self.inner, s => s.state.read(false, s.slots(), out));
         Ok(())
     }
 
     fn read_displacements(&mut self, out: &mut [DVec3]) -> Result<(), BackendError> {
         check_len(out.len(), self.plan.len(), "displacements")?;
-        with_sim!(&self.inner, s => read(&s.state.d, out));
+        with_sim!(&self.inner, s => s.state.read(true, s.slots(), out));
         Ok(())
     }
 
     fn set_kinematic(&mut self, targets: &[(u32, DVec3)]) -> Result<(), BackendError> {
         check_kinematic(&self.plan, targets)?;
-        with_sim!(&mut self.inner, s => s.state.apply_kinematic(targets));
+        with_sim!(&mut self.inner, s => s.kinematic(targets));
         Ok(())
     }
 

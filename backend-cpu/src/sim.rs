@@ -1,14 +1,16 @@
-//! The serial pipeline at one precision (DESIGN §3).
+//! The serial pipeline at one precision (docs/MODEL.md §2–§6).
 
-use crate::grid::Grid;
+use particula_core::cells::{slots, Grid, Slots};
+use particula_core::contact::{apply, bar_counts, ContactPass, NeighbourList};
 use particula_core::graph::{colour_bars, Csr};
 use particula_core::math::{guide_correction, pair_corrections, point_correction};
 use particula_core::state::{collide_particle, integrate_all, run_substep, Model, State};
 use particula_core::{Order, Plan, Real, Stage, StepStats, Vector};
 
-/// Per-particle Jacobi accumulator: summed correction, constraint count,
-/// and the list of particles touched (so a stage that touches few
-/// particles costs little in a large scene).
+/// Per-particle Jacobi accumulator for the stages that are not gathers
+/// (bars, anchors, guides): summed correction, constraint count, and the
+/// list of particles touched (so a stage that touches few particles costs
+/// little in a large scene). Indexed by state slot.
 #[derive(Debug, Default)]
 struct Accum<V> {
     sum: Vec<V>,
@@ -25,14 +27,39 @@ impl<V: Vector> Accum<V> {
         }
     }
     #[inline]
-    fn add(&mut self, i: u32, dx: V) {
-        let k = i as usize;
+    fn add(&mut self, k: usize, dx: V) {
         if self.count[k] == 0 {
-            self.touched.push(i);
+            self.touched.push(k as u32);
         }
         self.sum[k] += dx;
         self.count[k] += 1;
     }
+
+    /// Applies `sum · scale(count)` to x and d of every touched slot, then
+    /// clears.
+    fn apply(&mut self, x: &mut [V], d: &mut [V], scale: impl Fn(u32) -> V::S) {
+        for &k in &self.touched {
+            let k = k as usize;
+            let dx = self.sum[k] * scale(self.count[k]);
+            x[k] += dx;
+            d[k] += dx;
+            self.sum[k] = V::ZERO;
+            self.count[k] = 0;
+        }
+        self.touched.clear();
+    }
+}
+
+/// Buffers of the Jacobi contact gather: one correction per slot, and the
+/// constraint counts c_i when averaging (docs/MODEL.md §4.3).
+#[derive(Debug)]
+struct Gather<R: Real> {
+    dx: Vec<R::V>,
+    counts: Option<Vec<u32>>,
+    /// The substep's candidate list (`SortedCells`), and whether it must be
+    /// rebuilt (a new grid, i.e. new slots).
+    list: Option<NeighbourList<R>>,
+    stale: bool,
 }
 
 /// Serial simulation state at precision `R`.
@@ -43,7 +70,12 @@ pub struct Sim<R: Real> {
     grid: Option<Grid<R>>,
     colours: Option<Csr>,
     acc: Option<Accum<R::V>>,
+    gather: Option<Gather<R>>,
+    /// c_i of Jacobi bars under averaging (user indices).
+    bar_counts: Option<Vec<u32>>,
     stages: particula_core::Stages,
+    /// Whether the grid was built from the current positions.
+    fresh: bool,
 }
 
 impl<R: Real> Sim<R> {
@@ -57,35 +89,57 @@ impl<R: Real> Sim<R> {
         // for the coloured order with bars, Jacobi buffers only when a
         // Jacobi stage can run.
         let grid = model.cell.map(|c| Grid::new(strategy, n, c));
-        let colours = (model.order == Order::Coloured && stages.has(Stage::Bars))
+        let has_bars = stages.has(Stage::Bars);
+        let colours = (model.order == Order::Coloured && has_bars)
             .then(|| colour_bars(n, &model.bar_pairs()));
-        let jacobi_stages = [Stage::Bars, Stage::Anchors, Stage::Guides, Stage::Contacts]
-            .into_iter()
-            .filter(|s| stages.has(*s))
-            .any(|s| match model.order {
-                Order::GaussSeidel => false,
-                Order::Jacobi => true,
-                Order::Coloured => s != Stage::Bars,
-            });
-        let acc = jacobi_stages.then(|| Accum::new(n));
+        let gs = model.order == Order::GaussSeidel;
+        let jacobi_bars = has_bars && model.order == Order::Jacobi;
+        let singles = stages.has(Stage::Anchors) || stages.has(Stage::Guides);
+        let acc = (!gs && (jacobi_bars || singles)).then(|| Accum::new(n));
+        let sorted = strategy == particula_core::GridStrategy::SortedCells;
+        let gather = (!gs && stages.has(Stage::Contacts)).then(|| Gather {
+            dx: vec![R::V::ZERO; n],
+            counts: model.averaging.then(|| vec![0; n]),
+            list: model
+                .cell
+                .filter(|_| sorted)
+                .map(|c| NeighbourList::new(n, c)),
+            stale: true,
+        });
+        let bar_counts = (jacobi_bars && model.averaging)
+            .then(|| bar_counts(n, &model.bar_pairs(), &state.inv_mass));
         Sim {
             state,
             model,
             grid,
             colours,
             acc,
+            gather,
+            bar_counts,
             stages,
+            fresh: false,
         }
     }
 
-    /// Bytes held by the grid.
+    /// Bytes held by the grid and the contact buffers.
     pub fn grid_bytes(&self) -> usize {
         self.grid.as_ref().map_or(0, |g| g.bytes())
+            + self.gather.as_ref().map_or(0, |g| {
+                g.dx.capacity() * std::mem::size_of::<R::V>()
+                    + g.counts.as_ref().map_or(0, |c| c.capacity() * 4)
+                    + g.list.as_ref().map_or(0, |l| l.bytes())
+            })
     }
 
-    /// Applies the accumulated Jacobi corrections (x and d), then clears.
-    fn apply_jacobi(&mut self) {
-        apply_jacobi(&mut self.state, &mut self.acc, &self.model);
+    /// The map between state slots and user indices.
+    pub fn slots(&self) -> Slots<'_> {
+        slots(self.grid.as_ref())
+    }
+
+    /// Moves kinematic targets (user indices, already checked).
+    pub fn kinematic(&mut self, targets: &[(u32, glam::DVec3)]) {
+        self.state
+            .apply_kinematic(targets, slots(self.grid.as_ref()));
     }
 
     /// One substep: integrate, grid, `iterations` relaxation sweeps.
@@ -98,7 +152,11 @@ impl<R: Real> Sim<R> {
                 Stage::Integrate => integrate_all(&mut self.state, &self.model),
                 Stage::Grid => {
                     if let Some(g) = self.grid.as_mut() {
-                        g.build(&self.state.x, &self.state.radius);
+                        g.build(&mut self.state);
+                        self.fresh = true;
+                        if let Some(b) = self.gather.as_mut() {
+                            b.stale = true;
+                        }
                     }
                 }
                 Stage::Bars => self.bars(),
@@ -112,6 +170,7 @@ impl<R: Real> Sim<R> {
 
     /// Every collider on every free particle, in place.
     fn colliders(&mut self) {
+        let sl = slots(self.grid.as_ref());
         let State {
             x,
             d,
@@ -125,20 +184,23 @@ impl<R: Real> Sim<R> {
                     &mut d[i],
                     radius.get(i),
                     &self.model.colliders,
-                    i as u32,
+                    sl.user(i),
                 );
             }
         }
     }
 
-    /// Bars: Gauss–Seidel in place, Jacobi accumulated, or colour batches
-    /// in place (DESIGN §3).
+    /// Bars: Gauss–Seidel in place, Jacobi accumulated (each bar's pair of
+    /// corrections scaled by the shared divisor under averaging,
+    /// docs/MODEL.md §4.3), or colour batches in place (§4.4).
     fn bars(&mut self) {
+        let sl = slots(self.grid.as_ref());
         let State { x, d, inv_mass, .. } = &mut self.state;
-        let apply = |x: &mut [R::V], d: &mut [R::V], k: usize| {
-            let b = &self.model.bars[k];
-            let (a, bb) = (b.a as usize, b.b as usize);
-            if let Some((da, db)) = b.corrections(x[a], x[bb], inv_mass) {
+        let bars = &self.model.bars;
+        let apply_bar = |x: &mut [R::V], d: &mut [R::V], k: usize| {
+            let b = &bars[k];
+            let (a, bb) = (sl.slot(b.a), sl.slot(b.b));
+            if let Some((da, db)) = b.corrections(x[a], x[bb], inv_mass.get(a), inv_mass.get(bb)) {
                 x[a] += da;
                 d[a] += da;
                 x[bb] += db;
@@ -147,8 +209,8 @@ impl<R: Real> Sim<R> {
         };
         match self.model.order {
             Order::GaussSeidel => {
-                for k in 0..self.model.bars.len() {
-                    apply(x, d, k);
+                for k in 0..bars.len() {
+                    apply_bar(x, d, k);
                 }
             }
             Order::Coloured => {
@@ -158,31 +220,35 @@ impl<R: Real> Sim<R> {
                     .expect("colours exist for the coloured order");
                 for c in 0..colours.rows() {
                     for &k in colours.row(c) {
-                        apply(x, d, k as usize);
+                        apply_bar(x, d, k as usize);
                     }
                 }
             }
             Order::Jacobi => {
                 let acc = self.acc.as_mut().expect("Jacobi buffers");
-                for b in &self.model.bars {
-                    let (a, bb) = (b.a as usize, b.b as usize);
+                let omega = self.model.omega;
+                for b in bars {
+                    let (a, bb) = (sl.slot(b.a), sl.slot(b.b));
                     let (wa, wb) = (inv_mass.get(a), inv_mass.get(bb));
-                    if let Some((da, db)) = b.corrections(x[a], x[bb], inv_mass) {
+                    if let Some((da, db)) = b.corrections(x[a], x[bb], wa, wb) {
+                        let s = bar_scale(self.bar_counts.as_deref(), omega, b.a, b.b);
                         if wa > R::ZERO {
-                            acc.add(b.a, da);
+                            acc.add(a, da * s);
                         }
                         if wb > R::ZERO {
-                            acc.add(b.b, db);
+                            acc.add(bb, db * s);
                         }
                     }
                 }
-                self.apply_jacobi();
+                // Averaging scaled each bar already; otherwise ω here.
+                let post = if self.bar_counts.is_some() {
+                    R::ONE
+                } else {
+                    omega
+                };
+                acc.apply(x, d, |_| post);
             }
         }
-    }
-
-    fn gauss_seidel(&self) -> bool {
-        self.model.order == Order::GaussSeidel
     }
 
     fn anchors(&mut self) {
@@ -192,7 +258,13 @@ impl<R: Real> Sim<R> {
                 point_correction(x, a.point, a.distance, a.particle)
             })
         });
-        single_particle_stage(&mut self.state, &mut self.acc, model, items);
+        single_particle_stage(
+            &mut self.state,
+            slots(self.grid.as_ref()),
+            &mut self.acc,
+            model,
+            items,
+        );
     }
 
     fn guides(&mut self) {
@@ -202,107 +274,144 @@ impl<R: Real> Sim<R> {
                 guide_correction(x, &g.shape, g.distance, g.particle)
             })
         });
-        single_particle_stage(&mut self.state, &mut self.acc, model, items);
+        single_particle_stage(
+            &mut self.state,
+            slots(self.grid.as_ref()),
+            &mut self.acc,
+            model,
+            items,
+        );
     }
 
     /// Particle–particle contacts from the grid: inequality projections
-    /// with rest r_i + r_j (seed §3.3, half to each for equal masses).
+    /// with rest r_i + r_j (seed §3.3, half to each for equal masses;
+    /// docs/MODEL.md §3). Gauss–Seidel scatters each pair in place; the
+    /// other orders run the Jacobi gather of docs/MODEL.md §4.2
+    /// ([`ContactPass`]).
     fn contacts(&mut self, stats: &mut StepStats) {
-        let gs = self.gauss_seidel();
-        let grid = self.grid.as_ref().expect("a grid exists when contacts run");
+        let grid = self.grid.as_mut().expect("a grid exists when contacts run");
+        if !self.fresh {
+            grid.refresh(&self.state);
+        }
+        self.fresh = false;
+        let grid = &*grid;
+        let sl = grid.slots();
         let State {
             x,
             d,
             radius,
             inv_mass,
         } = &mut self.state;
-        let mut contacts = 0u64;
-        if gs {
-            stats.pair_tests += grid.for_each_pair(|i, j| {
-                let (a, b) = (i as usize, j as usize);
-                let rest = radius.get(a) + radius.get(b);
-                if let Some((da, db)) = pair_corrections(
-                    x[a],
-                    x[b],
-                    inv_mass.get(a),
-                    inv_mass.get(b),
-                    rest,
-                    true,
-                    i,
-                    j,
-                ) {
-                    x[a] += da;
-                    d[a] += da;
-                    x[b] += db;
-                    d[b] += db;
-                    contacts += 1;
-                }
-            });
-        } else {
-            let acc = self.acc.as_mut().expect("Jacobi buffers");
-            stats.pair_tests += grid.for_each_pair(|i, j| {
-                let (a, b) = (i as usize, j as usize);
-                let rest = radius.get(a) + radius.get(b);
-                let (wa, wb) = (inv_mass.get(a), inv_mass.get(b));
-                if let Some((da, db)) = pair_corrections(x[a], x[b], wa, wb, rest, true, i, j) {
-                    if wa > R::ZERO {
-                        acc.add(i, da);
+        match self.gather.as_mut() {
+            None => {
+                let mut contacts = 0u64;
+                stats.pair_tests += grid.for_each_pair(|a, b| {
+                    let rest = radius.get(a) + radius.get(b);
+                    if let Some((da, db)) = pair_corrections(
+                        x[a],
+                        x[b],
+                        inv_mass.get(a),
+                        inv_mass.get(b),
+                        rest,
+                        true,
+                        sl.user(a),
+                        sl.user(b),
+                    ) {
+                        x[a] += da;
+                        d[a] += da;
+                        x[b] += db;
+                        d[b] += db;
+                        contacts += 1;
                     }
-                    if wb > R::ZERO {
-                        acc.add(j, db);
+                });
+                stats.contacts += contacts;
+            }
+            Some(buf) => {
+                let n = x.len();
+                let mut pass = ContactPass {
+                    grid,
+                    x,
+                    radius,
+                    inv_mass,
+                    user_of: sl.user_of,
+                    omega: self.model.omega,
+                    list: None,
+                };
+                let mut counted = false;
+                if let Some(list) = buf.list.as_mut() {
+                    // Rebuild on a new grid or when a particle drifted past
+                    // the skin's guarantee (docs/MODEL.md §5).
+                    if buf.stale || !list.drift_ok(list.max_drift2(x, 0..n)) {
+                        let NeighbourList {
+                            skin,
+                            items,
+                            lens,
+                            x_build,
+                        } = list;
+                        stats.pair_tests += pass.build_list(
+                            0..n,
+                            *skin,
+                            items,
+                            lens,
+                            x_build,
+                            buf.counts.as_deref_mut(),
+                        );
+                        buf.stale = false;
+                        counted = true;
                     }
-                    contacts += 1;
+                    pass.list = Some(list);
                 }
-            });
-            self.apply_jacobi();
+                if let (Some(c), false) = (buf.counts.as_mut(), counted) {
+                    pass.count(0..n, c);
+                }
+                let pc = pass.gather(0..n, buf.counts.as_deref(), &mut buf.dx);
+                stats.pair_tests += pc.tests;
+                stats.contacts += pc.contacts;
+                apply(x, d, &buf.dx);
+            }
         }
-        stats.contacts += contacts;
     }
 }
 
-/// Applies the accumulated Jacobi corrections (x and d), then clears.
-fn apply_jacobi<R: Real>(state: &mut State<R>, acc: &mut Option<Accum<R::V>>, model: &Model<R>) {
-    let acc = acc
-        .as_mut()
-        .expect("Jacobi buffers exist when a Jacobi stage runs");
-    let State { x, d, .. } = state;
-    for &i in &acc.touched {
-        let k = i as usize;
-        let dx = acc.sum[k] * model.jacobi_scale(acc.count[k]);
-        x[k] += dx;
-        d[k] += dx;
-        acc.sum[k] = R::V::ZERO;
-        acc.count[k] = 0;
+/// The factor of one Jacobi bar's corrections: the shared divisor
+/// ω / max(c_a, c_b) under averaging (docs/MODEL.md §4.3), 1 otherwise
+/// (ω is then applied to the sum).
+#[inline]
+pub(crate) fn bar_scale<R: Real>(counts: Option<&[u32]>, omega: R, a: u32, b: u32) -> R {
+    match counts {
+        Some(c) => omega / R::from_f64(c[a as usize].max(c[b as usize]).max(1) as f64),
+        None => R::ONE,
     }
-    acc.touched.clear();
 }
 
 /// A stage of constraints on one particle each (anchors, guides): in place
-/// for Gauss–Seidel, accumulated and applied for the other orders.
+/// for Gauss–Seidel, accumulated and applied with ω / c_i (averaging) or ω
+/// for the other orders (docs/MODEL.md §4.3).
 fn single_particle_stage<R: Real, F: Fn(R::V) -> R::V>(
     state: &mut State<R>,
+    sl: Slots,
     acc: &mut Option<Accum<R::V>>,
     model: &Model<R>,
     items: impl Iterator<Item = (u32, F)>,
 ) {
     let gs = model.order == Order::GaussSeidel;
-    {
-        let State { x, d, inv_mass, .. } = &mut *state;
-        for (particle, correction) in items {
-            let i = particle as usize;
-            if inv_mass.get(i) <= R::ZERO {
-                continue;
-            }
-            let dx = correction(x[i]);
-            if gs {
-                x[i] += dx;
-                d[i] += dx;
-            } else {
-                acc.as_mut().expect("Jacobi buffers").add(particle, dx);
-            }
+    let State { x, d, inv_mass, .. } = state;
+    for (particle, correction) in items {
+        let i = sl.slot(particle);
+        if inv_mass.get(i) <= R::ZERO {
+            continue;
+        }
+        let dx = correction(x[i]);
+        if gs {
+            x[i] += dx;
+            d[i] += dx;
+        } else {
+            acc.as_mut().expect("Jacobi buffers").add(i, dx);
         }
     }
     if !gs {
-        apply_jacobi(state, acc, model);
+        acc.as_mut()
+            .expect("Jacobi buffers")
+            .apply(x, d, |c| model.jacobi_scale(c));
     }
 }

@@ -2,11 +2,11 @@
 
 use approx::assert_relative_eq;
 use glam::{DVec3, UVec3};
+use particula_core::cells::Grid;
 use particula_core::grid::table_size;
 use particula_core::metrics::contact_pairs;
 use particula_core::scene::*;
 use particula_core::{measure, scenes, Backend, BackendError, SceneBuilder, Stage};
-use particula_cpu::grid::Grid;
 use particula_cpu::CpuBackend;
 
 fn run(scene: &Scene, steps: u32) -> (CpuBackend, Vec<DVec3>, Vec<DVec3>) {
@@ -113,26 +113,27 @@ fn grid_pairs<R: particula_core::Real>(
         s.collisions.enabled = true;
         s.validate().unwrap()
     };
-    let x: Vec<R::V> = s
-        .particles
-        .positions
-        .iter()
-        .map(|p| R::V::from_dvec3(*p))
-        .collect();
-    let radius = s.particles.radius.map(R::from_f64);
-    let mut g = Grid::<R>::new(strategy, x.len(), R::from_f64(plan.cell_size().unwrap()));
-    g.build(&x, &radius);
+    let mut state = particula_core::state::State::<R>::new(&plan);
+    let mut g = Grid::<R>::new(
+        strategy,
+        state.len(),
+        R::from_f64(plan.cell_size().unwrap()),
+    );
+    g.build(&mut state);
+    let (x, radius) = (&state.x, &state.radius);
+    let sl = g.slots();
     let mut pairs = Vec::new();
     let mut seen = std::collections::HashSet::new();
     let tests = g.for_each_pair(|i, j| {
         assert!(i < j);
+        let (a, b) = (sl.user(i).min(sl.user(j)), sl.user(i).max(sl.user(j)));
         assert!(
-            seen.insert((i, j)),
-            "{strategy:?} tested pair ({i}, {j}) twice"
+            seen.insert((a, b)),
+            "{strategy:?} tested pair ({a}, {b}) twice"
         );
-        let r = radius.get(i as usize) + radius.get(j as usize);
-        if (x[j as usize] - x[i as usize]).length_squared() < r * r {
-            pairs.push((i, j));
+        let r = radius.get(i) + radius.get(j);
+        if (x[j] - x[i]).length_squared() < r * r {
+            pairs.push((a, b));
         }
     });
     pairs.sort_unstable();

@@ -80,7 +80,6 @@
 
 #![warn(missing_docs)]
 
-pub mod grid;
 mod sim;
 
 use particula_core::backend::{check_kinematic, check_len};
@@ -152,11 +151,12 @@ pub fn threads() -> usize {
     rayon::current_num_threads()
 }
 
-fn read<V: Vector>(src: &[V], out: &mut [DVec3]) {
+/// Writes positions or displacements in the user's order, in parallel.
+fn read<V: Vector>(src: &[V], sl: particula_core::cells::Slots, out: &mut [DVec3]) {
     out.par_iter_mut()
-        .zip(src.par_iter())
+        .enumerate()
         .with_min_len(4096)
-        .for_each(|(o, v)| *o = v.to_dvec3());
+        .for_each(|(user, o)| *o = src[sl.slot(user as u32)].to_dvec3());
 }
 
 impl Backend for RayonBackend {
@@ -164,13 +164,13 @@ impl Backend for RayonBackend {
         Self::supported().check(plan)?;
         if plan.stages().has(Stage::Grid)
             && plan.scene().collisions.strategy == GridStrategy::MultiCell
-            && plan.len() > grid::MULTI_MAX_PARTICLES
+            && plan.len() > particula_core::cells::MULTI_MAX_PARTICLES
         {
             return Err(BackendError::Limit {
                 backend: "rayon",
                 what: "MultiCell grid particles".into(),
                 needed: plan.len() as u64,
-                limit: grid::MULTI_MAX_PARTICLES as u64,
+                limit: particula_core::cells::MULTI_MAX_PARTICLES as u64,
             });
         }
         let inner = match plan.scene().solver.precision {
@@ -214,19 +214,19 @@ impl Backend for RayonBackend {
 
     fn read_positions(&mut self, out: &mut [DVec3]) -> Result<(), BackendError> {
         check_len(out.len(), self.plan.len(), "positions")?;
-        with_sim!(&self.inner, s => read(&s.state.x, out));
+        with_sim!(&self.inner, s => read(&s.state.x, s.slots(), out));
         Ok(())
     }
 
     fn read_displacements(&mut self, out: &mut [DVec3]) -> Result<(), BackendError> {
         check_len(out.len(), self.plan.len(), "displacements")?;
-        with_sim!(&self.inner, s => read(&s.state.d, out));
+        with_sim!(&self.inner, s => read(&s.state.d, s.slots(), out));
         Ok(())
     }
 
     fn set_kinematic(&mut self, targets: &[(u32, DVec3)]) -> Result<(), BackendError> {
         check_kinematic(&self.plan, targets)?;
-        with_sim!(&mut self.inner, s => s.state.apply_kinematic(targets));
+        with_sim!(&mut self.inner, s => s.kinematic(targets));
         Ok(())
     }
 

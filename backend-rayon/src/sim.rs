@@ -1,14 +1,13 @@
 //! The parallel pipeline at one precision (DESIGN §3).
 
-use crate::grid::Grid;
+use particula_core::cells::{slots, Grid, Slots};
+use particula_core::contact::{bar_counts, ContactPass, NeighbourList, PassCounts, LIST_CAPACITY};
 use particula_core::graph::{colour_bars, Csr};
-use particula_core::grid::{cell_hash, offset, HALF_NEIGHBOURS};
-use particula_core::math::{guide_correction, integrate, pair_corrections, point_correction};
+use particula_core::math::{guide_correction, integrate, point_correction};
 use particula_core::state::{collide_particle, run_substep, Model, State};
-use particula_core::{Order, Plan, Real, Stage, Stages, StepStats, Vector};
+use particula_core::{GridStrategy, Order, Plan, Real, Stage, Stages, StepStats, Vector};
 use rayon::prelude::*;
 use std::marker::PhantomData;
-use std::sync::atomic::{AtomicU32, AtomicU64, Ordering::Relaxed};
 
 /// Particles per parallel work item: large enough that scheduling costs
 /// little next to the work, small enough to balance two to many cores.
@@ -109,8 +108,8 @@ pub struct Sim<R: Real> {
     model: Model<R>,
     stages: Stages,
     grid: Option<Grid<R>>,
-    /// Buffers of the contact pass.
-    contact: Option<ContactBuffers<R::V>>,
+    /// Buffers of the contact gather.
+    contact: Option<ContactBuffers<R>>,
     /// Bar colour batches (coloured order).
     colours: Option<Csr>,
     /// Jacobi bars: free particle → slots `2k` (end a of bar k) or
@@ -121,6 +120,8 @@ pub struct Sim<R: Real> {
     bar_particles: Vec<u32>,
     /// Both corrections of every bar in the current pass, by slot.
     bar_d: Vec<R::V>,
+    /// c_i of Jacobi bars under averaging (user indices).
+    bar_counts: Option<Vec<u32>>,
     anchors: Option<Gather>,
     guides: Option<Gather>,
     /// Whether the grid's copy of the positions is current (just built).
@@ -141,7 +142,13 @@ impl<R: Real> Sim<R> {
         } else {
             None
         };
-        let contact = grid.as_ref().map(|_| ContactBuffers::new(n));
+        let contact = model.cell.filter(|_| grid.is_some()).map(|c| {
+            ContactBuffers::new(
+                n,
+                model.averaging,
+                (strategy == GridStrategy::SortedCells).then_some(c),
+            )
+        });
         let has_bars = stages.has(Stage::Bars);
         let colours = (has_bars && model.order == Order::Coloured)
             .then(|| colour_bars(n, &model.bar_pairs()));
@@ -166,6 +173,8 @@ impl<R: Real> Sim<R> {
         } else {
             (Csr::default(), Vec::new(), Vec::new())
         };
+        let bar_counts = (jacobi_bars && model.averaging)
+            .then(|| bar_counts(n, &model.bar_pairs(), &state.inv_mass));
         let anchors = stages
             .has(Stage::Anchors)
             .then(|| Gather::new(n, model.anchors.iter().map(|a| a.particle), |p| free[p]));
@@ -182,6 +191,7 @@ impl<R: Real> Sim<R> {
             bar_refs,
             bar_particles,
             bar_d,
+            bar_counts,
             anchors,
             guides,
             fresh: false,
@@ -203,8 +213,11 @@ impl<R: Real> Sim<R> {
                 Stage::Integrate => self.integrate(),
                 Stage::Grid => {
                     if let Some(g) = self.grid.as_mut() {
-                        g.build(&self.state.x, &self.state.radius);
+                        g.build(&mut self.state);
                         self.fresh = true;
+                        if let Some(c) = self.contact.as_mut() {
+                            c.stale = true;
+                        }
                     }
                 }
                 Stage::Bars => match self.model.order {
@@ -217,6 +230,17 @@ impl<R: Real> Sim<R> {
                 Stage::Colliders => self.colliders(),
             },
         );
+    }
+
+    /// The map between state slots and user indices.
+    pub fn slots(&self) -> Slots<'_> {
+        slots(self.grid.as_ref())
+    }
+
+    /// Moves kinematic targets (user indices, already checked).
+    pub fn kinematic(&mut self, targets: &[(u32, particula_core::glam::DVec3)]) {
+        self.state
+            .apply_kinematic(targets, slots(self.grid.as_ref()));
     }
 
     /// Integration (seed eq. 7), every free particle, in parallel.
@@ -246,6 +270,7 @@ impl<R: Real> Sim<R> {
         } = &mut self.state;
         let (radius, inv_mass) = (&*radius, &*inv_mass);
         let colliders = &self.model.colliders;
+        let sl = slots(self.grid.as_ref());
         x.par_chunks_mut(CHUNK)
             .zip(d.par_chunks_mut(CHUNK))
             .enumerate()
@@ -253,21 +278,24 @@ impl<R: Real> Sim<R> {
                 for (k, (x, d)) in xs.iter_mut().zip(ds).enumerate() {
                     let i = c * CHUNK + k;
                     if inv_mass.get(i) > R::ZERO {
-                        collide_particle(x, d, radius.get(i), colliders, i as u32);
+                        collide_particle(x, d, radius.get(i), colliders, sl.user(i));
                     }
                 }
             });
     }
 
     /// Jacobi bars in two parallel phases: every bar's pair of corrections
-    /// is computed once (`pair_corrections`, as the serial scatter), then
-    /// each particle sums its incident bars' corrections in bar order — the
+    /// is computed once (`pair_corrections`, as the serial scatter, scaled
+    /// by the shared divisor under averaging, docs/MODEL.md §4.3), then each
+    /// particle sums its incident bars' corrections in bar order — the
     /// order in which the serial backend accumulates them, so the result is
     /// bit-identical to it.
     fn bars_jacobi(&mut self) {
+        let sl = slots(self.grid.as_ref());
         let State { x, d, inv_mass, .. } = &mut self.state;
         let (bars, model) = (&self.model.bars, &self.model);
         let (xr, inv_mass) = (&*x, &*inv_mass);
+        let counts = self.bar_counts.as_deref();
         // Plain loops inside fixed chunks: the compiler inlines the math
         // and the core overlaps the square roots and divisions of
         // neighbouring bars.
@@ -276,21 +304,30 @@ impl<R: Real> Sim<R> {
             .enumerate()
             .for_each(|(c, out)| {
                 for (o, b) in out.chunks_exact_mut(2).zip(&bars[c * CHUNK..]) {
-                    let (a, bb) = (b.a as usize, b.b as usize);
-                    if let Some((da, db)) = b.corrections(xr[a], xr[bb], inv_mass) {
-                        o[0] = da;
-                        o[1] = db;
+                    let (a, bb) = (sl.slot(b.a), sl.slot(b.b));
+                    if let Some((da, db)) =
+                        b.corrections(xr[a], xr[bb], inv_mass.get(a), inv_mass.get(bb))
+                    {
+                        let s = bar_scale(counts, model.omega, b.a, b.b);
+                        o[0] = da * s;
+                        o[1] = db * s;
                     }
                 }
             });
         let (bar_d, refs) = (&self.bar_d, &self.bar_refs);
-        per_particle(x, d, &self.bar_particles, |p, _| {
+        // Averaging scaled each bar already; otherwise ω here.
+        let post = if counts.is_some() {
+            R::ONE
+        } else {
+            model.omega
+        };
+        per_particle(x, d, sl, &self.bar_particles, |p, _| {
             let row = &refs.items[refs.offsets[p] as usize..refs.offsets[p + 1] as usize];
             let mut sum = R::V::ZERO;
             for &slot in row {
                 sum += bar_d[slot as usize];
             }
-            Some(sum * model.jacobi_scale(row.len() as u32))
+            Some(sum * post)
         });
     }
 
@@ -298,6 +335,7 @@ impl<R: Real> Sim<R> {
     /// place and unscaled — bit-identical to the serial coloured order,
     /// since bars of one batch share no particle.
     fn bars_coloured(&mut self) {
+        let sl = slots(self.grid.as_ref());
         let colours = self
             .colours
             .as_ref()
@@ -308,12 +346,14 @@ impl<R: Real> Sim<R> {
         let shared = Disjoint::new(x, d);
         let project = |k: u32| {
             let b = &bars[k as usize];
-            let (a, bb) = (b.a as usize, b.b as usize);
+            let (a, bb) = (sl.slot(b.a), sl.slot(b.b));
             // SAFETY: within one colour batch no two bars share a particle
-            // (colour_bars' contract, checked by its tests), so this task is
-            // the only one reading or writing a and bb while the batch runs.
+            // (colour_bars' contract, checked by its tests), and the slot
+            // map is a bijection, so this task is the only one reading or
+            // writing slots a and bb while the batch runs.
             unsafe {
-                if let Some((da, db)) = b.corrections(shared.x(a), shared.x(bb), inv_mass) {
+                let (wa, wb) = (inv_mass.get(a), inv_mass.get(bb));
+                if let Some((da, db)) = b.corrections(shared.x(a), shared.x(bb), wa, wb) {
                     shared.add(a, da);
                     shared.add(bb, db);
                 }
@@ -335,9 +375,10 @@ impl<R: Real> Sim<R> {
     /// corrections in scene order; they read only its own position, so the
     /// update is done in place.
     fn anchors(&mut self) {
+        let sl = slots(self.grid.as_ref());
         let g = self.anchors.as_ref().expect("anchor lists exist");
         let anchors = &self.model.anchors;
-        own_position_stage(&mut self.state, &self.model, g, |k, xp| {
+        own_position_stage(&mut self.state, sl, &self.model, g, |k, xp| {
             let a = &anchors[k as usize];
             point_correction(xp, a.point, a.distance, a.particle)
         });
@@ -345,43 +386,32 @@ impl<R: Real> Sim<R> {
 
     /// Guides (a Jacobi stage), as anchors.
     fn guides(&mut self) {
+        let sl = slots(self.grid.as_ref());
         let g = self.guides.as_ref().expect("guide lists exist");
         let guides = &self.model.guides;
-        own_position_stage(&mut self.state, &self.model, g, |k, xp| {
+        own_position_stage(&mut self.state, sl, &self.model, g, |k, xp| {
             let gd = &guides[k as usize];
             guide_correction(xp, &gd.shape, gd.distance, gd.particle)
         });
     }
 
-    /// Contacts (a Jacobi stage) as a per-particle gather over the grid:
-    /// every particle reads the positions of the stage start (`x`) and
-    /// writes its new position into `x_new`; then the buffers swap.
-    ///
-    /// Contacts (a Jacobi stage) in two parallel phases, reproducing the
-    /// serial scatter's order of accumulation (so results are bit-identical
-    /// to serial Jacobi for every strategy, and independent of threads):
-    ///
-    /// 1. *Find*: work units (chunks of visiting particles, or of buckets
-    ///    for `MultiCell`) enumerate their pairs as the serial backend does
-    ///    — each unordered pair once, from the half neighbourhood — and
-    ///    record every projected pair `(a, b, Δx_a, Δx_b)` from
-    ///    `pair_corrections`, computed once per pair. A visitor's contacts
-    ///    are sorted by the search's serial-order key, so the records, unit
-    ///    after unit, are in exactly the serial order.
-    /// 2. *Apply*: a counting sort by particle (histogram, scan, scatter of
-    ///    record references) transposes the records; each particle sorts
-    ///    its few references by record order, sums them in that order
-    ///    (the serial accumulation), scales by `jacobi_scale(count)` and
-    ///    updates x and d in place.
-    ///
-    /// Statistics count each unordered pair once, as the serial backend.
+    /// Contacts (a Jacobi stage) as the per-particle gather of
+    /// docs/MODEL.md §4.2, run by core's [`ContactPass`] over chunks of
+    /// particles in parallel: every chunk reads the previous iterate and
+    /// writes only its own corrections, so the result is bit-identical to
+    /// the serial backend for any thread count; then every particle applies
+    /// its correction. With `SortedCells` the candidates come from the
+    /// substep's candidate list (rebuilt, in parallel, on a new grid or when
+    /// a particle drifted past the skin's guarantee), as in the serial
+    /// backend.
     fn contacts(&mut self, stats: &mut StepStats) {
         let grid = self.grid.as_mut().expect("a grid exists when contacts run");
         if !self.fresh {
-            grid.refresh(&self.state.x);
+            grid.refresh(&self.state);
         }
         self.fresh = false;
         let grid = &*grid;
+        let sl = grid.slots();
         let cs = self
             .contact
             .as_mut()
@@ -392,271 +422,148 @@ impl<R: Real> Sim<R> {
             radius,
             inv_mass,
         } = &mut self.state;
-        let (xr, radius, inv_mass, model) = (&*x, &*radius, &*inv_mass, &self.model);
-        let n = xr.len();
-        let project = |i: u32, j: u32, xi: R::V, xj: R::V| {
-            let (a, b) = (i as usize, j as usize);
-            let rest = radius.get(a) + radius.get(b);
-            pair_corrections(xi, xj, inv_mass.get(a), inv_mass.get(b), rest, true, i, j)
+        let n = x.len();
+        let mut pass = ContactPass {
+            grid,
+            x,
+            radius,
+            inv_mass,
+            user_of: sl.user_of,
+            omega: self.model.omega,
+            list: None,
         };
-
-        // Phase 1: find, unit by unit.
-        let units = if grid.per_particle() {
-            n.div_ceil(CHUNK)
-        } else {
-            grid.buckets().div_ceil(CHUNK)
-        };
-        if cs.recs.len() < units {
-            cs.recs.resize_with(units, Vec::new);
+        let mut counted = false;
+        if let Some(list) = cs.list.as_mut() {
+            let drift = (0..n.div_ceil(CHUNK))
+                .into_par_iter()
+                .map(|c| list.max_drift2(x, c * CHUNK..((c + 1) * CHUNK).min(n)))
+                .reduce(|| R::ZERO, |a, b| a.max(b));
+            if cs.stale || !list.drift_ok(drift) {
+                let NeighbourList {
+                    skin,
+                    items,
+                    lens,
+                    x_build,
+                } = list;
+                let skin = *skin;
+                let chunks = items
+                    .par_chunks_mut(CHUNK * LIST_CAPACITY)
+                    .zip(lens.par_chunks_mut(CHUNK))
+                    .zip(x_build.par_chunks_mut(CHUNK))
+                    .enumerate();
+                stats.pair_tests += match cs.counts.as_mut() {
+                    Some(counts) => chunks
+                        .zip(counts.par_chunks_mut(CHUNK))
+                        .map(|((c, ((it, le), xb)), co)| {
+                            let r = c * CHUNK..c * CHUNK + le.len();
+                            pass.build_list(r, skin, it, le, xb, Some(co))
+                        })
+                        .sum::<u64>(),
+                    None => chunks
+                        .map(|(c, ((it, le), xb))| {
+                            let r = c * CHUNK..c * CHUNK + le.len();
+                            pass.build_list(r, skin, it, le, xb, None)
+                        })
+                        .sum::<u64>(),
+                };
+                cs.stale = false;
+                counted = true;
+            }
+            pass.list = Some(list);
         }
-        let tests: u64 = cs.recs[..units]
-            .par_iter_mut()
+        if let (Some(counts), false) = (cs.counts.as_mut(), counted) {
+            counts
+                .par_chunks_mut(CHUNK)
+                .enumerate()
+                .for_each(|(c, out)| pass.count(c * CHUNK..c * CHUNK + out.len(), out));
+        }
+        let counts = cs.counts.as_deref();
+        let pc = cs
+            .dx
+            .par_chunks_mut(CHUNK)
             .enumerate()
-            .map(|(u, out)| {
-                out.clear();
-                let mut tests = 0u64;
-                let lo = u * CHUNK;
-                if let Some((start, packed, cell, mask)) = grid.sorted_parts() {
-                    // The same walk as Grid::for_each_forward, written out so
-                    // the overlap test stays in registers (the hot loop).
-                    let mut mine: Vec<(u64, Rec<R::V>)> = Vec::new();
-                    for p in lo..(lo + CHUNK).min(n) {
-                        mine.clear();
-                        let (xp, rp) = (xr[p], radius.get(p));
-                        let cp = cell[p];
-                        for (k, &o) in HALF_NEIGHBOURS.iter().enumerate() {
-                            let c = offset(cp, o);
-                            let b = cell_hash(c, mask) as usize;
-                            for e in &packed[start[b] as usize..start[b + 1] as usize] {
-                                let j = e.idx;
-                                let up = j as usize > p;
-                                if (k > 0 || up) && e.cell == c {
-                                    tests += 1;
-                                    let (a, b, xa, xb) = if up {
-                                        (p as u32, j, xp, e.x)
-                                    } else {
-                                        (j, p as u32, e.x, xp)
-                                    };
-                                    let rest = rp + radius.get(j as usize);
-                                    // pair_corrections' own inequality test
-                                    // (operands in its order), then the call.
-                                    if (xb - xa).length_squared() < rest * rest {
-                                        let (ra, rb) =
-                                            (radius.get(a as usize), radius.get(b as usize));
-                                        if let Some((da, db)) = project_contact(
-                                            xa,
-                                            xb,
-                                            inv_mass.get(a as usize),
-                                            inv_mass.get(b as usize),
-                                            ra + rb,
-                                            a,
-                                            b,
-                                        ) {
-                                            mine.push((
-                                                ((k as u64) << 32) | j as u64,
-                                                Rec { a, b, da, db },
-                                            ));
-                                        }
-                                    }
-                                }
-                            }
-                        }
-                        if mine.len() > 1 {
-                            mine.sort_unstable_by_key(|e| e.0);
-                        }
-                        out.extend(mine.iter().map(|e| e.1));
-                    }
-                } else if grid.per_particle() {
-                    let mut mine: Vec<(u64, Rec<R::V>)> = Vec::new();
-                    for p in lo..(lo + CHUNK).min(n) {
-                        mine.clear();
-                        let xp = xr[p];
-                        grid.for_each_forward(p, xr, |j, key, xj| {
-                            tests += 1;
-                            let (a, b) = ((p as u32).min(j), (p as u32).max(j));
-                            let (xa, xb) = if j > p as u32 { (xp, xj) } else { (xj, xp) };
-                            if let Some((da, db)) = project(a, b, xa, xb) {
-                                mine.push((key, Rec { a, b, da, db }));
-                            }
-                        });
-                        if mine.len() > 1 {
-                            mine.sort_unstable_by_key(|e| e.0);
-                        }
-                        out.extend(mine.iter().map(|e| e.1));
-                    }
-                } else {
-                    for b in lo..(lo + CHUNK).min(grid.buckets()) {
-                        grid.for_each_bucket_pair(b, |i, j| {
-                            tests += 1;
-                            if let Some((da, db)) = project(i, j, xr[i as usize], xr[j as usize]) {
-                                out.push(Rec { a: i, b: j, da, db });
-                            }
-                        });
-                    }
-                }
-                tests
-            })
-            .sum();
-        let recs = &cs.recs[..units];
-        let contacts: usize = recs.iter().map(Vec::len).sum();
-        stats.pair_tests += tests;
-        stats.contacts += contacts as u64;
-        if contacts == 0 {
-            return;
-        }
-
-        // Phase 2: transpose by particle (free particles only, as serial).
-        let free = |i: u32| inv_mass.get(i as usize) > R::ZERO;
-        // `count` is all zero here: new, or reset by the last apply pass.
-        let count = &cs.count;
-        recs.par_iter().for_each(|u| {
-            for r in u {
-                if free(r.a) {
-                    count[r.a as usize].fetch_add(1, Relaxed);
-                }
-                if free(r.b) {
-                    count[r.b as usize].fetch_add(1, Relaxed);
-                }
-            }
-        });
-        crate::grid::scan(&cs.count, &mut cs.start);
-        let total = cs.start[n] as usize;
-        if cs.refs.len() < total {
-            let more = total - cs.refs.len();
-            cs.refs.extend((0..more).map(|_| AtomicU64::new(0)));
-        }
-        let (count, refs) = (&cs.count, &cs.refs);
-        recs.par_iter().enumerate().for_each(|(u, v)| {
-            for (k, r) in v.iter().enumerate() {
-                // Reference = record order (unit, index) and side.
-                let key = ((u as u64) << 32) | ((k as u64) << 1);
-                if free(r.a) {
-                    let slot = count[r.a as usize].fetch_add(1, Relaxed);
-                    refs[slot as usize].store(key, Relaxed);
-                }
-                if free(r.b) {
-                    let slot = count[r.b as usize].fetch_add(1, Relaxed);
-                    refs[slot as usize].store(key | 1, Relaxed);
-                }
-            }
-        });
-        let (start, count) = (&cs.start, &cs.count);
+            .map(|(c, out)| pass.gather(c * CHUNK..c * CHUNK + out.len(), counts, out))
+            .reduce(PassCounts::default, |a, b| a + b);
+        stats.pair_tests += pc.tests;
+        stats.contacts += pc.contacts;
+        let dx = &cs.dx;
         x.par_chunks_mut(CHUNK)
             .zip(d.par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each_init(Vec::new, |buf: &mut Vec<u64>, (c, (xs, ds))| {
-                for (k, (xp, dp)) in xs.iter_mut().zip(ds).enumerate() {
-                    let p = c * CHUNK + k;
-                    // Reset the cursor for the next pass (saves a pass).
-                    count[p].store(0, Relaxed);
-                    let (s, e) = (start[p] as usize, start[p + 1] as usize);
-                    if s == e {
-                        continue;
-                    }
-                    buf.clear();
-                    buf.extend(refs[s..e].iter().map(|a| a.load(Relaxed)));
-                    if buf.len() > 1 {
-                        buf.sort_unstable();
-                    }
-                    let mut sum = R::V::ZERO;
-                    for &key in buf.iter() {
-                        let r = &recs[(key >> 32) as usize][((key & 0xffff_ffff) >> 1) as usize];
-                        sum += if key & 1 == 0 { r.da } else { r.db };
-                    }
-                    let dx = sum * model.jacobi_scale(buf.len() as u32);
-                    *xp += dx;
-                    *dp += dx;
-                }
-            });
+            .zip(dx.par_chunks(CHUNK))
+            .for_each(|((x, d), dx)| particula_core::contact::apply(x, d, dx));
     }
 }
 
-/// The contact projection, out of line so the search loop stays small.
-#[inline(never)]
-fn project_contact<V: Vector>(
-    xa: V,
-    xb: V,
-    wa: V::S,
-    wb: V::S,
-    rest: V::S,
-    a: u32,
-    b: u32,
-) -> Option<(V, V)> {
-    pair_corrections(xa, xb, wa, wb, rest, true, a, b)
+/// The factor of one Jacobi bar's corrections: the shared divisor
+/// ω / max(c_a, c_b) under averaging (docs/MODEL.md §4.3), 1 otherwise
+/// (ω is then applied to the sum) — as the serial backend.
+#[inline]
+fn bar_scale<R: Real>(counts: Option<&[u32]>, omega: R, a: u32, b: u32) -> R {
+    match counts {
+        Some(c) => omega / R::from_f64(c[a as usize].max(c[b as usize]).max(1) as f64),
+        None => R::ONE,
+    }
 }
 
-/// A projected contact: particles a < b and their corrections.
-#[derive(Clone, Copy, Debug)]
-struct Rec<V> {
-    a: u32,
-    b: u32,
-    da: V,
-    db: V,
-}
-
-/// Buffers of the contact pass, kept between passes (no allocation once
-/// warm).
+/// Buffers of the contact gather, kept between passes (no allocation once
+/// warm): one correction per particle, the counts c_i under averaging, and
+/// the candidate list with `SortedCells`. O(N), no per-contact storage.
 #[derive(Debug)]
-struct ContactBuffers<V> {
-    /// Records per work unit.
-    recs: Vec<Vec<Rec<V>>>,
-    /// Per-particle reference counts, then scatter cursors.
-    count: Vec<AtomicU32>,
-    /// Per-particle reference starts (length N + 1).
-    start: Vec<u32>,
-    /// References (unit << 32 | index << 1 | side), grouped by particle.
-    refs: Vec<AtomicU64>,
+struct ContactBuffers<R: Real> {
+    dx: Vec<R::V>,
+    counts: Option<Vec<u32>>,
+    list: Option<NeighbourList<R>>,
+    /// The list belongs to an older grid.
+    stale: bool,
 }
 
-impl<V> ContactBuffers<V> {
-    fn new(n: usize) -> Self {
+impl<R: Real> ContactBuffers<R> {
+    fn new(n: usize, averaging: bool, list_cell: Option<R>) -> Self {
         ContactBuffers {
-            recs: Vec::new(),
-            count: (0..n).map(|_| AtomicU32::new(0)).collect(),
-            start: vec![0; n + 1],
-            refs: Vec::new(),
+            dx: vec![R::V::ZERO; n],
+            counts: averaging.then(|| vec![0; n]),
+            list: list_cell.map(|c| NeighbourList::new(n, c)),
+            stale: true,
         }
     }
 
     fn bytes(&self) -> usize {
-        self.recs
-            .iter()
-            .map(|v| v.capacity() * std::mem::size_of::<Rec<V>>())
-            .sum::<usize>()
-            + self.count.capacity() * 4
-            + self.start.capacity() * 4
-            + self.refs.capacity() * 8
+        self.dx.capacity() * std::mem::size_of::<R::V>()
+            + self.counts.as_ref().map_or(0, |c| c.capacity() * 4)
+            + self.list.as_ref().map_or(0, |l| l.bytes())
     }
 }
 
-/// For each particle of a strictly ascending `list`, computes a correction
-/// from its own position (`f(p, x_p)`) and adds it to x_p and d_p, in place
-/// (nothing when `f` returns `None`).
+/// For each user particle of a strictly ascending `list`, computes a
+/// correction from its own position (`f(p, x_p)`, p the user index) and
+/// adds it to the particle's slot in x and d, in place (nothing when `f`
+/// returns `None`).
 fn per_particle<V: Vector>(
     x: &mut [V],
     d: &mut [V],
+    sl: Slots,
     list: &[u32],
     f: impl Fn(usize, V) -> Option<V> + Sync,
 ) {
     debug_assert!(list.windows(2).all(|w| w[0] < w[1]));
     if list.len() < SERIAL_BELOW {
         for &p in list {
-            let p = p as usize;
-            if let Some(dx) = f(p, x[p]) {
-                x[p] += dx;
-                d[p] += dx;
+            let k = sl.slot(p);
+            if let Some(dx) = f(p as usize, x[k]) {
+                x[k] += dx;
+                d[k] += dx;
             }
         }
         return;
     }
     let shared = Disjoint::new(x, d);
     list.par_iter().with_min_len(CHUNK).for_each(|&p| {
-        let p = p as usize;
-        // SAFETY: `list` is strictly ascending, so index p belongs to this
-        // task alone; f reads only x_p.
+        let k = sl.slot(p);
+        // SAFETY: `list` is strictly ascending and the slot map a
+        // bijection, so slot k belongs to this task alone; f reads only x_k.
         unsafe {
-            if let Some(dx) = f(p, shared.x(p)) {
-                shared.add(p, dx);
+            if let Some(dx) = f(p as usize, shared.x(k)) {
+                shared.add(k, dx);
             }
         }
     });
@@ -668,11 +575,12 @@ fn per_particle<V: Vector>(
 /// updates itself in place.
 fn own_position_stage<R: Real>(
     state: &mut State<R>,
+    sl: Slots,
     model: &Model<R>,
     g: &Gather,
     correction: impl Fn(u32, R::V) -> R::V + Sync,
 ) {
-    per_particle(&mut state.x, &mut state.d, &g.particles, |p, xp| {
+    per_particle(&mut state.x, &mut state.d, sl, &g.particles, |p, xp| {
         let mut sum = R::V::ZERO;
         let row = g.csr.row(p);
         for &k in row {

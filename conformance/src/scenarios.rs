@@ -1331,26 +1331,26 @@ fn grid_scene() -> Scene {
 }
 
 /// Reference Jacobi contact step in f64: every overlapping pair of
-/// `contact_pairs(x)` gives each particle −w_a/(w_a+w_b)·(L − L0)·n; a
-/// particle's sum is divided by its contact count (averaging, ω = 1).
+/// `contact_pairs(x)` gives each particle −w_a/(w_a+w_b)·(L − L0)·n, scaled
+/// by the divisor shared by both partners, 1/max(c_a, c_b) (constraint
+/// averaging with ω = 1, docs/MODEL.md §4.3; c_i = contacts of i).
 fn reference_contact_step(x: &[DVec3], r: f64, pairs: &[(u32, u32)]) -> Vec<DVec3> {
     let mut sum = vec![DVec3::ZERO; x.len()];
     let mut count = vec![0u32; x.len()];
+    for &(i, j) in pairs {
+        count[i as usize] += 1;
+        count[j as usize] += 1;
+    }
     for &(i, j) in pairs {
         let (a, b) = (i as usize, j as usize);
         let delta = x[b] - x[a];
         let l = delta.length();
         let n = if l > 1e-15 { delta / l } else { DVec3::X };
-        let corr = n * ((l - 2.0 * r) * 0.5);
+        let corr = n * ((l - 2.0 * r) * 0.5) / count[a].max(count[b]) as f64;
         sum[a] += corr;
         sum[b] -= corr;
-        count[a] += 1;
-        count[b] += 1;
     }
-    x.iter()
-        .zip(sum.iter().zip(&count))
-        .map(|(p, (s, &k))| if k > 0 { *p + *s / k as f64 } else { *p })
-        .collect()
+    x.iter().zip(&sum).map(|(p, s)| *p + *s).collect()
 }
 
 /// 200 spheres (r = 0.3) at random in a 4 m cube (≈ 290 overlapping pairs),

@@ -21,6 +21,8 @@
 
 pub mod backend;
 pub mod builder;
+pub mod cells;
+pub mod contact;
 pub mod graph;
 pub mod grid;
 pub mod math;

@@ -142,8 +142,13 @@ macro_rules! impl_real {
             }
             #[inline]
             fn floor_i32(self) -> i32 {
-                // `as` saturates and maps NaN to 0: never UB, never a panic.
-                <$t>::floor(self) as i32
+                // floor without a libm call (baseline x86-64 has no
+                // rounding instruction): truncate, then step down when the
+                // truncation rounded a negative value up. `as` saturates
+                // and maps NaN to 0: never UB, never a panic; the step is
+                // saturating too. Exact: trunc(v) is representable.
+                let t = self as i32;
+                t.saturating_sub(((t as $t) > self) as i32)
             }
             #[inline]
             fn max(self, other: Self) -> Self {
@@ -232,6 +237,20 @@ mod tests {
         assert_eq!((-1e20f64).floor_i32(), i32::MIN);
         assert_eq!(f32::NAN.floor_i32(), 0);
         assert_eq!((-0.5f64).floor_i32(), -1);
+        for v in [
+            -3.0f32,
+            -2.5,
+            -1e-30,
+            -0.0,
+            0.0,
+            0.999_999_9,
+            7.5,
+            16_777_217.0,
+            -3e9,
+            3e9,
+        ] {
+            assert_eq!(v.floor_i32(), (v.floor() as i32), "{v}");
+        }
     }
 
     #[test]

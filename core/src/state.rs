@@ -59,14 +59,24 @@ impl<R: Real> State<R> {
     }
 
     /// Moves particles to kinematic targets (already checked with
-    /// [`crate::backend::check_kinematic`]): each displacement becomes the
-    /// move, so contacts and metrics see the velocity.
-    pub fn apply_kinematic(&mut self, targets: &[(u32, glam::DVec3)]) {
+    /// [`crate::backend::check_kinematic`]; user indices, mapped to state
+    /// slots by `slots`): each displacement becomes the move, so contacts
+    /// and metrics see the velocity.
+    pub fn apply_kinematic(&mut self, targets: &[(u32, glam::DVec3)], slots: crate::cells::Slots) {
         for &(i, p) in targets {
-            let k = i as usize;
+            let k = slots.slot(i);
             let new = R::V::from_dvec3(p);
             self.d[k] = new - self.x[k];
             self.x[k] = new;
+        }
+    }
+
+    /// Writes positions (`displacements` false) or displacements in the
+    /// user's order into `out` (length checked by the caller).
+    pub fn read(&self, displacements: bool, slots: crate::cells::Slots, out: &mut [glam::DVec3]) {
+        let src = if displacements { &self.d } else { &self.x };
+        for (user, o) in out.iter_mut().enumerate() {
+            *o = src[slots.slot(user as u32)].to_dvec3();
         }
     }
 
@@ -91,21 +101,13 @@ pub struct BarR<R: Real> {
 }
 
 impl<R: Real> BarR<R> {
-    /// The bar's corrections `(Δx_a, Δx_b)` for end positions `xa`, `xb`:
-    /// the equality pair projection of DESIGN §3
-    /// ([`crate::math::pair_corrections`]); `None` when both ends are pinned.
+    /// The bar's corrections `(Δx_a, Δx_b)` for end positions `xa`, `xb`
+    /// and inverse masses `wa`, `wb`: the equality pair projection of
+    /// docs/MODEL.md §3 ([`crate::math::pair_corrections`]); `None` when
+    /// both ends are pinned.
     #[inline]
-    pub fn corrections(&self, xa: R::V, xb: R::V, inv_mass: &Attribute<R>) -> Option<(R::V, R::V)> {
-        crate::math::pair_corrections(
-            xa,
-            xb,
-            inv_mass.get(self.a as usize),
-            inv_mass.get(self.b as usize),
-            self.rest,
-            false,
-            self.a,
-            self.b,
-        )
+    pub fn corrections(&self, xa: R::V, xb: R::V, wa: R, wb: R) -> Option<(R::V, R::V)> {
+        crate::math::pair_corrections(xa, xb, wa, wb, self.rest, false, self.a, self.b)
     }
 }
 

@@ -1,0 +1,508 @@
+//! The Jacobi contact stage as a per-particle gather (docs/MODEL.md §4.2),
+//! with constraint averaging by a divisor shared by both partners
+//! (docs/MODEL.md §4.3).
+//!
+//! [`ContactPass`] computes, for a range of particles, each particle's own
+//! correction from the previous iterate: it visits its candidates in the
+//! grid's order ([`Grid::for_each_candidate`]), sums its side of every
+//! overlapping pair ([`pair_correction_a`]) and writes the result to an
+//! output slice. Nothing else is written, so any split of the particles
+//! into ranges — one, per thread, per device — gives the same bits. The
+//! serial backend runs it over `0..N`, the rayon backend over chunks in
+//! parallel; [`apply`] then adds the corrections to `x` and `d`.
+
+use crate::cells::{Grid, Sorted};
+use crate::math::pair_correction_a;
+use crate::real::{Real, Vector};
+use crate::scene::Attribute;
+use std::ops::Range;
+
+/// One Jacobi contact pass over a built grid and the previous iterate.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactPass<'a, R: Real> {
+    /// The grid of this substep (refreshed for the pass).
+    pub grid: &'a Grid<R>,
+    /// Positions of the previous iterate, state order.
+    pub x: &'a [R::V],
+    /// Radii, state order.
+    pub radius: &'a Attribute<R>,
+    /// Inverse masses, state order.
+    pub inv_mass: &'a Attribute<R>,
+    /// State index → user index (for the coincident-pair normal, which must
+    /// not depend on the state's order); `None` when they are the same.
+    pub user_of: Option<&'a [u32]>,
+    /// Relaxation factor ω.
+    pub omega: R,
+    /// The substep's candidate list (`Sorted` only), checked for drift by
+    /// the caller; `None` searches the cells.
+    pub list: Option<&'a NeighbourList<R>>,
+}
+
+/// What a pass counted: candidate pairs tested and pairs in contact, each
+/// unordered pair once (from its lower state index), as the Gauss–Seidel
+/// scatter counts them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PassCounts {
+    /// Candidate pairs tested.
+    pub tests: u64,
+    /// Pairs in contact (overlapping, not both pinned).
+    pub contacts: u64,
+}
+
+impl std::ops::Add for PassCounts {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        PassCounts {
+            tests: self.tests + o.tests,
+            contacts: self.contacts + o.contacts,
+        }
+    }
+}
+
+impl<'a, R: Real> ContactPass<'a, R> {
+    #[inline]
+    fn id(&self, k: usize) -> u32 {
+        self.user_of.map_or(k as u32, |u| u[k])
+    }
+
+    /// Writes `count[i − range.start]` = the number of constraints acting on
+    /// particle `i` in this pass, `c_i` of docs/MODEL.md §4.3: candidates
+    /// overlapping it (|x_j − x_i|² < (r_i + r_j)²) with w_i + w_j > 0.
+    /// Pinned particles are counted too: their partners' divisors need them.
+    pub fn count(&self, range: Range<usize>, out: &mut [u32]) {
+        match (self.radius, self.inv_mass) {
+            (Attribute::Uniform(r), Attribute::Uniform(w)) => {
+                let (r, w) = (*r, *w);
+                self.count_with(range, out, |_| r, |_| w)
+            }
+            (rad, w) => self.count_with(range, out, |k| rad.get(k), |k| w.get(k)),
+        }
+    }
+
+    #[inline(always)]
+    fn count_with(
+        &self,
+        range: Range<usize>,
+        out: &mut [u32],
+        radius: impl Fn(usize) -> R,
+        inv_mass: impl Fn(usize) -> R,
+    ) {
+        if let Grid::Sorted(g) = self.grid {
+            return self.count_sorted(g, range, out, radius, inv_mass);
+        }
+        let x = self.x;
+        for (o, i) in out.iter_mut().zip(range) {
+            let (xi, ri, wi) = (x[i], radius(i), inv_mass(i));
+            let mut c = 0u32;
+            self.grid.for_each_candidate(i, |j| {
+                let rest = ri + radius(j);
+                if (x[j] - xi).length_squared() < rest * rest && wi + inv_mass(j) > R::ZERO {
+                    c += 1;
+                }
+            });
+            *o = c;
+        }
+    }
+
+    /// Writes `out[i − range.start]` = Δx_i, particle i's Jacobi contact
+    /// correction (docs/MODEL.md §4.2): the sum over its overlapping
+    /// candidates j, in the grid's order, of
+    /// `pair_correction_a(x_i, x_j, w_i, w_j, r_i + r_j)` — times ω
+    /// (without averaging, `counts = None`), or each term times the shared
+    /// divisor `ω / max(c_i, c_j)` (with averaging, `counts` from
+    /// [`ContactPass::count`] over every particle). Pinned particles get 0.
+    pub fn gather(
+        &self,
+        range: Range<usize>,
+        counts: Option<&[u32]>,
+        out: &mut [R::V],
+    ) -> PassCounts {
+        match (self.radius, self.inv_mass) {
+            (Attribute::Uniform(r), Attribute::Uniform(w)) => {
+                let (r, w) = (*r, *w);
+                self.gather_with(range, counts, out, |_| r, |_| w)
+            }
+            (rad, w) => self.gather_with(range, counts, out, |k| rad.get(k), |k| w.get(k)),
+        }
+    }
+
+    #[inline(always)]
+    fn gather_with(
+        &self,
+        range: Range<usize>,
+        counts: Option<&[u32]>,
+        out: &mut [R::V],
+        radius: impl Fn(usize) -> R,
+        inv_mass: impl Fn(usize) -> R,
+    ) -> PassCounts {
+        if let Grid::Sorted(g) = self.grid {
+            return self.gather_sorted(g, range, counts, out, radius, inv_mass);
+        }
+        let x = self.x;
+        let omega = self.omega;
+        let mut pc = PassCounts::default();
+        for (o, i) in out.iter_mut().zip(range) {
+            let (xi, ri, wi) = (x[i], radius(i), inv_mass(i));
+            let free = wi > R::ZERO;
+            let mut sum = R::V::ZERO;
+            let (mut tests, mut contacts) = (0u64, 0u64);
+            self.grid.for_each_candidate(i, |j| {
+                let up = j > i;
+                tests += up as u64;
+                let xj = x[j];
+                let rest = ri + radius(j);
+                // The inequality test of pair_corrections, same operands.
+                if (xj - xi).length_squared() < rest * rest {
+                    let wj = inv_mass(j);
+                    if wi + wj > R::ZERO {
+                        contacts += up as u64;
+                        if free {
+                            if let Some(c) = project(xi, xj, wi, wj, rest, self.id(i), self.id(j)) {
+                                sum += match counts {
+                                    // §4.3: s_ij = ω / max(c_i, c_j), shared.
+                                    Some(cs) => {
+                                        c * (omega / R::from_f64(cs[i].max(cs[j]).max(1) as f64))
+                                    }
+                                    None => c,
+                                };
+                            }
+                        }
+                    }
+                }
+            });
+            pc.tests += tests;
+            pc.contacts += contacts;
+            *o = if counts.is_some() { sum } else { sum * omega };
+        }
+        pc
+    }
+}
+
+/// Entries per particle of a [`NeighbourList`]: 16 holds the 12 touching
+/// neighbours of a close-packed pile plus a shell; a particle with more
+/// candidates within the skin (a dense overlapped cluster) is marked
+/// overflowed and searches the cells instead, so memory stays O(N).
+pub const LIST_CAPACITY: usize = 16;
+
+/// A per-substep candidate list for the cell-ordered state (a Verlet list
+/// with a skin; Verlet 1967, Allen & Tildesley, *Computer Simulation of
+/// Liquids*, §5.3): the candidates of each particle closer than
+/// `r_i + r_j + skin` at build time, in the grid's candidate order.
+///
+/// A pair missing from the list was at least `r_i + r_j + skin` apart at
+/// the build; while no particle has moved more than `skin / 2` since, it is
+/// still at least `r_i + r_j` apart and fails the overlap test. So the
+/// relaxation passes visit exactly the overlapping pairs a full search
+/// would, in the same order: the results are bit-identical to searching the
+/// cells at every pass. The backends check the drift before every pass
+/// ([`NeighbourList::drift_ok`]) and rebuild when it is exceeded.
+#[derive(Debug)]
+pub struct NeighbourList<R: Real> {
+    /// The skin.
+    pub skin: R,
+    /// `LIST_CAPACITY` entries per particle (state slots).
+    pub items: Vec<u32>,
+    /// Entries found per particle; more than `LIST_CAPACITY`: overflowed.
+    pub lens: Vec<u32>,
+    /// Positions at the build.
+    pub x_build: Vec<R::V>,
+}
+
+impl<R: Real> NeighbourList<R> {
+    /// Buffers for `n` particles and cell edge `cell`. The skin is 5 % of
+    /// the cell edge (10 % of the largest radius with the automatic cell):
+    /// a settled pile moves a few millimetres per substep against a skin of
+    /// centimetres at r = 0.5 m, so rebuilds are rare, while the shell
+    /// between 2r and 2.1r adds few entries.
+    pub fn new(n: usize, cell: R) -> Self {
+        NeighbourList {
+            skin: cell * R::from_f64(0.05),
+            items: vec![0; n * LIST_CAPACITY],
+            lens: vec![0; n],
+            x_build: vec![R::V::ZERO; n],
+        }
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.items.capacity() * 4
+            + self.lens.capacity() * 4
+            + self.x_build.capacity() * std::mem::size_of::<R::V>()
+    }
+
+    /// The largest squared drift |x_i − x_i(build)|² over `range`.
+    pub fn max_drift2(&self, x: &[R::V], range: Range<usize>) -> R {
+        let mut m = R::ZERO;
+        for i in range {
+            let d = x[i] - self.x_build[i];
+            m = m.max(d.dot(d));
+        }
+        m
+    }
+
+    /// Whether a largest squared drift keeps the list exact: drift ≤ 0.45·skin
+    /// (the bound skin/2 with a tenth of it left for the rounding of the
+    /// distances, which is ulps of the positions, far below 0.05·skin).
+    pub fn drift_ok(&self, max_drift2: R) -> bool {
+        let limit = self.skin * R::from_f64(0.45);
+        max_drift2 <= limit * limit
+    }
+}
+
+impl<'a, R: Real> ContactPass<'a, R> {
+    /// Builds the candidate list of the slots in `range` (the slices are
+    /// that range's part of [`NeighbourList::items`], `lens`, `x_build`)
+    /// by a full search of the cells, and writes the constraint counts c_i
+    /// of the same pass into `counts` when given (docs/MODEL.md §4.3).
+    /// Returns the candidate pairs it tested (each unordered pair once).
+    /// Only for the `Sorted` grid.
+    pub fn build_list(
+        &self,
+        range: Range<usize>,
+        skin: R,
+        items: &mut [u32],
+        lens: &mut [u32],
+        x_build: &mut [R::V],
+        counts: Option<&mut [u32]>,
+    ) -> u64 {
+        let Grid::Sorted(g) = self.grid else {
+            panic!("candidate lists are built on the cell-ordered grid only");
+        };
+        match (self.radius, self.inv_mass) {
+            (Attribute::Uniform(r), Attribute::Uniform(w)) => {
+                let (r, w) = (*r, *w);
+                self.build_list_with(g, range, skin, items, lens, x_build, counts, |_| r, |_| w)
+            }
+            (rad, w) => self.build_list_with(
+                g,
+                range,
+                skin,
+                items,
+                lens,
+                x_build,
+                counts,
+                |k| rad.get(k),
+                |k| w.get(k),
+            ),
+        }
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn build_list_with(
+        &self,
+        g: &Sorted<R>,
+        range: Range<usize>,
+        skin: R,
+        items: &mut [u32],
+        lens: &mut [u32],
+        x_build: &mut [R::V],
+        mut counts: Option<&mut [u32]>,
+        radius: impl Fn(usize) -> R,
+        inv_mass: impl Fn(usize) -> R,
+    ) -> u64 {
+        let x = self.x;
+        let mut ranges = Ranges::default();
+        let mut tests = 0u64;
+        for (k, i) in range.enumerate() {
+            ranges.update(g, i);
+            let (xi, ri, wi) = (x[i], radius(i), inv_mass(i));
+            x_build[k] = xi;
+            let out = &mut items[k * LIST_CAPACITY..(k + 1) * LIST_CAPACITY];
+            let (mut len, mut c) = (0usize, 0u32);
+            for &(s0, s1) in ranges.list() {
+                let (s0, s1) = (s0 as usize, s1 as usize);
+                // Partners after i are the slots after i (cell order).
+                tests += s1.saturating_sub(s0.max(i + 1)) as u64;
+                for (j, xj) in (s0..s1).zip(&x[s0..s1]) {
+                    let rest = ri + radius(j);
+                    let far = rest + skin;
+                    let d = *xj - xi;
+                    let l2 = d.dot(d);
+                    if l2 < far * far && j != i {
+                        if len < LIST_CAPACITY {
+                            out[len] = j as u32;
+                        }
+                        len += 1;
+                        c += (l2 < rest * rest && wi + inv_mass(j) > R::ZERO) as u32;
+                    }
+                }
+            }
+            lens[k] = len as u32;
+            if let Some(cs) = counts.as_deref_mut() {
+                cs[k] = c;
+            }
+        }
+        tests
+    }
+
+    /// The candidates of slot `i`: its list entries, or (overflowed list, or
+    /// none) the slots of a search of the cells copied into `scratch`, in
+    /// the same order. One slice, so the caller's loop body is inlined once.
+    #[inline(always)]
+    fn listed<'s>(
+        &'s self,
+        g: &Sorted<R>,
+        ranges: &mut Ranges,
+        scratch: &'s mut Vec<u32>,
+        i: usize,
+    ) -> &'s [u32] {
+        if let Some(l) = self.list {
+            let len = l.lens[i] as usize;
+            if len <= LIST_CAPACITY {
+                return &l.items[i * LIST_CAPACITY..i * LIST_CAPACITY + len];
+            }
+        }
+        ranges.update(g, i);
+        scratch.clear();
+        for &(s0, s1) in ranges.list() {
+            scratch.extend((s0..s1).filter(|&j| j as usize != i));
+        }
+        scratch
+    }
+
+    #[inline(always)]
+    fn count_sorted(
+        &self,
+        g: &Sorted<R>,
+        range: Range<usize>,
+        out: &mut [u32],
+        radius: impl Fn(usize) -> R,
+        inv_mass: impl Fn(usize) -> R,
+    ) {
+        let x = self.x;
+        let (mut ranges, mut scratch) = (Ranges::default(), Vec::new());
+        for (o, i) in out.iter_mut().zip(range) {
+            let (xi, ri, wi) = (x[i], radius(i), inv_mass(i));
+            let mut c = 0u32;
+            for &j in self.listed(g, &mut ranges, &mut scratch, i) {
+                let j = j as usize;
+                let rest = ri + radius(j);
+                let d = x[j] - xi;
+                c += (d.dot(d) < rest * rest && wi + inv_mass(j) > R::ZERO) as u32;
+            }
+            *o = c;
+        }
+    }
+
+    /// [`ContactPass::gather`] on the cell-ordered state, through the
+    /// candidate list when there is one: bit-identical to the generic path.
+    #[inline(always)]
+    fn gather_sorted(
+        &self,
+        g: &Sorted<R>,
+        range: Range<usize>,
+        counts: Option<&[u32]>,
+        out: &mut [R::V],
+        radius: impl Fn(usize) -> R,
+        inv_mass: impl Fn(usize) -> R,
+    ) -> PassCounts {
+        let x = self.x;
+        let omega = self.omega;
+        let mut pc = PassCounts::default();
+        let (mut ranges, mut scratch) = (Ranges::default(), Vec::new());
+        for (o, i) in out.iter_mut().zip(range) {
+            let (xi, ri, wi) = (x[i], radius(i), inv_mass(i));
+            let free = wi > R::ZERO;
+            let mut sum = R::V::ZERO;
+            let (mut tests, mut contacts) = (0u64, 0u64);
+            for &j in self.listed(g, &mut ranges, &mut scratch, i) {
+                let j = j as usize;
+                let up = j > i;
+                tests += up as u64;
+                let xj = x[j];
+                let rest = ri + radius(j);
+                let d = xj - xi;
+                // The inequality test of pair_corrections, same operands.
+                if d.dot(d) < rest * rest {
+                    let wj = inv_mass(j);
+                    if wi + wj > R::ZERO {
+                        contacts += up as u64;
+                        if free {
+                            if let Some(c) = project(xi, xj, wi, wj, rest, self.id(i), self.id(j)) {
+                                sum += match counts {
+                                    // §4.3: s_ij = ω / max(c_i, c_j), shared.
+                                    Some(cs) => {
+                                        c * (omega / R::from_f64(cs[i].max(cs[j]).max(1) as f64))
+                                    }
+                                    None => c,
+                                };
+                            }
+                        }
+                    }
+                }
+            }
+            pc.tests += tests;
+            pc.contacts += contacts;
+            *o = if counts.is_some() { sum } else { sum * omega };
+        }
+        pc
+    }
+}
+
+/// The candidate slot ranges of the cell last asked for, reused by the
+/// particles of that cell (contiguous in cell order). At most 27 (one per
+/// neighbour cell; the dense layout gives 9 rows).
+#[derive(Default)]
+struct Ranges {
+    cell: Option<glam::IVec3>,
+    len: usize,
+    list: [(u32, u32); 27],
+}
+
+
+impl Ranges {
+    #[inline]
+    fn list(&self) -> &[(u32, u32)] {
+        &self.list[..self.len]
+    }
+
+    #[inline]
+    fn update<R: Real>(&mut self, g: &Sorted<R>, i: usize) {
+        let c = g.cell_of(i);
+        if self.cell != Some(c) {
+            let mut len = 0;
+            let list = &mut self.list;
+            g.for_each_range(i, |s0, s1| {
+                // One run per neighbour cell: at most 27.
+                if s1 > s0 {
+                    list[len] = (s0 as u32, s1 as u32);
+                    len += 1;
+                }
+            });
+            self.len = len;
+            self.cell = Some(c);
+        }
+    }
+}
+
+/// The contact projection, out of line so the candidate loop stays small
+/// (a particle overlaps a handful of its few dozen candidates).
+#[inline(never)]
+fn project<V: Vector>(xa: V, xb: V, wa: V::S, wb: V::S, rest: V::S, a: u32, b: u32) -> Option<V> {
+    pair_correction_a(xa, xb, wa, wb, rest, true, a, b)
+}
+
+/// Adds the corrections of a pass to positions and displacements
+/// (docs/MODEL.md §3: every correction also enters `d`).
+#[inline]
+pub fn apply<V: Vector>(x: &mut [V], d: &mut [V], dx: &[V]) {
+    for ((x, d), &c) in x.iter_mut().zip(d.iter_mut()).zip(dx) {
+        *x += c;
+        *d += c;
+    }
+}
+
+/// `c_i` of docs/MODEL.md §4.3 for Jacobi bars: the number of bars incident
+/// to each particle whose ends are not both pinned (a bar always acts, so
+/// the count is constant over a run). Indexed by user particle.
+pub fn bar_counts<R: Real>(n: usize, bars: &[(u32, u32)], inv_mass: &Attribute<R>) -> Vec<u32> {
+    let mut c = vec![0u32; n];
+    for &(a, b) in bars {
+        if inv_mass.get(a as usize) + inv_mass.get(b as usize) > R::ZERO {
+            c[a as usize] += 1;
+            c[b as usize] += 1;
+        }
+    }
+    c
+}
