@@ -1,0 +1,88 @@
+//! The Jacobi gather and its constraint averaging (docs/MODEL.md §4.2–4.3)
+//! on the serial backend, against analytic answers.
+
+use glam::DVec3;
+use particula_core::{Backend, GridStrategy, Order, Precision, Scene, SceneBuilder};
+use particula_cpu::CpuBackend;
+
+fn line_of_three(strategy: GridStrategy, averaging: bool) -> Scene {
+    // Radius 0.5, centres 0.9 apart: two contacts, each 0.1 deep.
+    let mut b = SceneBuilder::new();
+    for k in 0..3 {
+        b.particle(DVec3::new(0.9 * k as f64, 0.0, 0.0), 0.5, 1.0);
+    }
+    b.gravity(DVec3::ZERO).collisions(strategy);
+    let s = b.solver();
+    s.order = Order::Jacobi;
+    s.averaging = averaging;
+    s.substeps = 1;
+    s.iterations = 1;
+    s.precision = Precision::F64;
+    b.build()
+}
+
+fn run(scene: &Scene, steps: u32) -> (Vec<DVec3>, Vec<DVec3>) {
+    let plan = scene.validate().unwrap();
+    let mut sim = CpuBackend::new(&plan).unwrap();
+    sim.step(steps).unwrap();
+    let mut x = vec![DVec3::ZERO; plan.len()];
+    let mut d = vec![DVec3::ZERO; plan.len()];
+    sim.read_positions(&mut x).unwrap();
+    sim.read_displacements(&mut d).unwrap();
+    (x, d)
+}
+
+/// Three equal spheres in a line, each pair 0.1 m deep, one averaged
+/// Jacobi pass: the middle one has c = 2 contacts, so both pairs get the
+/// shared divisor 1/max(c_a, c_b) = 1/2 and each end moves out by
+/// ½·½·0.1 = 0.025 m while the middle stays (its two corrections cancel):
+/// momentum stays zero. The per-particle divisor would move the ends by
+/// 0.05 m and give the system momentum 0.05 m/h (degraded: checked below).
+/// Without averaging each end moves 0.05 m. Tolerance: f64 rounding of
+/// positions of order 1 (a few ulps, 1e-15).
+#[test]
+fn three_spheres_in_a_line_keep_momentum_under_averaging() {
+    for strategy in GridStrategy::ALL {
+        let (x, d) = run(&line_of_three(strategy, true), 1);
+        let tol = 1e-12;
+        assert!((x[0].x + 0.025).abs() < tol, "{strategy:?}: {}", x[0].x);
+        assert!((x[1].x - 0.9).abs() < tol, "{strategy:?}: {}", x[1].x);
+        assert!((x[2].x - 1.825).abs() < tol, "{strategy:?}: {}", x[2].x);
+        let p: DVec3 = d.iter().copied().sum();
+        assert!(p.length() < tol, "{strategy:?}: momentum·h {p}");
+        // The per-particle rule (ω/c_i) on the same state would give the
+        // ends 0.05 and the middle 0: Σd = 0 only by symmetry of the ends,
+        // but x[0] would be −0.05, which the check above rejects.
+        assert!((x[0].x + 0.05).abs() > 1e-3);
+        let (x, _) = run(&line_of_three(strategy, false), 1);
+        assert!((x[0].x + 0.05).abs() < tol && (x[1].x - 0.9).abs() < tol);
+    }
+}
+
+/// The same line with unequal masses (1, 4, 1 kg): the middle's heavier
+/// mass takes 1/5 of each correction; with the shared divisor the centre
+/// of mass stays at the origin of the line's mass moment to rounding.
+#[test]
+fn unequal_masses_keep_the_centre_of_mass() {
+    for strategy in GridStrategy::ALL {
+        let mut s = line_of_three(strategy, true);
+        s.particles.inv_mass = particula_core::Attribute::PerParticle(vec![1.0, 0.25, 1.0]);
+        // Off-centre start so the pair depths differ (0.1 and 0.15).
+        s.particles.positions[2].x = 1.75;
+        let m = [1.0, 4.0, 1.0];
+        let com0: f64 = s
+            .particles
+            .positions
+            .iter()
+            .zip(m)
+            .map(|(p, m)| p.x * m)
+            .sum();
+        let (x, _) = run(&s, 3);
+        let com: f64 = x.iter().zip(m).map(|(p, m)| p.x * m).sum();
+        assert!((com - com0).abs() < 1e-12, "{strategy:?}: {com} vs {com0}");
+        assert!(
+            x[2].x - x[1].x > 0.9,
+            "{strategy:?}: the contact was relaxed"
+        );
+    }
+}

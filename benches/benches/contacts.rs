@@ -1,0 +1,134 @@
+//! The contact stage at scale: the granular box
+//! ([`particula_core::scenes::granular_box`], SortedCells, radius 0.5,
+//! 60 Hz, 4 substeps, Jacobi with averaging, f32) at N = 10³ … 10⁶ and
+//! k = 1, 2, 4 iterations, serial (`particula-cpu`) and rayon side by side
+//! in one run. Prints one Markdown table: ms/step, ns per particle-step,
+//! pair tests per second per core, max penetration (overlap / radius, of
+//! the state after the timed steps) and memory per particle (state + grid
+//! and contact buffers, from the backends' own accounting).
+//!
+//! Each case is first run for a warm-up (the pile falls and settles:
+//! `warm_steps(N)`), then timed; serial and rayon run the same plan from
+//! the same start, alternately, best of `PARTICULA_BENCH_REPS` (default 1).
+//! Knobs: `PARTICULA_BENCH_MAX_N` (default 10⁶), `PARTICULA_BENCH_MIN_N`
+//! (default 10³), `PARTICULA_BENCH_K` (e.g. `2` or `1,2,4`, the default),
+//! `PARTICULA_BENCH_WARM` (warm-up steps, overriding the default policy).
+//!
+//! ```text
+//! PARTICULA_BENCH_MAX_N=100000 cargo bench -p particula-benches --bench contacts
+//! ```
+
+use particula_core::{measure, scenes, Backend, GridStrategy, Plan};
+use particula_cpu::CpuBackend;
+use particula_rayon::RayonBackend;
+use std::time::Instant;
+
+fn env_usize(name: &str, default: usize) -> usize {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.trim().replace('_', "").parse().ok())
+        .unwrap_or(default)
+}
+
+/// Warm-up steps before timing: 2 s of simulated time (the pile has
+/// landed and mostly settled) up to 10⁴ particles, less above, where a
+/// step costs more than the settling is worth on a 2-core machine.
+fn warm_steps(n: usize) -> u32 {
+    if let Ok(w) = std::env::var("PARTICULA_BENCH_WARM") {
+        if let Ok(w) = w.parse() {
+            return w;
+        }
+    }
+    match n {
+        0..=10_000 => 120,
+        10_001..=100_000 => 30,
+        _ => 4,
+    }
+}
+
+/// Timed steps: about 10⁶ particle-steps, 2 to 60.
+fn timed_steps(n: usize) -> u32 {
+    (1_000_000 / n.max(1)).clamp(2, 60) as u32
+}
+
+struct Run {
+    ms: f64,
+    pair_tests: u64,
+    penetration: f64,
+    bytes: usize,
+}
+
+fn run<B: Backend>(plan: &Plan, state_bytes: impl Fn(&B) -> usize) -> Run {
+    let n = plan.len();
+    let mut b = B::new(plan).expect("backend");
+    b.step(warm_steps(n)).expect("step");
+    let steps = timed_steps(n);
+    let t = Instant::now();
+    b.step(steps).expect("step");
+    let ms = t.elapsed().as_secs_f64() * 1e3 / steps as f64;
+    let (mut x, mut d) = (vec![Default::default(); n], vec![Default::default(); n]);
+    b.read_positions(&mut x).expect("read");
+    b.read_displacements(&mut d).expect("read");
+    let m = measure(plan, &x, &d);
+    let st = b.stats();
+    Run {
+        ms,
+        pair_tests: st.pair_tests,
+        penetration: m.penetration_max,
+        bytes: st.grid_bytes + state_bytes(&b),
+    }
+}
+
+fn main() {
+    let (min_n, max_n) = (
+        env_usize("PARTICULA_BENCH_MIN_N", 1_000),
+        env_usize("PARTICULA_BENCH_MAX_N", 1_000_000),
+    );
+    let ks: Vec<u32> = std::env::var("PARTICULA_BENCH_K")
+        .ok()
+        .map(|v| v.split(',').filter_map(|k| k.trim().parse().ok()).collect())
+        .unwrap_or_else(|| vec![1, 2, 4]);
+    let reps = env_usize("PARTICULA_BENCH_REPS", 1).max(1);
+    let threads = particula_rayon::threads();
+    println!(
+        "granular box, SortedCells, 60 Hz, 4 substeps, Jacobi + averaging, f32; rayon on {threads} threads; \
+         warm-up then timed steps (best of {reps})\n"
+    );
+    println!("| N | k | backend | ms/step | ns/particle-step | pair tests/s/core | max penetration (of r) | bytes/particle |");
+    println!("|---:|---:|---|---:|---:|---:|---:|---:|");
+    for n in [1_000usize, 10_000, 100_000, 1_000_000] {
+        if n < min_n || n > max_n {
+            continue;
+        }
+        for &k in &ks {
+            let mut s = scenes::granular_box(n as u32, GridStrategy::SortedCells);
+            s.solver.iterations = k;
+            let plan = s.validate().expect("standard scene");
+            let (mut serial, mut par): (Option<Run>, Option<Run>) = (None, None);
+            for _ in 0..reps {
+                let a = run::<CpuBackend>(&plan, |b| b.state_bytes());
+                let b = run::<RayonBackend>(&plan, |b| b.state_bytes());
+                if serial.as_ref().is_none_or(|s| a.ms < s.ms) {
+                    serial = Some(a);
+                }
+                if par.as_ref().is_none_or(|p| b.ms < p.ms) {
+                    par = Some(b);
+                }
+            }
+            let steps = timed_steps(n) as f64;
+            for (name, r, cores) in [
+                ("cpu", serial.unwrap(), 1usize),
+                ("rayon", par.unwrap(), threads),
+            ] {
+                println!(
+                    "| {n} | {k} | {name} | {:.2} | {:.1} | {:.3e} | {:.4} | {:.0} |",
+                    r.ms,
+                    r.ms * 1e6 / n as f64,
+                    r.pair_tests as f64 / steps / (r.ms * 1e-3) / cores as f64,
+                    r.penetration,
+                    r.bytes as f64 / n as f64,
+                );
+            }
+        }
+    }
+}
