@@ -28,7 +28,10 @@ fn main() {
             }
             let plan = scenes::granular_box(n, strategy).validate().unwrap();
             let mut b = CpuBackend::new(&plan).unwrap();
-            b.step(5).unwrap(); // warm up and let the pile start moving
+            // WARM=k warm-up steps (default 5: the pile starts moving;
+            // 120: it has landed and settled).
+            let warm = std::env::var("WARM").ok().and_then(|v| v.parse().ok()).unwrap_or(5);
+            b.step(warm).unwrap();
             b.step(10).unwrap();
             let st = b.stats();
             let ms = |s: Stage| st.time(s).as_secs_f64() * 1e3 / st.steps as f64;

@@ -284,7 +284,7 @@ impl<R: Real> Sim<R> {
     }
 
     /// Particle–particle contacts from the grid: inequality projections
-    /// with rest r_i + r_j (seed §3.3, half to each for equal masses;
+    /// with rest r_i + r_j (half to each for equal masses;
     /// docs/MODEL.md §3). Gauss–Seidel scatters each pair in place; the
     /// other orders run the Jacobi gather of docs/MODEL.md §4.2
     /// ([`ContactPass`]).

@@ -1,4 +1,4 @@
-//! The parallel pipeline at one precision (DESIGN §3).
+//! The parallel pipeline at one precision (docs/MODEL.md §2–§6).
 
 use particula_core::cells::{slots, Grid, Slots};
 use particula_core::contact::{bar_counts, ContactPass, NeighbourList, PassCounts, LIST_CAPACITY};
@@ -243,7 +243,7 @@ impl<R: Real> Sim<R> {
             .apply_kinematic(targets, slots(self.grid.as_ref()));
     }
 
-    /// Integration (seed eq. 7), every free particle, in parallel.
+    /// Integration (docs/MODEL.md §2), every free particle, in parallel.
     fn integrate(&mut self) {
         let State { x, d, inv_mass, .. } = &mut self.state;
         let (a, damping) = (self.model.accel_h2, self.model.damping);

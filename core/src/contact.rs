@@ -309,6 +309,11 @@ impl<'a, R: Real> ContactPass<'a, R> {
             let (xi, ri, wi) = (x[i], radius(i), inv_mass(i));
             x_build[k] = xi;
             let out = &mut items[k * LIST_CAPACITY..(k + 1) * LIST_CAPACITY];
+            // Branch-free compaction into a buffer with one spare entry: a
+            // hit is written at `len` and counted, a miss is overwritten
+            // (about a third of the candidates are within the skin, a
+            // pattern no branch predictor follows).
+            let mut buf = [0u32; LIST_CAPACITY + 1];
             let (mut len, mut c) = (0usize, 0u32);
             for &(s0, s1) in ranges.list() {
                 let (s0, s1) = (s0 as usize, s1 as usize);
@@ -319,15 +324,14 @@ impl<'a, R: Real> ContactPass<'a, R> {
                     let far = rest + skin;
                     let d = *xj - xi;
                     let l2 = d.dot(d);
-                    if l2 < far * far && j != i {
-                        if len < LIST_CAPACITY {
-                            out[len] = j as u32;
-                        }
-                        len += 1;
-                        c += (l2 < rest * rest && wi + inv_mass(j) > R::ZERO) as u32;
-                    }
+                    let hit = (l2 < far * far) & (j != i);
+                    buf[len.min(LIST_CAPACITY)] = j as u32;
+                    len += hit as usize;
+                    c += (hit & (l2 < rest * rest) & (wi + inv_mass(j) > R::ZERO)) as u32;
                 }
             }
+            let kept = len.min(LIST_CAPACITY);
+            out[..kept].copy_from_slice(&buf[..kept]);
             lens[k] = len as u32;
             if let Some(cs) = counts.as_deref_mut() {
                 cs[k] = c;

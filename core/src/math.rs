@@ -6,7 +6,7 @@ use crate::real::{Real, Vector};
 use crate::scene::{Collider, GuideShape, HasScalar, Side};
 
 /// Advances one particle by one step of length h in the displacement form of
-/// seed eq. 7 (DESIGN §3):
+/// seed eq. 7 (docs/MODEL.md §2):
 ///
 /// `d ← δ·d + a·h²;  x ← x + d`
 ///
@@ -57,7 +57,7 @@ pub fn normal_or_fallback<V: Vector>(delta: V, a: u32, b: u32) -> (V, V::S) {
 }
 
 /// The correction of particle `a` for the distance constraint |x_b − x_a| = rest
-/// between particles `a` and `b` (DESIGN §3, the mass-weighted generalisation
+/// between particles `a` and `b` (docs/MODEL.md §3, the mass-weighted generalisation
 /// of the seed's "half to each", seed §3.3):
 ///
 /// `Δx_a = w_a/(w_a+w_b)·(L − L0)·n`, n = (x_b − x_a)/L.

@@ -10,7 +10,7 @@ use crate::scene::{Attribute, Collider, ConvertPrecision, GuideShape, Order};
 pub struct State<R: Real> {
     /// Positions x_t.
     pub x: Vec<R::V>,
-    /// Displacements d = x_t − x_{t−h} (DESIGN §3).
+    /// Displacements d = x_t − x_{t−h} (docs/MODEL.md §1).
     pub d: Vec<R::V>,
     /// Radii (stored once when uniform).
     pub radius: Attribute<R>,
@@ -19,7 +19,7 @@ pub struct State<R: Real> {
 }
 
 impl<R: Real> State<R> {
-    /// Initial state of a plan: `d = v·h` for initial velocity v (DESIGN §3).
+    /// Initial state of a plan: `d = v·h` for initial velocity v (docs/MODEL.md §1).
     pub fn new(plan: &Plan) -> Self {
         let p = &plan.scene().particles;
         let h = plan.h();
@@ -240,7 +240,7 @@ pub fn integrate_all<R: Real>(state: &mut State<R>, model: &Model<R>) {
 }
 
 /// Applies every collider to particle `i` in order (in place), adding each
-/// correction to its displacement too (DESIGN §3). Colliders act on one
+/// correction to its displacement too (docs/MODEL.md §3). Colliders act on one
 /// particle each, so this is the same in every order and every backend.
 #[inline]
 pub fn collide_particle<R: Real>(
@@ -280,7 +280,7 @@ pub fn run_steps(
     stats
 }
 
-/// One substep of the pipeline (DESIGN §3) in order: integrate and grid
+/// One substep of the pipeline (docs/MODEL.md §4) in order: integrate and grid
 /// once, then `iterations` sweeps over the relaxation stages (bars,
 /// anchors, guides, contacts, colliders), each only if the plan has it.
 /// `run(stage, stats)` does the work of one stage; this loop times it and
