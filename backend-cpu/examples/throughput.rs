@@ -30,7 +30,10 @@ fn main() {
             let mut b = CpuBackend::new(&plan).unwrap();
             // WARM=k warm-up steps (default 5: the pile starts moving;
             // 120: it has landed and settled).
-            let warm = std::env::var("WARM").ok().and_then(|v| v.parse().ok()).unwrap_or(5);
+            let warm = std::env::var("WARM")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(5);
             b.step(warm).unwrap();
             b.step(10).unwrap();
             let st = b.stats();

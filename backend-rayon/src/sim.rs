@@ -213,7 +213,7 @@ impl<R: Real> Sim<R> {
                 Stage::Integrate => self.integrate(),
                 Stage::Grid => {
                     if let Some(g) = self.grid.as_mut() {
-                        g.build(&mut self.state);
+                        g.build_with(&mut self.state, &ParChunks);
                         self.fresh = true;
                         if let Some(c) = self.contact.as_mut() {
                             c.stale = true;
@@ -491,6 +491,17 @@ impl<R: Real> Sim<R> {
             .zip(d.par_chunks_mut(CHUNK))
             .zip(dx.par_chunks(CHUNK))
             .for_each(|((x, d), dx)| particula_core::contact::apply(x, d, dx));
+    }
+}
+
+/// Grid-build passes over chunks of [`CHUNK`] particles in parallel.
+struct ParChunks;
+
+impl particula_core::cells::Chunks for ParChunks {
+    fn each_mut<T: Send>(&self, data: &mut [T], f: impl Fn(usize, &mut [T]) + Sync) {
+        data.par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(c, chunk)| f(c * CHUNK, chunk));
     }
 }
 

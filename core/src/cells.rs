@@ -194,10 +194,43 @@ fn counting_sort(key: &[u32], keys: usize, start: &mut Vec<u32>, src: &mut Vec<u
     start[0] = 0;
 }
 
+/// How a grid build runs its per-particle passes: in order on one core
+/// ([`Serial`]), or split into chunks by a parallel backend. Every chunk
+/// writes only its own elements and reads only what no chunk writes, so the
+/// result is the same however the work is split.
+pub trait Chunks: Sync {
+    /// Calls `f(offset, chunk)` for consecutive chunks covering `data`
+    /// (`offset` is the chunk's first index in `data`).
+    fn each_mut<T: Send>(&self, data: &mut [T], f: impl Fn(usize, &mut [T]) + Sync);
+}
+
+/// The serial [`Chunks`]: one chunk, the whole slice.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Serial;
+
+impl Chunks for Serial {
+    fn each_mut<T: Send>(&self, data: &mut [T], f: impl Fn(usize, &mut [T]) + Sync) {
+        f(0, data)
+    }
+}
+
 /// Permutes `v` in place so that `v_new[s] = v_old[src[s]]`, through `tmp`.
-fn permute<T: Copy>(v: &mut Vec<T>, src: &[u32], tmp: &mut Vec<T>) {
-    tmp.clear();
-    tmp.extend(src.iter().map(|&s| v[s as usize]));
+fn permute<T: Copy + Send + Sync>(
+    v: &mut Vec<T>,
+    src: &[u32],
+    tmp: &mut Vec<T>,
+    chunks: &impl Chunks,
+) {
+    if tmp.len() != v.len() {
+        tmp.clear();
+        tmp.extend_from_slice(v);
+    }
+    let old = &*v;
+    chunks.each_mut(tmp, |off, out| {
+        for (o, &s) in out.iter_mut().zip(&src[off..]) {
+            *o = old[s as usize];
+        }
+    });
     std::mem::swap(v, tmp);
 }
 
@@ -298,10 +331,17 @@ impl<R: Real> Grid<R> {
     /// Rebuilds from the state's positions and radii at the start of a
     /// substep. For `Sorted` this permutes the state into cell order.
     pub fn build(&mut self, state: &mut State<R>) {
+        self.build_with(state, &Serial)
+    }
+
+    /// [`Grid::build`] with the per-particle passes of `Sorted` (cells,
+    /// keys, permutations) run by `chunks`; the counting sort itself is
+    /// serial. The result does not depend on `chunks`.
+    pub fn build_with(&mut self, state: &mut State<R>, chunks: &impl Chunks) {
         match self {
             Grid::Linked(g) => g.build(&state.x),
             Grid::Multi(g) => g.build(&state.x, &state.radius),
-            Grid::Sorted(g) => g.build(state),
+            Grid::Sorted(g) => g.build(state, chunks),
         }
     }
 
@@ -493,13 +533,17 @@ impl<R: Real> Multi<R> {
 
 impl<R: Real> Sorted<R> {
     /// Sorts the state into cell order (docs/MODEL.md §5).
-    fn build(&mut self, state: &mut State<R>) {
+    fn build(&mut self, state: &mut State<R>, chunks: &impl Chunks) {
         let n = state.x.len();
         // Cells of the current slots, and their bounding box.
+        let (x, inv_cell) = (&state.x, self.inv_cell);
+        chunks.each_mut(&mut self.cell, |off, out| {
+            for (c, p) in out.iter_mut().zip(&x[off..]) {
+                *c = p.cell(inv_cell);
+            }
+        });
         let (mut lo, mut hi) = (IVec3::MAX, IVec3::MIN);
-        for (k, p) in state.x.iter().enumerate() {
-            let c = p.cell(self.inv_cell);
-            self.cell[k] = c;
+        for &c in &self.cell {
             lo = lo.min(c);
             hi = hi.max(c);
         }
@@ -529,10 +573,14 @@ impl<R: Real> Sorted<R> {
             Layout::Dense { dims, .. } => (dims.x * dims.y * dims.z) as usize,
             Layout::Hashed { mask } => mask as usize + 1,
         };
-        self.key.clear();
         let layout = self.layout;
-        self.key
-            .extend(self.cell.iter().map(|&c| Self::key_of(layout, c)));
+        self.key.resize(n, 0);
+        let cell = &self.cell;
+        chunks.each_mut(&mut self.key, |off, out| {
+            for (k, &c) in out.iter_mut().zip(&cell[off..]) {
+                *k = Self::key_of(layout, c);
+            }
+        });
         counting_sort(&self.key, keys, &mut self.start, &mut self.src);
         if let Layout::Hashed { .. } = layout {
             // Cells that share a bucket would interleave; a stable sort of
@@ -555,15 +603,15 @@ impl<R: Real> Sorted<R> {
         }
         // Permute the state and the bookkeeping into the new order.
         let src = &self.src;
-        permute(&mut state.x, src, &mut self.scratch_v);
-        permute(&mut state.d, src, &mut self.scratch_v);
+        permute(&mut state.x, src, &mut self.scratch_v, chunks);
+        permute(&mut state.d, src, &mut self.scratch_v, chunks);
         for attr in [&mut state.radius, &mut state.inv_mass] {
             if let Attribute::PerParticle(v) = attr {
-                permute(v, src, &mut self.scratch_s);
+                permute(v, src, &mut self.scratch_s, chunks);
             }
         }
-        permute(&mut self.cell, src, &mut self.scratch_c);
-        permute(&mut self.user_of, src, &mut self.scratch_u);
+        permute(&mut self.cell, src, &mut self.scratch_c, chunks);
+        permute(&mut self.user_of, src, &mut self.scratch_u, chunks);
         for (s, &u) in self.user_of.iter().enumerate() {
             self.slot_of[u as usize] = s as u32;
         }
