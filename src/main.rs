@@ -68,7 +68,7 @@ fn run(steps: u32) -> Result<(), Box<dyn std::error::Error>> {
     let mut d = vec![glam::DVec3::ZERO; n];
     sim.read_positions(&mut x)?;
     sim.read_displacements(&mut d)?;
-    let m = measure(&plan, &x, &d);
+    let m = measure(&plan, &x, &d)?;
     println!(
         "  steps {}  simulated {:.2} s  {:.3} ms/step",
         st.steps,

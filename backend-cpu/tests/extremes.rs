@@ -15,7 +15,7 @@ fn run(scene: &Scene, steps: u32) -> Metrics {
     let mut d = vec![DVec3::ZERO; plan.len()];
     b.read_positions(&mut x).unwrap();
     b.read_displacements(&mut d).unwrap();
-    let m = measure(&plan, &x, &d);
+    let m = measure(&plan, &x, &d).unwrap();
     assert!(m.finite, "non-finite state");
     m
 }

@@ -144,7 +144,7 @@ fn grid_strategies_find_identical_contact_sets() {
     for (seed, far) in [(1u64, 1.0e3), (2, 1.0e5), (3, 7.5e4)] {
         let s = random_scene(600, seed, far);
         // The reference: a hash map of cells in f64, independent of the grids.
-        let reference = contact_pairs(&s.particles.positions, &s.particles.radius);
+        let reference = contact_pairs(&s.particles.positions, &s.particles.radius).unwrap();
         assert!(reference.len() > 100, "the scene must have many contacts");
         let mut tests = Vec::new();
         for strategy in GridStrategy::ALL {
@@ -164,7 +164,7 @@ fn grid_strategies_find_identical_contact_sets() {
     }
     // f32 near the origin: the same set again.
     let s = random_scene(400, 9, 50.0);
-    let reference = contact_pairs(&s.particles.positions, &s.particles.radius);
+    let reference = contact_pairs(&s.particles.positions, &s.particles.radius).unwrap();
     for strategy in GridStrategy::ALL {
         assert_eq!(
             grid_pairs::<f32>(&s, strategy).0,
@@ -216,7 +216,7 @@ fn overlapping_equal_particles_separate_symmetrically() {
             // One projection separates them exactly: 0.2 overlap, 0.1 each.
             assert_relative_eq!(x[0], DVec3::new(-0.5, 1.0, 2.0), epsilon = 1e-12);
             assert_relative_eq!(x[1], DVec3::new(0.5, 1.0, 2.0), epsilon = 1e-12);
-            let m = measure(&plan, &x, &d);
+            let m = measure(&plan, &x, &d).unwrap();
             assert!(
                 m.momentum.length() < 1e-12,
                 "{order:?}: momentum {}",
@@ -241,7 +241,7 @@ fn coincident_cluster_separates_without_nan() {
     b.solver().iterations = 10;
     let s = b.build();
     let (_, x, d) = run(&s, 60);
-    let m = measure(&s.validate().unwrap(), &x, &d);
+    let m = measure(&s.validate().unwrap(), &x, &d).unwrap();
     assert!(m.finite);
     assert!(m.penetration_max < 0.5, "penetration {}", m.penetration_max);
 }
@@ -251,7 +251,7 @@ fn rope_strain(order: Order, iterations: u32) -> f64 {
     s.solver.order = order;
     s.forces.damping = 0.98;
     let (b, x, d) = run(&s, 300);
-    measure(b.plan(), &x, &d).bar_strain_max
+    measure(b.plan(), &x, &d).unwrap().bar_strain_max
 }
 
 #[test]
@@ -313,7 +313,7 @@ fn particles_dropped_in_a_box_never_leave() {
         }
         let mut d = vec![DVec3::ZERO; plan.len()];
         b.read_displacements(&mut d).unwrap();
-        let m = measure(&plan, &x, &d);
+        let m = measure(&plan, &x, &d).unwrap();
         // Settled pile after 2 s with 2 iterations: overlaps stay under 20 %
         // of a radius (a missed contact stage gives ~100 %).
         assert!(
@@ -420,7 +420,7 @@ fn guides_and_anchors_hold() {
         let mut s = b.build();
         s.solver.order = order;
         let (be, x, d) = run(&s, 120);
-        let m = measure(be.plan(), &x, &d);
+        let m = measure(be.plan(), &x, &d).unwrap();
         assert!(
             m.guide_error_max < 1e-9 && m.anchor_error_max < 1e-9,
             "{order:?}: {m:?}"
@@ -443,7 +443,7 @@ fn block_builder_and_spheres_in_a_sphere() {
     });
     b.collisions(GridStrategy::MultiCell);
     let (be, x, d) = run(&b.build(), 180);
-    let m = measure(be.plan(), &x, &d);
+    let m = measure(be.plan(), &x, &d).unwrap();
     for p in &x {
         assert!(p.length() <= 2.0 - 0.25 + 1e-4, "escaped to {p}");
     }

@@ -138,7 +138,7 @@ fn coloured_bars_converge_between_jacobi_and_gauss_seidel() {
                 } else {
                     run::<CpuBackend>(&p, steps)
                 };
-                let m = measure(&p, &x, &d);
+                let m = measure(&p, &x, &d).unwrap();
                 assert!(m.finite);
                 m.bar_strain_max
             };

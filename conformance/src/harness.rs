@@ -194,7 +194,7 @@ impl Sim {
     pub fn metrics(&mut self) -> Result<Metrics, Stop> {
         self.backend.read_positions(&mut self.x)?;
         self.backend.read_displacements(&mut self.d)?;
-        Ok(particula_core::measure(&self.plan, &self.x, &self.d))
+        Ok(particula_core::measure(&self.plan, &self.x, &self.d)?)
     }
     /// Statistics of the last step call.
     pub fn stats(&self) -> &StepStats {

@@ -1257,7 +1257,7 @@ fn dense_cluster_scene() -> Scene {
         1.0,
         3,
     );
-    let p0 = b.position(0);
+    let p0 = b.position(0).expect("random_fill added 55 particles");
     for _ in 0..5 {
         b.particle(p0, 0.5, 1.0);
     }
@@ -1375,7 +1375,7 @@ fn grid_strategies(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         let mut sim = ctx.sim(&scene)?;
         for step in 1..=ctx.scenario.steps {
             let before = sim.positions()?.to_vec();
-            let pairs = contact_pairs(&before, &radius);
+            let pairs = contact_pairs(&before, &radius)?;
             sim.step(1)?;
             let found = sim.stats().contacts;
             c.that(

@@ -1,9 +1,21 @@
-//! Scene builders: lattice blocks, ropes, cloth, random fills (DESIGN §5).
+//! Scene builders: lattice blocks, ropes, cloth, random fills.
+//!
+//! Mistakes never panic: a method given a particle index past the end, or
+//! asked for more particles than [`Limits::max_particles`] allows, records
+//! the first such error, adds nothing, and the built scene carries it —
+//! [`Scene::validate`] and [`Scene::to_json`] report it as a
+//! [`SceneError`] naming the method, the index or count, and the rule. The
+//! particle limit is checked before anything is allocated.
 
+use crate::plan::{Item, Limits, SceneError};
 use crate::rng::SplitMix64;
 use crate::scene::*;
 use glam::{DVec3, UVec3};
 use std::ops::Range;
+
+/// Bytes the builder holds per particle (position, velocity, radius,
+/// inverse mass in f64).
+const BUILDER_BYTES_PER_PARTICLE: u64 = 24 + 24 + 8 + 8;
 
 /// Builds a [`Scene`] piece by piece. Attributes equal for every particle
 /// are stored once by [`SceneBuilder::build`].
@@ -14,16 +26,85 @@ pub struct SceneBuilder {
     radius: Vec<f64>,
     inv_mass: Vec<f64>,
     scene: Scene,
+    limits: Limits,
 }
 
 impl SceneBuilder {
-    /// An empty scene with default forces and solver settings.
+    /// An empty scene with default forces and solver settings and the
+    /// default [`Limits`].
     pub fn new() -> Self {
         Self::default()
     }
 
-    /// Adds one particle; returns its index.
+    /// An empty scene whose particle count is bounded by `limits` instead
+    /// of the default (validate the result with [`Scene::validate_with`]
+    /// and the same limits).
+    pub fn with_limits(limits: Limits) -> Self {
+        SceneBuilder {
+            limits,
+            ..Self::default()
+        }
+    }
+
+    /// The first mistake recorded so far (also carried by the built scene).
+    pub fn error(&self) -> Option<&SceneError> {
+        self.scene.builder_error()
+    }
+
+    fn record(&mut self, e: SceneError) {
+        self.scene.record_builder_error(e);
+    }
+
+    /// Whether `more` particles fit under the limit; records an error
+    /// naming `method` and the request when they do not.
+    fn room(&mut self, method: &str, field: &str, value: impl std::fmt::Debug, more: u64) -> bool {
+        let have = self.positions.len() as u64;
+        let max = self.limits.particles() as u64;
+        if have.saturating_add(more) <= max {
+            return true;
+        }
+        let needs = more.saturating_mul(BUILDER_BYTES_PER_PARTICLE);
+        self.record(SceneError::new(
+            Item::Scene,
+            None,
+            field,
+            value,
+            format!(
+                "SceneBuilder::{method} asks for {more} more particles (the builder has {have}), \
+                 which need {needs} B in the builder alone; at most {max} particles are allowed \
+                 (Limits::max_particles)"
+            ),
+        ));
+        false
+    }
+
+    /// Whether `i` is a particle added so far; records an error naming
+    /// `method` when it is not.
+    fn index_ok(&mut self, method: &str, i: u32) -> bool {
+        let n = self.positions.len();
+        if (i as usize) < n {
+            return true;
+        }
+        self.record(SceneError::new(
+            Item::Particle,
+            Some(i as usize),
+            "index",
+            i,
+            format!("SceneBuilder::{method}: particle index out of range (the builder has {n} particles)"),
+        ));
+        false
+    }
+
+    /// Adds one particle; returns its index. Beyond the particle limit it
+    /// records an error, adds nothing and returns `u32::MAX`.
     pub fn particle(&mut self, position: DVec3, radius: f64, inv_mass: f64) -> u32 {
+        if !self.room("particle", "particles", self.positions.len() + 1, 1) {
+            return u32::MAX;
+        }
+        self.push(position, radius, inv_mass)
+    }
+
+    fn push(&mut self, position: DVec3, radius: f64, inv_mass: f64) -> u32 {
         self.positions.push(position);
         self.velocities.push(DVec3::ZERO);
         self.radius.push(radius);
@@ -31,27 +112,36 @@ impl SceneBuilder {
         (self.positions.len() - 1) as u32
     }
 
-    /// Sets the initial velocity of particle `i`.
+    /// Sets the initial velocity of particle `i` (an index past the end is
+    /// recorded as an error).
     pub fn velocity(&mut self, i: u32, v: DVec3) -> &mut Self {
-        self.velocities[i as usize] = v;
+        if self.index_ok("velocity", i) {
+            self.velocities[i as usize] = v;
+        }
         self
     }
 
-    /// Pins particle `i` (inverse mass 0).
+    /// Pins particle `i` (inverse mass 0; an index past the end is recorded
+    /// as an error).
     pub fn pin(&mut self, i: u32) -> &mut Self {
-        self.inv_mass[i as usize] = 0.0;
+        if self.index_ok("pin", i) {
+            self.inv_mass[i as usize] = 0.0;
+        }
         self
     }
 
-    /// Sets the inverse mass of particle `i`.
+    /// Sets the inverse mass of particle `i` (an index past the end is
+    /// recorded as an error).
     pub fn inv_mass(&mut self, i: u32, w: f64) -> &mut Self {
-        self.inv_mass[i as usize] = w;
+        if self.index_ok("inv_mass", i) {
+            self.inv_mass[i as usize] = w;
+        }
         self
     }
 
-    /// Position of particle `i` as built so far.
-    pub fn position(&self, i: u32) -> DVec3 {
-        self.positions[i as usize]
+    /// Position of particle `i` as built so far; `None` past the end.
+    pub fn position(&self, i: u32) -> Option<DVec3> {
+        self.positions.get(i as usize).copied()
     }
 
     /// Number of particles so far.
@@ -102,7 +192,7 @@ impl SceneBuilder {
         self
     }
 
-    /// Sets the damping factor δ (seed eq. 7).
+    /// Sets the damping factor δ (seed eq. 7, docs/MODEL.md §2).
     pub fn damping(&mut self, d: f64) -> &mut Self {
         self.scene.forces.damping = d;
         self
@@ -130,11 +220,15 @@ impl SceneBuilder {
         inv_mass: f64,
     ) -> Range<u32> {
         let start = self.len() as u32;
+        let total = u64::from(counts.x) * u64::from(counts.y) * u64::from(counts.z);
+        if !self.room("block", "counts", counts, total) {
+            return start..start;
+        }
         for k in 0..counts.z {
             for j in 0..counts.y {
                 for i in 0..counts.x {
                     let p = min + DVec3::new(i as f64, j as f64, k as f64) * spacing;
-                    self.particle(p, radius, inv_mass);
+                    self.push(p, radius, inv_mass);
                 }
             }
         }
@@ -153,9 +247,12 @@ impl SceneBuilder {
         pin_start: bool,
     ) -> Range<u32> {
         let first = self.len() as u32;
+        if !self.room("rope", "links", links, u64::from(links) + 1) {
+            return first..first;
+        }
         for k in 0..=links {
             let t = k as f64 / links.max(1) as f64;
-            self.particle(start.lerp(end, t), radius, inv_mass);
+            self.push(start.lerp(end, t), radius, inv_mass);
         }
         for k in 0..links {
             self.bar(first + k, first + k + 1);
@@ -182,9 +279,12 @@ impl SceneBuilder {
         shear: bool,
     ) -> Range<u32> {
         let first = self.len() as u32;
+        if !self.room("cloth", "nu × nv", (nu, nv), u64::from(nu) * u64::from(nv)) {
+            return first..first;
+        }
         for j in 0..nv {
             for i in 0..nu {
-                self.particle(origin + u * i as f64 + v * j as f64, radius, inv_mass);
+                self.push(origin + u * i as f64 + v * j as f64, radius, inv_mass);
             }
         }
         let id = |i: u32, j: u32| first + j * nu + i;
@@ -219,6 +319,9 @@ impl SceneBuilder {
         seed: u64,
     ) -> Range<u32> {
         let first = self.len() as u32;
+        if !self.room("random_fill", "count", count, u64::from(count)) {
+            return first..first;
+        }
         let mut rng = SplitMix64::new(seed);
         for _ in 0..count {
             let p = DVec3::new(
@@ -231,31 +334,37 @@ impl SceneBuilder {
             } else {
                 radius.0
             };
-            self.particle(p, r, inv_mass);
+            self.push(p, r, inv_mass);
         }
         first..self.len() as u32
     }
 
     /// The scene; radius and inverse mass are stored once when uniform, and
-    /// velocities dropped when all zero.
+    /// velocities dropped when all zero. A recorded mistake
+    /// ([`SceneBuilder::error`]) travels with it and fails validation.
     pub fn build(&self) -> Scene {
-        fn compress(v: &[f64], default: f64) -> Attribute {
+        self.clone().into_scene()
+    }
+
+    /// [`SceneBuilder::build`] without copying the particle lists.
+    pub fn into_scene(self) -> Scene {
+        fn compress(v: Vec<f64>, default: f64) -> Attribute {
             match v.first() {
                 None => Attribute::Uniform(default),
                 Some(&f) if v.iter().all(|x| x.to_bits() == f.to_bits()) => Attribute::Uniform(f),
-                Some(_) => Attribute::PerParticle(v.to_vec()),
+                Some(_) => Attribute::PerParticle(v),
             }
         }
-        let mut s = self.scene.clone();
+        let mut s = self.scene;
         s.particles = Particles {
-            positions: self.positions.clone(),
+            positions: self.positions,
             velocities: if self.velocities.iter().all(|v| *v == DVec3::ZERO) {
                 Vec::new()
             } else {
-                self.velocities.clone()
+                self.velocities
             },
-            radius: compress(&self.radius, 0.5),
-            inv_mass: compress(&self.inv_mass, 1.0),
+            radius: compress(self.radius, 0.5),
+            inv_mass: compress(self.inv_mass, 1.0),
         };
         s
     }

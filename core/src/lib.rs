@@ -36,6 +36,8 @@ pub use backend::{Backend, BackendError, Capabilities, StepStats};
 pub use builder::SceneBuilder;
 pub use glam;
 pub use metrics::{measure, Metrics};
-pub use plan::{Item, Plan, SceneError, Stage, Stages};
+pub use plan::{
+    BackendKind, Item, Limits, MemoryEstimate, Plan, SceneError, Stage, Stages, MAX_PARTICLES,
+};
 pub use real::{Real, Vector};
 pub use scene::*;

@@ -1,8 +1,8 @@
-//! Accuracy metrics (DESIGN §7), computed in f64 from state read back from
+//! Accuracy metrics, computed in f64 from state read back from
 //! any backend, by code independent of every backend's grid: the contact
 //! search here is a plain hash map of cells, a reference for the grids.
 
-use crate::plan::Plan;
+use crate::plan::{Item, Plan, SceneError};
 use crate::scene::Attribute;
 use glam::DVec3;
 use std::collections::HashMap;
@@ -45,14 +45,42 @@ impl Metrics {
     }
 }
 
+/// A buffer whose length must equal the particle count.
+fn check_len(field: &str, len: usize, n: usize) -> Result<(), SceneError> {
+    if len == n {
+        Ok(())
+    } else {
+        Err(SceneError::new(
+            Item::Scene,
+            None,
+            field,
+            len,
+            format!("buffer length must equal the particle count {n}"),
+        ))
+    }
+}
+
 /// Every overlapping pair (i < j, |x_i − x_j| < r_i + r_j), sorted, found
 /// with a hash map of cells of edge 2·max radius. A reference contact set
-/// independent of the backends' grids.
-pub fn contact_pairs(x: &[DVec3], radius: &Attribute) -> Vec<(u32, u32)> {
+/// independent of the backends' grids. A per-particle `radius` whose length
+/// differs from `x`'s, or more than `u32::MAX` positions, is an error.
+pub fn contact_pairs(x: &[DVec3], radius: &Attribute) -> Result<Vec<(u32, u32)>, SceneError> {
     let n = x.len();
+    if let Attribute::PerParticle(r) = radius {
+        check_len("radius", r.len(), n)?;
+    }
+    if n > u32::MAX as usize {
+        return Err(SceneError::new(
+            Item::Scene,
+            None,
+            "positions",
+            n,
+            "at most u32::MAX positions (indices are u32)",
+        ));
+    }
     let rmax = (0..n).map(|i| radius.get(i)).fold(0.0, f64::max);
-    if n < 2 || rmax <= 0.0 {
-        return Vec::new();
+    if n < 2 || !(rmax > 0.0 && rmax.is_finite()) {
+        return Ok(Vec::new());
     }
     let inv = 1.0 / (2.0 * rmax);
     let key = |p: DVec3| {
@@ -81,11 +109,16 @@ pub fn contact_pairs(x: &[DVec3], radius: &Attribute) -> Vec<(u32, u32)> {
         }
     }
     out.sort_unstable();
-    out
+    Ok(out)
 }
 
 /// Measures a state (`x`, `d`, read back from a backend) against its plan.
-pub fn measure(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Metrics {
+/// Buffers whose length differs from the plan's particle count are an
+/// error naming the buffer; non-finite state is measured (with
+/// [`Metrics::finite`] false), never a panic.
+pub fn measure(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Result<Metrics, SceneError> {
+    check_len("positions", x.len(), plan.len())?;
+    check_len("displacements", d.len(), plan.len())?;
     let s = plan.scene();
     let p = &s.particles;
     let h = plan.h();
@@ -118,7 +151,7 @@ pub fn measure(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Metrics {
         m.guide_error_max = m.guide_error_max.max(e);
     }
 
-    let pairs = contact_pairs(x, &p.radius);
+    let pairs = contact_pairs(x, &p.radius)?;
     let mut pen_sum = 0.0;
     for &(i, j) in &pairs {
         let (ri, rj) = (p.radius.get(i as usize), p.radius.get(j as usize));
@@ -148,5 +181,5 @@ pub fn measure(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Metrics {
             m.max_speed = m.max_speed.max(v.length());
         }
     }
-    m
+    Ok(m)
 }

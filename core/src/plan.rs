@@ -1,9 +1,22 @@
 //! Validation (`Scene::validate`) and the [`Plan`]: the stages a scene needs,
-//! and nothing else (DESIGN §5).
+//! and nothing else.
+//!
+//! Validation refuses, with the item, index, field, value and rule:
+//! - builder mistakes recorded by [`crate::SceneBuilder`] (an index past the
+//!   end, a block beyond the particle limit);
+//! - scenes beyond the size [`Limits`] or whose [`MemoryEstimate`] exceeds
+//!   the memory limit, before anything is allocated;
+//! - values the solver's precision cannot carry (docs/MODEL.md §7): points,
+//!   displacements v·h and a·h² beyond ±[`Precision::max_length`] (so every
+//!   squared distance across the scene stays finite), radii below
+//!   [`Precision::min_length`], inverse masses that round to 0 or overflow
+//!   w_a + w_b, h² outside the normal range, degenerate normals;
+//! - more than [`MAX_SWEEPS_PER_STEP`] substeps × iterations.
 
 use crate::scene::*;
 use glam::DVec3;
 use std::fmt;
+use std::sync::Arc;
 
 /// The kind of scene item an error is about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -80,7 +93,7 @@ impl SceneError {
     }
 }
 
-/// A pipeline stage (DESIGN §3).
+/// A pipeline stage (docs/MODEL.md §2–§6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Stage {
     /// Verlet integration with damping (seed eq. 7).
@@ -160,62 +173,85 @@ impl Stages {
 }
 
 /// A validated scene and the stages it needs. Created only by
-/// [`Scene::validate`]; every backend is created from one.
+/// [`Scene::validate`] (or [`Scene::into_plan`]); every backend is created
+/// from one. Cloning is cheap: the scene and the derived data sit behind one
+/// [`Arc`], so a backend keeping its own `Plan` copies a pointer, not the
+/// scene.
+///
+/// The plan's scene is the validated scene with plane normals, line
+/// directions and circle normals normalised once in f64 (a backend in f32
+/// then gets unit vectors instead of rounding a long or short one).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Plan {
+pub struct Plan(Arc<PlanData>);
+
+#[derive(Debug, PartialEq)]
+struct PlanData {
     scene: Scene,
     stages: Stages,
     bar_rest: Vec<f64>,
     anchor_distance: Vec<f64>,
     cell_size: Option<f64>,
     max_radius: f64,
+    memory: MemoryEstimate,
 }
 
 impl Plan {
-    /// The validated scene.
+    /// The validated scene (normals and directions unit length).
     pub fn scene(&self) -> &Scene {
-        &self.scene
+        &self.0.scene
     }
     /// The stages this scene needs.
     pub fn stages(&self) -> Stages {
-        self.stages
+        self.0.stages
     }
     /// Rest length of every bar (given, or the initial distance).
     pub fn bar_rest(&self) -> &[f64] {
-        &self.bar_rest
+        &self.0.bar_rest
     }
     /// Distance kept by every anchor (given, or the initial distance).
     pub fn anchor_distance(&self) -> &[f64] {
-        &self.anchor_distance
+        &self.0.anchor_distance
     }
     /// The grid cell edge, when the plan has a grid.
     pub fn cell_size(&self) -> Option<f64> {
-        self.cell_size
+        self.0.cell_size
     }
     /// The largest particle radius (0 for an empty scene).
     pub fn max_radius(&self) -> f64 {
-        self.max_radius
+        self.0.max_radius
     }
     /// Number of particles.
     pub fn len(&self) -> usize {
-        self.scene.len()
+        self.0.scene.len()
     }
     /// True for a scene without particles.
     pub fn is_empty(&self) -> bool {
-        self.scene.is_empty()
+        self.0.scene.is_empty()
     }
     /// The integration step h = dt / substeps.
     pub fn h(&self) -> f64 {
-        self.scene.solver.h()
+        self.0.scene.solver.h()
     }
     /// The damping factor applied per substep, δ_h = δ^(h/dt) (docs/MODEL.md
     /// §2): the scene's δ is per base step dt, so s substeps of δ_h damp
     /// exactly as one step of δ and the substep count — a speed/accuracy
     /// knob — does not change the model. δ = 0 and δ = 1 are kept exactly.
     pub fn damping_per_substep(&self) -> f64 {
-        self.scene
+        self.0
+            .scene
             .forces
-            .damping_per_substep(self.scene.solver.substeps)
+            .damping_per_substep(self.0.scene.solver.substeps)
+    }
+    /// Bytes this plan and each backend kind need for it (see
+    /// [`MemoryEstimate`]); computed from the scene's counts before
+    /// validation allocated anything.
+    pub fn memory_estimate(&self) -> MemoryEstimate {
+        self.0.memory
+    }
+    /// Checks kinematic targets ([`crate::Backend::set_kinematic`]) against
+    /// this plan: see [`check_kinematic_targets`].
+    pub fn check_kinematic(&self, targets: &[(u32, DVec3)]) -> Result<(), SceneError> {
+        check_kinematic_targets(self, targets)
     }
 }
 
@@ -226,59 +262,348 @@ impl Plan {
 /// in f64.
 pub const AUTO_CELL_MARGIN: f64 = 1e-4;
 
-/// Largest particle count: indices are u32 and `u32::MAX` is the "no
-/// particle" marker of the linked-cell lists.
-pub const MAX_PARTICLES: usize = (u32::MAX - 1) as usize;
+/// Hard ceiling on the particle count: indices are u32 and `u32::MAX` is
+/// the "no particle" marker of the linked-cell lists. [`Limits`] may be
+/// raised up to this, never beyond.
+pub const MAX_INDEXABLE_PARTICLES: usize = (u32::MAX - 1) as usize;
 
-fn finite3(v: DVec3) -> bool {
-    v.is_finite()
+/// The default largest particle count, 2²⁴ = 16 777 216 ([`Limits`]).
+/// At this size the serial backend alone needs about 1.5 GB in f32 (see
+/// [`MemoryEstimate`]) and the plan another 0.4–1 GB, which is more than a
+/// test run or a desktop simulation should take without a deliberate
+/// choice; the benches stop at 10⁶. Raise it with [`Limits::max_particles`]
+/// on a large machine.
+pub const MAX_PARTICLES: usize = 1 << 24;
+
+/// The default largest number of bars, anchors, guides, colliders and
+/// polyline vertices together, 2²⁶: a shear cloth has about four bars per
+/// particle, so this admits one of [`MAX_PARTICLES`].
+pub const MAX_ITEMS: usize = 1 << 26;
+
+/// The default memory ceiling, 2³⁵ B = 32 GiB: validation refuses a scene
+/// whose plan plus the hungriest backend ([`MemoryEstimate::largest`])
+/// would need more, before anything is allocated.
+pub const MAX_BYTES: u64 = 1 << 35;
+
+/// The largest substeps × iterations per step, 2²⁰. A step runs that many
+/// relaxation sweeps over every constraint, so at 2²⁰ one step of a
+/// 10⁴-particle scene is ~10¹⁰ projections (hours on the serial backend):
+/// a larger product is a typo (`u32::MAX` used to pass), not a setting.
+/// It also bounds h = dt / substeps from below by 2⁻²⁰·dt, so h² stays a
+/// normal number for every dt validation admits. Substeps alone are bounded
+/// by the same number (iterations 0 still runs the substeps).
+pub const MAX_SWEEPS_PER_STEP: u64 = 1 << 20;
+
+/// Shortest and longest accepted length of a plane normal, line direction
+/// or circle normal (m, before normalisation): outside [1e-12, 1e12] the
+/// vector is degenerate — its square under- or overflows f32 (1e-24 is
+/// below f32's 1.2e-38 only after a further product, 1e24 stays finite),
+/// and in f32 a normal of length 1e20 or 1e-30 had no effect. Validation
+/// normalises accepted vectors once in f64.
+pub const NORMAL_LENGTH_RANGE: (f64, f64) = (1e-12, 1e12);
+
+/// Size limits checked by [`Scene::validate_with`] and
+/// [`crate::SceneBuilder`] before anything large is allocated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// Largest particle count (default [`MAX_PARTICLES`]; at most
+    /// [`MAX_INDEXABLE_PARTICLES`]).
+    pub max_particles: usize,
+    /// Largest number of bars + anchors + guides + colliders + polyline
+    /// vertices (default [`MAX_ITEMS`]).
+    pub max_items: usize,
+    /// Largest [`MemoryEstimate::largest`] in bytes (default [`MAX_BYTES`]).
+    pub max_bytes: u64,
 }
 
-struct V<'a> {
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_particles: MAX_PARTICLES,
+            max_items: MAX_ITEMS,
+            max_bytes: MAX_BYTES,
+        }
+    }
+}
+
+impl Limits {
+    /// The particle limit actually applied (never above the index range).
+    pub fn particles(&self) -> usize {
+        self.max_particles.min(MAX_INDEXABLE_PARTICLES)
+    }
+}
+
+/// The kinds of backend a [`MemoryEstimate`] covers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BackendKind {
+    /// particula-cpu, the serial reference.
+    Cpu,
+    /// particula-rayon.
+    Rayon,
+    /// particula-gpu (device memory).
+    Gpu,
+}
+
+/// Bytes a scene needs: the plan (the validated copy of the scene plus rest
+/// lengths), and what each backend allocates when it is created — particle
+/// state, the constant model, Jacobi accumulators, grid and gather tables —
+/// from the data layout of this version, rounded up. Buffers that grow with
+/// the number of contacts found while stepping are not included.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MemoryEstimate {
+    /// The plan: the scene in f64 and the derived per-item data.
+    pub plan: u64,
+    /// The serial backend at creation.
+    pub cpu: u64,
+    /// The rayon backend at creation.
+    pub rayon: u64,
+    /// The GPU backend's device buffers at creation (f32, 16-byte vectors).
+    pub gpu: u64,
+}
+
+impl MemoryEstimate {
+    /// Bytes of one backend kind.
+    pub fn backend(&self, kind: BackendKind) -> u64 {
+        match kind {
+            BackendKind::Cpu => self.cpu,
+            BackendKind::Rayon => self.rayon,
+            BackendKind::Gpu => self.gpu,
+        }
+    }
+    /// The plan plus the hungriest backend: what validation checks against
+    /// [`Limits::max_bytes`].
+    pub fn largest(&self) -> u64 {
+        self.plan
+            .saturating_add(self.cpu.max(self.rayon).max(self.gpu))
+    }
+
+    /// The estimate for a scene, from its counts only (nothing is
+    /// allocated): every term is a count times the bytes of one entry.
+    pub fn of(scene: &Scene) -> Self {
+        let p = &scene.particles;
+        let n = p.len() as u64;
+        let pp = |a: &Attribute| u64::from(!a.is_uniform());
+        let points: u64 = scene
+            .guides
+            .iter()
+            .map(|g| match &g.shape {
+                GuideShape::Polyline { points, .. } => points.len() as u64,
+                _ => 0,
+            })
+            .sum();
+        let (bars, anchors, guides, colliders) = (
+            scene.bars.len() as u64,
+            scene.anchors.len() as u64,
+            scene.guides.len() as u64,
+            scene.colliders.len() as u64,
+        );
+        let sz = |b: usize| b as u64;
+        // The plan: the f64 scene (positions, velocities, per-particle
+        // attributes, items) and one f64 per bar and anchor.
+        let velocities = if p.velocities.is_empty() { 0 } else { 24 };
+        let plan = n * (24 + velocities + 8 * pp(&p.radius) + 8 * pp(&p.inv_mass))
+            + bars * (sz(std::mem::size_of::<Bar>()) + 8)
+            + anchors * (sz(std::mem::size_of::<Anchor>()) + 8)
+            + guides * sz(std::mem::size_of::<Guide>())
+            + points * 24
+            + colliders * sz(std::mem::size_of::<Collider>())
+            + sz(std::mem::size_of::<Scene>());
+        let (s, v) = match scene.solver.precision {
+            Precision::F32 => (4u64, 12u64),
+            Precision::F64 => (8, 24),
+        };
+        let contacts = scene.collisions.enabled && n > 1;
+        let jacobi = scene.solver.order != Order::GaussSeidel;
+        let table = if contacts { 4 * (2 * n + 1) } else { 0 };
+        // Particle state x, d and the attributes (docs/MODEL.md §1).
+        let state = n * (2 * v + s * pp(&p.radius) + s * pp(&p.inv_mass));
+        // The model: bars (a, b, rest), anchors (particle, point, distance),
+        // guides (particle, shape of up to 2 vectors + scalar, distance),
+        // colliders (up to 2 vectors, a scalar and a tag).
+        let model = bars * (8 + s)
+            + anchors * (4 + v + s)
+            + guides * (8 + 2 * v + 2 * s)
+            + points * v
+            + colliders * (8 + 2 * v + s);
+        // Jacobi sums and counts per particle; colour batches per bar.
+        let accum = if jacobi { n * (v + 4) + bars * 8 } else { 0 };
+        // Grid: the largest strategy, multi-cell — up to 8 cell entries of
+        // 8 B per particle, bounding boxes (2 vectors), cell keys (12 B),
+        // a scratch index — plus the bucket table of 2n + 1 entries.
+        let grid = if contacts {
+            n * (64 + 2 * v + 12 + 8) + table
+        } else {
+            0
+        };
+        let cpu = state + model + accum + grid;
+        // Rayon adds per-particle contact counts and starts (8 B), packed
+        // grid entries (a vector and two indices), bar references (2 × 4 B
+        // and 2 vectors per bar) and anchor/guide gathers (8 B per particle
+        // each).
+        let rayon = cpu
+            + if contacts { n * (8 + v + 8) } else { 0 }
+            + if jacobi { bars * (8 + 2 * v) } else { 0 }
+            + if anchors > 0 { 8 * n } else { 0 }
+            + if guides > 0 { 8 * n } else { 0 };
+        // GPU: f32 state with 16-byte vectors (x, d, previous x), radius and
+        // inverse mass, Jacobi sums, grid keys, cell table; bars as 16 B,
+        // adjacency 2 × 4 B per bar; anchors/guides/colliders as 64 B.
+        let gpu = n * (3 * 16 + 8 + 16 + 4 + 32)
+            + table
+            + bars * (16 + 8)
+            + (anchors + guides + colliders + points) * 64;
+        MemoryEstimate {
+            plan,
+            cpu,
+            rayon,
+            gpu,
+        }
+    }
+}
+
+/// Human-readable bytes (three significant digits).
+fn bytes(b: u64) -> String {
+    const UNITS: [&str; 5] = ["B", "KB", "MB", "GB", "TB"];
+    let mut x = b as f64;
+    let mut u = 0;
+    while x >= 1000.0 && u + 1 < UNITS.len() {
+        x /= 1000.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{b} B")
+    } else {
+        format!("{x:.3} {}", UNITS[u])
+    }
+}
+
+struct V {
     item: Item,
     index: Option<usize>,
-    _p: std::marker::PhantomData<&'a ()>,
+    prec: Precision,
 }
 
-impl V<'_> {
-    fn at(item: Item, index: Option<usize>) -> Self {
-        V {
-            item,
-            index,
-            _p: std::marker::PhantomData,
-        }
+impl V {
+    fn at(item: Item, index: Option<usize>, prec: Precision) -> Self {
+        V { item, index, prec }
     }
     fn err(&self, field: &str, value: impl fmt::Debug, rule: &str) -> SceneError {
         SceneError::new(self.item, self.index, field, value, rule)
     }
+    /// A point or displacement: finite, and every component within the
+    /// precision's length range ([`Precision::max_length`]).
     fn vec(&self, field: &str, v: DVec3) -> Result<(), SceneError> {
-        if finite3(v) {
-            Ok(())
-        } else {
-            Err(self.err(field, v, "must be finite (no NaN or infinity)"))
+        if !v.is_finite() {
+            return Err(self.err(field, v, "must be finite (no NaN or infinity)"));
         }
-    }
-    fn nonzero(&self, field: &str, v: DVec3) -> Result<(), SceneError> {
-        self.vec(field, v)?;
-        if v.length_squared() > 0.0 {
-            Ok(())
-        } else {
-            Err(self.err(field, v, "must be non-zero"))
+        let l = self.prec.max_length();
+        if v.abs().max_element() > l {
+            return Err(self.err(
+                field,
+                v,
+                &format!(
+                    "every component must be within ±{l:.3e} m in {}: beyond, squared distances across the scene overflow (docs/MODEL.md §7)",
+                    self.prec.name()
+                ),
+            ));
         }
+        Ok(())
     }
+    /// A plane normal, line direction or circle normal: length within
+    /// [`NORMAL_LENGTH_RANGE`]. Returns the length.
+    fn direction(&self, field: &str, v: DVec3) -> Result<f64, SceneError> {
+        if !v.is_finite() {
+            return Err(self.err(field, v, "must be finite (no NaN or infinity)"));
+        }
+        let l = v.length();
+        let (lo, hi) = NORMAL_LENGTH_RANGE;
+        if l == 0.0 {
+            return Err(self.err(field, v, "must be non-zero"));
+        }
+        if !(lo..=hi).contains(&l) {
+            return Err(self.err(
+                field,
+                v,
+                &format!("length {l:e} is degenerate: must be in [{lo:e}, {hi:e}] (it is normalised in f64)"),
+            ));
+        }
+        Ok(l)
+    }
+    /// A length (m), >= 0 and at most [`Precision::max_length`].
+    fn length(&self, field: &str, v: f64) -> Result<(), SceneError> {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(self.err(field, v, "must be finite and >= 0"));
+        }
+        self.at_most_length(field, v)
+    }
+    fn at_most_length(&self, field: &str, v: f64) -> Result<(), SceneError> {
+        let l = self.prec.max_length();
+        if v > l {
+            return Err(self.err(
+                field,
+                v,
+                &format!(
+                    "must be at most {l:.3e} m in {}: beyond, its square overflows (docs/MODEL.md §7)",
+                    self.prec.name()
+                ),
+            ));
+        }
+        Ok(())
+    }
+    /// A positive length: > 0 and within the length range.
     fn positive(&self, field: &str, v: f64) -> Result<(), SceneError> {
-        if v.is_finite() && v > 0.0 {
-            Ok(())
-        } else {
-            Err(self.err(field, v, "must be finite and > 0"))
+        if !(v.is_finite() && v > 0.0) {
+            return Err(self.err(field, v, "must be finite and > 0"));
         }
+        self.at_most_length(field, v)
     }
-    fn non_negative(&self, field: &str, v: f64) -> Result<(), SceneError> {
-        if v.is_finite() && v >= 0.0 {
-            Ok(())
-        } else {
-            Err(self.err(field, v, "must be finite and >= 0"))
+    /// A radius: positive, and its square a normal number of the precision.
+    fn radius(&self, field: &str, v: f64) -> Result<(), SceneError> {
+        self.positive(field, v)?;
+        let lo = self.prec.min_length();
+        if v < lo {
+            return Err(self.err(
+                field,
+                v,
+                &format!(
+                    "must be at least {lo:.3e} m in {}: below, (r_a + r_b)² is subnormal or 0 and contacts are lost",
+                    self.prec.name()
+                ),
+            ));
         }
+        Ok(())
+    }
+    /// An inverse mass: 0 (pinned) or within [MIN_POSITIVE, MAX / 4] of the
+    /// precision.
+    fn inv_mass(&self, field: &str, w: f64) -> Result<(), SceneError> {
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(self.err(field, w, "must be finite and >= 0"));
+        }
+        if w == 0.0 {
+            return Ok(());
+        }
+        let (lo, hi) = (self.prec.min_positive(), self.prec.max_value() / 4.0);
+        if w < lo {
+            return Err(self.err(
+                field,
+                w,
+                &format!(
+                    "non-zero but below {lo:e}, it rounds to 0 or a subnormal in {} and the particle would be pinned: use 0 to pin it",
+                    self.prec.name()
+                ),
+            ));
+        }
+        if w > hi {
+            return Err(self.err(
+                field,
+                w,
+                &format!(
+                    "must be at most {hi:.3e} in {}: beyond, w_a + w_b of a pair overflows (docs/MODEL.md §3)",
+                    self.prec.name()
+                ),
+            ));
+        }
+        Ok(())
     }
     fn particle(&self, field: &str, i: u32, n: usize) -> Result<(), SceneError> {
         if (i as usize) < n {
@@ -297,10 +622,11 @@ fn attribute(
     field: &str,
     a: &Attribute,
     n: usize,
+    prec: Precision,
     check: impl Fn(&V, &str, f64) -> Result<(), SceneError>,
 ) -> Result<(), SceneError> {
     match a {
-        Attribute::Uniform(v) => check(&V::at(Item::Particle, None), field, *v),
+        Attribute::Uniform(v) => check(&V::at(Item::Particle, None, prec), field, *v),
         Attribute::PerParticle(vs) => {
             if vs.len() != n {
                 return Err(SceneError::new(
@@ -312,7 +638,7 @@ fn attribute(
                 ));
             }
             for (i, v) in vs.iter().enumerate() {
-                check(&V::at(Item::Particle, Some(i)), field, *v)?;
+                check(&V::at(Item::Particle, Some(i), prec), field, *v)?;
             }
             Ok(())
         }
@@ -323,11 +649,11 @@ fn guide_shape(v: &V, s: &GuideShape) -> Result<(), SceneError> {
     match s {
         GuideShape::Plane { point, normal } => {
             v.vec("shape.point", *point)?;
-            v.nonzero("shape.normal", *normal)
+            v.direction("shape.normal", *normal).map(|_| ())
         }
         GuideShape::Line { point, direction } => {
             v.vec("shape.point", *point)?;
-            v.nonzero("shape.direction", *direction)
+            v.direction("shape.direction", *direction).map(|_| ())
         }
         GuideShape::Segment { a, b } => {
             v.vec("shape.a", *a)?;
@@ -339,7 +665,7 @@ fn guide_shape(v: &V, s: &GuideShape) -> Result<(), SceneError> {
             radius,
         } => {
             v.vec("shape.center", *center)?;
-            v.nonzero("shape.normal", *normal)?;
+            v.direction("shape.normal", *normal)?;
             v.positive("shape.radius", *radius)
         }
         GuideShape::Polyline { points, .. } => {
@@ -362,7 +688,7 @@ fn collider(v: &V, c: &Collider) -> Result<(), SceneError> {
     match c {
         Collider::Plane { point, normal } => {
             v.vec("point", *point)?;
-            v.nonzero("normal", *normal)
+            v.direction("normal", *normal).map(|_| ())
         }
         Collider::Box { min, max, .. } => {
             v.vec("min", *min)?;
@@ -385,24 +711,247 @@ fn collider(v: &V, c: &Collider) -> Result<(), SceneError> {
     }
 }
 
-impl Scene {
-    /// Checks every rule and returns the [`Plan`] of stages this scene needs,
-    /// or the first rule broken. Never panics; the scene is not changed.
-    pub fn validate(&self) -> Result<Plan, SceneError> {
-        let p = &self.particles;
-        let n = p.len();
-        if n > MAX_PARTICLES {
-            return Err(SceneError::new(
-                Item::Scene,
-                None,
-                "particles.positions",
-                n,
-                format!("at most {MAX_PARTICLES} particles"),
+/// Normalises plane normals, line directions and circle normals in place
+/// (f64; validation has checked their lengths).
+fn normalise(scene: &mut Scene) {
+    for g in &mut scene.guides {
+        match &mut g.shape {
+            GuideShape::Plane { normal, .. } | GuideShape::Circle { normal, .. } => {
+                *normal = normal.normalize()
+            }
+            GuideShape::Line { direction, .. } => *direction = direction.normalize(),
+            GuideShape::Segment { .. } | GuideShape::Polyline { .. } => {}
+        }
+    }
+    for c in &mut scene.colliders {
+        if let Collider::Plane { normal, .. } = c {
+            *normal = normal.normalize();
+        }
+    }
+}
+
+/// What validation derives, before the plan is assembled.
+struct Checked {
+    stages: Stages,
+    bar_rest: Vec<f64>,
+    anchor_distance: Vec<f64>,
+    cell_size: Option<f64>,
+    max_radius: f64,
+    memory: MemoryEstimate,
+}
+
+/// The size checks: counts against `limits`, then the memory estimate —
+/// before validation allocates anything.
+fn check_size(scene: &Scene, limits: &Limits) -> Result<MemoryEstimate, SceneError> {
+    let n = scene.len();
+    let max_n = limits.particles();
+    let memory = MemoryEstimate::of(scene);
+    if n > max_n {
+        return Err(SceneError::new(
+            Item::Scene,
+            None,
+            "particles.positions",
+            n,
+            format!(
+                "asks for {n} particles, which needs ≈ {} (plan and largest backend); at most {max_n} particles are allowed (Limits::max_particles)",
+                bytes(memory.largest())
+            ),
+        ));
+    }
+    let points: usize = scene
+        .guides
+        .iter()
+        .map(|g| match &g.shape {
+            GuideShape::Polyline { points, .. } => points.len(),
+            _ => 0,
+        })
+        .sum();
+    let items = scene.bars.len()
+        + scene.anchors.len()
+        + scene.guides.len()
+        + scene.colliders.len()
+        + points;
+    if items > limits.max_items {
+        return Err(SceneError::new(
+            Item::Scene,
+            None,
+            "bars + anchors + guides + colliders",
+            items,
+            format!(
+                "asks for {items} items, which needs ≈ {}; at most {} are allowed (Limits::max_items)",
+                bytes(memory.largest()),
+                limits.max_items
+            ),
+        ));
+    }
+    if memory.largest() > limits.max_bytes {
+        return Err(SceneError::new(
+            Item::Scene,
+            None,
+            "memory",
+            memory.largest(),
+            format!(
+                "{n} particles and {items} items need ≈ {} (plan {}, cpu {}, rayon {}, gpu {}); at most {} are allowed (Limits::max_bytes)",
+                bytes(memory.largest()),
+                bytes(memory.plan),
+                bytes(memory.cpu),
+                bytes(memory.rayon),
+                bytes(memory.gpu),
+                bytes(limits.max_bytes)
+            ),
+        ));
+    }
+    Ok(memory)
+}
+
+fn check_solver(scene: &Scene) -> Result<(), SceneError> {
+    let sv = &scene.solver;
+    let prec = sv.precision;
+    let s = V::at(Item::Solver, None, prec);
+    if !(sv.dt.is_finite() && sv.dt > 0.0) {
+        return Err(s.err("dt", sv.dt, "must be finite and > 0"));
+    }
+    if sv.substeps == 0 {
+        return Err(s.err("substeps", sv.substeps, "must be >= 1"));
+    }
+    if u64::from(sv.substeps) > MAX_SWEEPS_PER_STEP {
+        return Err(s.err(
+            "substeps",
+            sv.substeps,
+            &format!("must be at most {MAX_SWEEPS_PER_STEP} (MAX_SWEEPS_PER_STEP)"),
+        ));
+    }
+    let sweeps = u64::from(sv.substeps) * u64::from(sv.iterations);
+    if sweeps > MAX_SWEEPS_PER_STEP {
+        return Err(s.err(
+            "iterations",
+            sv.iterations,
+            &format!(
+                "substeps × iterations = {} × {} = {sweeps} relaxation sweeps per step; at most {MAX_SWEEPS_PER_STEP} (MAX_SWEEPS_PER_STEP)",
+                sv.substeps, sv.iterations
+            ),
+        ));
+    }
+    // h² enters a·h² (docs/MODEL.md §2) and v·h the initial displacement:
+    // it must be a normal, finite number of the precision.
+    let h = sv.h();
+    let h2 = h * h;
+    if !(prec.min_positive()..=prec.max_value()).contains(&h2) {
+        return Err(s.err(
+            "dt",
+            sv.dt,
+            &format!(
+                "h = dt / substeps = {h:e} s: h² = {h2:e} must be within [{:e}, {:.3e}] in {} (a·h², docs/MODEL.md §2)",
+                prec.min_positive(),
+                prec.max_value(),
+                prec.name()
+            ),
+        ));
+    }
+    if !(sv.omega.is_finite() && sv.omega > 0.0 && sv.omega <= 2.0) {
+        return Err(s.err("omega", sv.omega, "must be in (0, 2]"));
+    }
+    Ok(())
+}
+
+fn check_forces(scene: &Scene) -> Result<(), SceneError> {
+    let prec = scene.solver.precision;
+    let f = V::at(Item::Forces, None, prec);
+    let g = scene.forces.gravity;
+    if !g.is_finite() {
+        return Err(f.err("gravity", g, "must be finite (no NaN or infinity)"));
+    }
+    if g.abs().max_element() > prec.max_value() {
+        return Err(f.err(
+            "gravity",
+            g,
+            &format!(
+                "must be representable in {} (|g| ≤ {:.3e})",
+                prec.name(),
+                prec.max_value()
+            ),
+        ));
+    }
+    // The pipeline adds a·h² to every displacement each substep
+    // (docs/MODEL.md §2): a length, so the length range applies, and a
+    // non-zero component must not round to 0.
+    let h = scene.solver.h();
+    let gh2 = g * (h * h);
+    if gh2.abs().max_element() > prec.max_length() {
+        return Err(f.err(
+            "gravity",
+            g,
+            &format!(
+                "g·h² = {gh2} m per substep (h = {h:e} s) exceeds ±{:.3e} m in {}",
+                prec.max_length(),
+                prec.name()
+            ),
+        ));
+    }
+    for k in 0..3 {
+        if g[k] != 0.0 && gh2[k].abs() < prec.min_positive() {
+            return Err(f.err(
+                "gravity",
+                g,
+                &format!(
+                    "g·h² = {gh2} m per substep: a non-zero component rounds to 0 or a subnormal in {} (use 0, or a longer dt)",
+                    prec.name()
+                ),
             ));
         }
-        for (i, x) in p.positions.iter().enumerate() {
-            V::at(Item::Particle, Some(i)).vec("position", *x)?;
+    }
+    let dmp = scene.forces.damping;
+    if !(dmp.is_finite() && (0.0..=1.0).contains(&dmp)) {
+        return Err(f.err("damping", dmp, "must be in [0, 1] (seed eq. 7)"));
+    }
+    Ok(())
+}
+
+impl Scene {
+    /// Checks every rule with the default [`Limits`] and returns the
+    /// [`Plan`] of stages this scene needs, or the first rule broken. Never
+    /// panics; the scene is not changed. The plan holds one copy of the
+    /// scene (use [`Scene::into_plan`] to move it instead).
+    pub fn validate(&self) -> Result<Plan, SceneError> {
+        self.validate_with(&Limits::default())
+    }
+
+    /// [`Scene::validate`] with explicit size limits.
+    pub fn validate_with(&self, limits: &Limits) -> Result<Plan, SceneError> {
+        let checked = self.check(limits)?;
+        Ok(Plan::assemble(self.clone(), checked))
+    }
+
+    /// Validates with the default [`Limits`] and moves the scene into the
+    /// plan without copying it. On error the scene is dropped; use
+    /// [`Scene::validate`] to keep it.
+    pub fn into_plan(self) -> Result<Plan, SceneError> {
+        let checked = self.check(&Limits::default())?;
+        Ok(Plan::assemble(self, checked))
+    }
+
+    /// Every rule, in order: builder errors, sizes (before any allocation),
+    /// solver, forces, particles, items, collisions, stages.
+    ///
+    /// Values are checked in the scene's precision (docs/MODEL.md §7): every
+    /// point and displacement within ±[`Precision::max_length`], radii in
+    /// [[`Precision::min_length`], `max_length`], inverse masses 0 or within
+    /// [MIN_POSITIVE, MAX / 4], h² normal and finite, a·h² and v·h within
+    /// the length range, normals of reasonable length.
+    fn check(&self, limits: &Limits) -> Result<Checked, SceneError> {
+        if let Some(e) = self.builder_error() {
+            return Err(e.clone());
         }
+        let memory = check_size(self, limits)?;
+        check_solver(self)?;
+        check_forces(self)?;
+        let prec = self.solver.precision;
+        let p = &self.particles;
+        let n = p.len();
+        for (i, x) in p.positions.iter().enumerate() {
+            V::at(Item::Particle, Some(i), prec).vec("position", *x)?;
+        }
+        let h = self.solver.h();
         if !p.velocities.is_empty() {
             if p.velocities.len() != n {
                 return Err(SceneError::new(
@@ -414,15 +963,32 @@ impl Scene {
                 ));
             }
             for (i, v) in p.velocities.iter().enumerate() {
-                V::at(Item::Particle, Some(i)).vec("velocity", *v)?;
+                let c = V::at(Item::Particle, Some(i), prec);
+                if !v.is_finite() {
+                    return Err(c.err("velocity", *v, "must be finite (no NaN or infinity)"));
+                }
+                // The initial displacement d = v·h (docs/MODEL.md §1) is a
+                // length the pipeline adds to x.
+                let d = *v * h;
+                if d.abs().max_element() > prec.max_length() {
+                    return Err(c.err(
+                        "velocity",
+                        *v,
+                        &format!(
+                            "v·h = {d} m per substep (h = {h:e} s) exceeds ±{:.3e} m in {}",
+                            prec.max_length(),
+                            prec.name()
+                        ),
+                    ));
+                }
             }
         }
-        attribute("radius", &p.radius, n, |v, f, x| v.positive(f, x))?;
-        attribute("inv_mass", &p.inv_mass, n, |v, f, x| v.non_negative(f, x))?;
+        attribute("radius", &p.radius, n, prec, |v, f, x| v.radius(f, x))?;
+        attribute("inv_mass", &p.inv_mass, n, prec, |v, f, x| v.inv_mass(f, x))?;
 
         let mut bar_rest = Vec::with_capacity(self.bars.len());
         for (i, b) in self.bars.iter().enumerate() {
-            let v = V::at(Item::Bar, Some(i));
+            let v = V::at(Item::Bar, Some(i), prec);
             v.particle("a", b.a, n)?;
             v.particle("b", b.b, n)?;
             if b.a == b.b {
@@ -430,7 +996,7 @@ impl Scene {
             }
             let rest = match b.length {
                 Some(l) => {
-                    v.non_negative("length", l)?;
+                    v.length("length", l)?;
                     l
                 }
                 None => p.positions[b.a as usize].distance(p.positions[b.b as usize]),
@@ -439,12 +1005,12 @@ impl Scene {
         }
         let mut anchor_distance = Vec::with_capacity(self.anchors.len());
         for (i, a) in self.anchors.iter().enumerate() {
-            let v = V::at(Item::Anchor, Some(i));
+            let v = V::at(Item::Anchor, Some(i), prec);
             v.particle("particle", a.particle, n)?;
             v.vec("point", a.point)?;
             let d = match a.distance {
                 Some(d) => {
-                    v.non_negative("distance", d)?;
+                    v.length("distance", d)?;
                     d
                 }
                 None => p.positions[a.particle as usize].distance(a.point),
@@ -452,30 +1018,13 @@ impl Scene {
             anchor_distance.push(d);
         }
         for (i, g) in self.guides.iter().enumerate() {
-            let v = V::at(Item::Guide, Some(i));
+            let v = V::at(Item::Guide, Some(i), prec);
             v.particle("particle", g.particle, n)?;
             guide_shape(&v, &g.shape)?;
-            v.non_negative("distance", g.distance)?;
+            v.length("distance", g.distance)?;
         }
         for (i, c) in self.colliders.iter().enumerate() {
-            collider(&V::at(Item::Collider, Some(i)), c)?;
-        }
-
-        let f = V::at(Item::Forces, None);
-        f.vec("gravity", self.forces.gravity)?;
-        let dmp = self.forces.damping;
-        if !(dmp.is_finite() && (0.0..=1.0).contains(&dmp)) {
-            return Err(f.err("damping", dmp, "must be in [0, 1] (seed eq. 7)"));
-        }
-
-        let s = V::at(Item::Solver, None);
-        let sv = &self.solver;
-        s.positive("dt", sv.dt)?;
-        if sv.substeps == 0 {
-            return Err(s.err("substeps", sv.substeps, "must be >= 1"));
-        }
-        if !(sv.omega.is_finite() && sv.omega > 0.0 && sv.omega <= 2.0) {
-            return Err(s.err("omega", sv.omega, "must be in (0, 2]"));
+            collider(&V::at(Item::Collider, Some(i), prec), c)?;
         }
 
         let max_radius = (0..n).map(|i| p.radius.get(i)).fold(0.0f64, f64::max);
@@ -501,7 +1050,7 @@ impl Scene {
             let cell = match self.collisions.cell_size {
                 CellSize::Auto => 2.0 * max_radius * (1.0 + AUTO_CELL_MARGIN),
                 CellSize::Fixed(c) => {
-                    let v = V::at(Item::Collisions, None);
+                    let v = V::at(Item::Collisions, None, prec);
                     v.positive("cell_size", c)?;
                     if c < 2.0 * max_radius {
                         return Err(v.err(
@@ -520,20 +1069,77 @@ impl Scene {
             stages.insert(Stage::Contacts);
             cell_size = Some(cell);
         }
-        if stages.relaxes() && sv.iterations == 0 {
-            return Err(s.err(
+        if stages.relaxes() && self.solver.iterations == 0 {
+            return Err(V::at(Item::Solver, None, prec).err(
                 "iterations",
                 0,
                 "must be >= 1 when the scene has constraints, contacts or colliders",
             ));
         }
-        Ok(Plan {
-            scene: self.clone(),
+        Ok(Checked {
             stages,
             bar_rest,
             anchor_distance,
             cell_size,
             max_radius,
+            memory,
         })
     }
+}
+
+impl Plan {
+    fn assemble(mut scene: Scene, c: Checked) -> Plan {
+        normalise(&mut scene);
+        Plan(Arc::new(PlanData {
+            scene,
+            stages: c.stages,
+            bar_rest: c.bar_rest,
+            anchor_distance: c.anchor_distance,
+            cell_size: c.cell_size,
+            max_radius: c.max_radius,
+            memory: c.memory,
+        }))
+    }
+}
+
+/// Validates kinematic targets against a plan: every index in range and
+/// given once, every particle pinned, every target finite and within the
+/// precision's length range (±[`Precision::max_length`], as positions are
+/// at validation). Every backend's `set_kinematic` calls this (through
+/// [`crate::backend::check_kinematic`]) so they reject exactly the same
+/// input; nothing is allocated beyond a set of the given indices.
+pub fn check_kinematic_targets(plan: &Plan, targets: &[(u32, DVec3)]) -> Result<(), SceneError> {
+    let p = &plan.scene().particles;
+    let prec = plan.scene().solver.precision;
+    let mut seen = std::collections::HashSet::with_capacity(targets.len().min(p.len()));
+    for &(i, x) in targets {
+        let v = V::at(Item::Particle, Some(i as usize), prec);
+        if i as usize >= p.len() {
+            return Err(v.err(
+                "index",
+                i,
+                &format!(
+                    "kinematic target out of range (the scene has {} particles)",
+                    p.len()
+                ),
+            ));
+        }
+        if !seen.insert(i) {
+            return Err(v.err(
+                "index",
+                i,
+                "kinematic target given more than once in one call",
+            ));
+        }
+        let w = p.inv_mass.get(i as usize);
+        if w != 0.0 {
+            return Err(v.err(
+                "inv_mass",
+                w,
+                "kinematic targets are for pinned particles (inv_mass = 0)",
+            ));
+        }
+        v.vec("kinematic position", x)?;
+    }
+    Ok(())
 }

@@ -1,4 +1,4 @@
-//! The scene model (DESIGN §5): particles, constraints, colliders, forces,
+//! The scene model: particles, constraints, colliders, forces,
 //! collision and solver settings. Everything is serde-(de)serialisable; scene
 //! files are JSON ([`Scene::from_json_str`], [`Scene::from_json_file`]).
 //!
@@ -9,7 +9,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 /// A per-particle attribute stored once when it is the same for every
-/// particle (DESIGN §5: memory and bandwidth follow the scene).
+/// particle (memory and bandwidth follow the scene, docs/MODEL.md §1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Attribute<T = f64> {
@@ -56,6 +56,7 @@ impl<T: Copy> Attribute<T> {
 
 /// The particles: state and attributes.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Particles {
     /// Initial positions (m).
     pub positions: Vec<DVec3>,
@@ -92,6 +93,7 @@ impl Particles {
 
 /// A rigid bar: keeps two particles at a fixed distance (seed §3.3).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Bar {
     /// First particle.
     pub a: u32,
@@ -104,6 +106,7 @@ pub struct Bar {
 
 /// A rigid bar from a particle to a fixed point.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Anchor {
     /// The particle.
     pub particle: u32,
@@ -118,7 +121,7 @@ pub struct Anchor {
 /// rigid bar to "a plane or a curve". Curves are anything with a
 /// closest-point query ([`crate::math::closest_on_guide`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", tag = "kind")]
+#[serde(rename_all = "snake_case", tag = "kind", deny_unknown_fields)]
 pub enum GuideShape<V = DVec3>
 where
     V: HasScalar,
@@ -179,6 +182,7 @@ impl HasScalar for glam::Vec3 {
 
 /// Keeps a particle on (distance 0) or at `distance` from a [`GuideShape`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Guide {
     /// The particle.
     pub particle: u32,
@@ -204,7 +208,7 @@ pub enum Side {
 /// Particles are projected out along the surface normal at their position,
 /// with their radius taken into account.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", tag = "kind")]
+#[serde(rename_all = "snake_case", tag = "kind", deny_unknown_fields)]
 pub enum Collider<V = DVec3>
 where
     V: HasScalar,
@@ -247,6 +251,7 @@ where
 
 /// External forces.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Forces {
     /// Constant acceleration (m/s²).
     pub gravity: DVec3,
@@ -281,7 +286,7 @@ impl Default for Forces {
     }
 }
 
-/// How the uniform grid (seed §3.2, DESIGN §4) is built and searched.
+/// How the uniform grid (seed §3.2, docs/MODEL.md §5) is built and searched.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GridStrategy {
@@ -317,6 +322,7 @@ pub enum CellSize {
 
 /// Particle–particle collision settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Collisions {
     /// Whether particles collide with each other. Off: no grid is built.
     pub enabled: bool,
@@ -336,7 +342,7 @@ impl Default for Collisions {
     }
 }
 
-/// Order in which the relaxation applies constraint corrections (DESIGN §3).
+/// Order in which the relaxation applies constraint corrections (docs/MODEL.md §4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Order {
@@ -365,8 +371,49 @@ pub enum Precision {
     F64,
 }
 
-/// Solver settings: the speed/accuracy knobs (DESIGN §7).
+impl Precision {
+    /// `f32` or `f64`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+    /// The largest finite value (`f32::MAX` or `f64::MAX`), in f64.
+    pub fn max_value(self) -> f64 {
+        match self {
+            Precision::F32 => f32::MAX as f64,
+            Precision::F64 => f64::MAX,
+        }
+    }
+    /// The smallest positive normal value (`MIN_POSITIVE`), in f64.
+    pub fn min_positive(self) -> f64 {
+        match self {
+            Precision::F32 => f32::MIN_POSITIVE as f64,
+            Precision::F64 => f64::MIN_POSITIVE,
+        }
+    }
+    /// The longest coordinate or length a scene may hold in this precision,
+    /// L = √(MAX / 3) / 1024 (≈ 1.04e16 m in f32, ≈ 7.6e150 m in f64): a
+    /// vector whose components are sums of up to 1024 values of magnitude
+    /// ≤ L has a finite squared length, so squared distances across the
+    /// scene (coordinates within ±L differ by at most 2L), x + d, summed
+    /// Jacobi corrections and (r_a + r_b)² never overflow (docs/MODEL.md §7).
+    pub fn max_length(self) -> f64 {
+        (self.max_value() / 3.0).sqrt() / 1024.0
+    }
+    /// The shortest radius this precision carries, √MIN_POSITIVE · 1024
+    /// (≈ 1.1e-16 m in f32, ≈ 1.5e-151 m in f64): its square and the
+    /// squares of small multiples of it are normal numbers, so contact
+    /// tests `|x_b − x_a|² < (r_a + r_b)²` do not underflow to 0.
+    pub fn min_length(self) -> f64 {
+        self.min_positive().sqrt() * 1024.0
+    }
+}
+
+/// Solver settings: the speed/accuracy knobs.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Solver {
     /// Time step of one `step` (s), > 0.
     pub dt: f64,
@@ -408,6 +455,7 @@ impl Solver {
 
 /// A complete scene.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Scene {
     /// The particles.
     pub particles: Particles,
@@ -432,6 +480,10 @@ pub struct Scene {
     /// Solver settings.
     #[serde(default)]
     pub solver: Solver,
+    /// The first mistake a [`crate::SceneBuilder`] recorded; validation
+    /// and writing report it. Never part of a scene file.
+    #[serde(skip)]
+    builder_error: Option<Box<crate::plan::SceneError>>,
 }
 
 /// A scene file that could not be read or parsed.
@@ -445,6 +497,18 @@ pub enum LoadError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// The file is not UTF-8 text.
+    #[error("scene {origin} is not UTF-8: invalid byte at offset {offset} (line {line}, column {column})")]
+    Encoding {
+        /// The file path, or `<bytes>`.
+        origin: String,
+        /// 0-based byte offset of the first invalid byte.
+        offset: usize,
+        /// 1-based line of that byte.
+        line: usize,
+        /// 1-based column (in bytes) of that byte.
+        column: usize,
+    },
     /// The text is not a valid scene.
     #[error("scene {origin} does not parse at line {line}, column {column}: {message}")]
     Parse {
@@ -454,39 +518,262 @@ pub enum LoadError {
         line: usize,
         /// 1-based column.
         column: usize,
-        /// serde's message (names the field and the expected type).
+        /// serde's message (names the field and the expected type); for an
+        /// unknown field or variant it leads with the nearest known name.
         message: String,
+        /// For an unknown field or variant, the nearest known name.
+        nearest: Option<String>,
     },
 }
 
+/// For serde's "unknown field `x`, expected one of `a`, `b`" (or variant),
+/// the unknown name and the nearest expected one (Levenshtein distance,
+/// ties to the first listed).
+fn nearest_name(message: &str) -> Option<(String, String)> {
+    let rest = message
+        .strip_prefix("unknown field `")
+        .or_else(|| message.strip_prefix("unknown variant `"))?;
+    let (name, rest) = rest.split_once('`')?;
+    let expected = rest.split_once("expected")?.1;
+    let known: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+    let best = known.iter().min_by_key(|k| strsim::levenshtein(name, k))?;
+    Some((name.to_string(), best.to_string()))
+}
+
+/// 1-based line and column (in bytes) of byte `offset` of `bytes`.
+fn line_column(bytes: &[u8], offset: usize) -> (usize, usize) {
+    let before = &bytes[..offset.min(bytes.len())];
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let column = offset
+        - before
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |p| p + 1)
+        + 1;
+    (line, column)
+}
+
 impl Scene {
-    /// Parses a scene from JSON text.
+    /// Parses a scene from JSON text. Unknown fields are refused with the
+    /// nearest known name; every error has a line and column.
     pub fn from_json_str(text: &str) -> Result<Scene, LoadError> {
         Self::parse(text, "<string>")
+    }
+
+    /// Parses a scene from bytes that should be UTF-8 JSON; invalid UTF-8 is
+    /// reported with its byte offset ([`LoadError::Encoding`]).
+    pub fn from_json_bytes(bytes: &[u8]) -> Result<Scene, LoadError> {
+        Self::parse_bytes(bytes, "<bytes>")
     }
 
     /// Reads and parses a JSON scene file.
     pub fn from_json_file(path: impl AsRef<std::path::Path>) -> Result<Scene, LoadError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+        let bytes = std::fs::read(path).map_err(|source| LoadError::Io {
             path: path.display().to_string(),
             source,
         })?;
-        Self::parse(&text, &path.display().to_string())
+        Self::parse_bytes(&bytes, &path.display().to_string())
+    }
+
+    fn parse_bytes(bytes: &[u8], origin: &str) -> Result<Scene, LoadError> {
+        match std::str::from_utf8(bytes) {
+            Ok(text) => Self::parse(text, origin),
+            Err(e) => {
+                let offset = e.valid_up_to();
+                let (line, column) = line_column(bytes, offset);
+                Err(LoadError::Encoding {
+                    origin: origin.to_string(),
+                    offset,
+                    line,
+                    column,
+                })
+            }
+        }
     }
 
     fn parse(text: &str, origin: &str) -> Result<Scene, LoadError> {
-        serde_json::from_str(text).map_err(|e| LoadError::Parse {
-            origin: origin.to_string(),
-            line: e.line(),
-            column: e.column(),
-            message: e.to_string(),
+        serde_json::from_str(text).map_err(|e| {
+            let full = e.to_string();
+            // serde_json appends " at line L column C"; the position is kept
+            // in its own fields.
+            let suffix = format!(" at line {} column {}", e.line(), e.column());
+            let bare = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
+            let (message, nearest) = match nearest_name(&bare) {
+                Some((name, best)) => {
+                    let kind = if bare.starts_with("unknown field") {
+                        "field"
+                    } else {
+                        "variant"
+                    };
+                    let known = bare.split_once("expected").map_or("", |x| x.1.trim());
+                    (
+                        format!("unknown {kind} `{name}`, expected `{best}` (known: {known})"),
+                        Some(best),
+                    )
+                }
+                None => (bare, None),
+            };
+            LoadError::Parse {
+                origin: origin.to_string(),
+                line: e.line(),
+                column: e.column(),
+                message,
+                nearest,
+            }
         })
     }
 
-    /// Serialises the scene as pretty JSON.
-    pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("a scene always serialises")
+    /// Serialises the scene as pretty JSON, which [`Scene::from_json_str`]
+    /// reads back equal. A non-finite number (JSON has none: it would be
+    /// written as `null`, which cannot be read back) or a recorded builder
+    /// mistake is refused with the item, index and field.
+    pub fn to_json(&self) -> Result<String, crate::plan::SceneError> {
+        if let Some(e) = self.builder_error() {
+            return Err(e.clone());
+        }
+        self.check_finite()?;
+        serde_json::to_string_pretty(self).map_err(|e| {
+            crate::plan::SceneError::new(
+                crate::plan::Item::Scene,
+                None,
+                "scene",
+                e.to_string(),
+                "does not serialise",
+            )
+        })
+    }
+
+    /// The first builder mistake recorded in this scene, if any.
+    pub fn builder_error(&self) -> Option<&crate::plan::SceneError> {
+        self.builder_error.as_deref()
+    }
+
+    /// Records a builder mistake (only the first is kept).
+    pub(crate) fn record_builder_error(&mut self, e: crate::plan::SceneError) {
+        if self.builder_error.is_none() {
+            self.builder_error = Some(Box::new(e));
+        }
+    }
+
+    /// Every number of the scene finite, else the first non-finite one.
+    fn check_finite(&self) -> Result<(), crate::plan::SceneError> {
+        use crate::plan::{Item, SceneError};
+        let bad = |item, index, field: &str, value: &dyn std::fmt::Debug| {
+            SceneError::new(
+                item,
+                index,
+                field,
+                value,
+                "must be finite to be written (JSON has no NaN or infinity)",
+            )
+        };
+        let vec = |item, index, field: &str, v: DVec3| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(bad(item, index, field, &v))
+            }
+        };
+        let num = |item, index, field: &str, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(bad(item, index, field, &v))
+            }
+        };
+        let p = &self.particles;
+        for (i, x) in p.positions.iter().enumerate() {
+            vec(Item::Particle, Some(i), "position", *x)?;
+        }
+        for (i, v) in p.velocities.iter().enumerate() {
+            vec(Item::Particle, Some(i), "velocity", *v)?;
+        }
+        for (field, a) in [("radius", &p.radius), ("inv_mass", &p.inv_mass)] {
+            match a {
+                Attribute::Uniform(v) => num(Item::Particle, None, field, *v)?,
+                Attribute::PerParticle(vs) => {
+                    for (i, v) in vs.iter().enumerate() {
+                        num(Item::Particle, Some(i), field, *v)?;
+                    }
+                }
+            }
+        }
+        for (i, b) in self.bars.iter().enumerate() {
+            if let Some(l) = b.length {
+                num(Item::Bar, Some(i), "length", l)?;
+            }
+        }
+        for (i, a) in self.anchors.iter().enumerate() {
+            vec(Item::Anchor, Some(i), "point", a.point)?;
+            if let Some(d) = a.distance {
+                num(Item::Anchor, Some(i), "distance", d)?;
+            }
+        }
+        for (i, g) in self.guides.iter().enumerate() {
+            let at = Some(i);
+            let v = |f: &str, x: DVec3| vec(Item::Guide, at, f, x);
+            match &g.shape {
+                GuideShape::Plane { point, normal } => {
+                    v("shape.point", *point)?;
+                    v("shape.normal", *normal)?;
+                }
+                GuideShape::Line { point, direction } => {
+                    v("shape.point", *point)?;
+                    v("shape.direction", *direction)?;
+                }
+                GuideShape::Segment { a, b } => {
+                    v("shape.a", *a)?;
+                    v("shape.b", *b)?;
+                }
+                GuideShape::Circle {
+                    center,
+                    normal,
+                    radius,
+                } => {
+                    v("shape.center", *center)?;
+                    v("shape.normal", *normal)?;
+                    num(Item::Guide, at, "shape.radius", *radius)?;
+                }
+                GuideShape::Polyline { points, .. } => {
+                    for q in points {
+                        v("shape.points", *q)?;
+                    }
+                }
+            }
+            num(Item::Guide, at, "distance", g.distance)?;
+        }
+        for (i, c) in self.colliders.iter().enumerate() {
+            let at = Some(i);
+            let v = |f: &str, x: DVec3| vec(Item::Collider, at, f, x);
+            match c {
+                Collider::Plane { point, normal } => {
+                    v("point", *point)?;
+                    v("normal", *normal)?;
+                }
+                Collider::Box { min, max, .. } => {
+                    v("min", *min)?;
+                    v("max", *max)?;
+                }
+                Collider::Sphere { center, radius, .. } => {
+                    v("center", *center)?;
+                    num(Item::Collider, at, "radius", *radius)?;
+                }
+                Collider::Capsule { a, b, radius } => {
+                    v("a", *a)?;
+                    v("b", *b)?;
+                    num(Item::Collider, at, "radius", *radius)?;
+                }
+            }
+        }
+        vec(Item::Forces, None, "gravity", self.forces.gravity)?;
+        num(Item::Forces, None, "damping", self.forces.damping)?;
+        if let CellSize::Fixed(c) = self.collisions.cell_size {
+            num(Item::Collisions, None, "cell_size", c)?;
+        }
+        num(Item::Solver, None, "dt", self.solver.dt)?;
+        num(Item::Solver, None, "omega", self.solver.omega)?;
+        Ok(())
     }
 
     /// Number of particles.

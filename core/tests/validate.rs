@@ -394,7 +394,7 @@ fn plan_has_only_the_stages_the_scene_needs() {
 #[test]
 fn scene_files_round_trip_and_bad_files_say_where() {
     let s = base();
-    let back = Scene::from_json_str(&s.to_json()).unwrap();
+    let back = Scene::from_json_str(&s.to_json().unwrap()).unwrap();
     assert_eq!(back, s);
     let e = Scene::from_json_str("{ \"particles\": { \"positions\": [[0,0,0]], \"radius\": {\"uniform\": \"big\"}, \"inv_mass\": {\"uniform\": 1} } }").unwrap_err();
     let msg = e.to_string();
