@@ -220,7 +220,9 @@ impl SceneBuilder {
         inv_mass: f64,
     ) -> Range<u32> {
         let start = self.len() as u32;
-        let total = u64::from(counts.x) * u64::from(counts.y) * u64::from(counts.z);
+        let total = u64::from(counts.x)
+            .saturating_mul(u64::from(counts.y))
+            .saturating_mul(u64::from(counts.z));
         if !self.room("block", "counts", counts, total) {
             return start..start;
         }

@@ -588,7 +588,7 @@ impl V {
                 field,
                 w,
                 &format!(
-                    "non-zero but below {lo:e}, it rounds to 0 or a subnormal in {} and the particle would be pinned: use 0 to pin it",
+                    "non-zero but below {lo:.3e}, it rounds to 0 or a subnormal in {} and the particle would be pinned: use 0 to pin it",
                     self.prec.name()
                 ),
             ));
@@ -841,7 +841,7 @@ fn check_solver(scene: &Scene) -> Result<(), SceneError> {
             "dt",
             sv.dt,
             &format!(
-                "h = dt / substeps = {h:e} s: h² = {h2:e} must be within [{:e}, {:.3e}] in {} (a·h², docs/MODEL.md §2)",
+                "h = dt / substeps = {h:e} s: h² = {h2:e} must be within [{:.3e}, {:.3e}] in {} (a·h², docs/MODEL.md §2)",
                 prec.min_positive(),
                 prec.max_value(),
                 prec.name()
