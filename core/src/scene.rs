@@ -527,8 +527,10 @@ pub enum LoadError {
 }
 
 /// For serde's "unknown field `x`, expected one of `a`, `b`" (or variant),
-/// the unknown name and the nearest expected one (Levenshtein distance,
-/// ties to the first listed).
+/// the unknown name and the nearest expected one: the highest Jaro–Winkler
+/// similarity (the measure clap uses for its suggestions; it favours a
+/// shared prefix, so `dir` suggests `direction` rather than the
+/// fewer-edits-away `point`), ties to the first listed.
 fn nearest_name(message: &str) -> Option<(String, String)> {
     let rest = message
         .strip_prefix("unknown field `")
@@ -536,7 +538,14 @@ fn nearest_name(message: &str) -> Option<(String, String)> {
     let (name, rest) = rest.split_once('`')?;
     let expected = rest.split_once("expected")?.1;
     let known: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
-    let best = known.iter().min_by_key(|k| strsim::levenshtein(name, k))?;
+    let mut best: Option<(&str, f64)> = None;
+    for k in known {
+        let score = strsim::jaro_winkler(name, k);
+        if best.is_none_or(|(_, b)| score > b) {
+            best = Some((k, score));
+        }
+    }
+    let (best, _) = best?;
     Some((name.to_string(), best.to_string()))
 }
 
