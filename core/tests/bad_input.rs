@@ -567,7 +567,8 @@ fn metrics_refuse_short_buffers() {
 fn kinematic_targets_are_checked_in_the_precision() {
     let plan = base(Precision::F32).validate().unwrap();
     assert!(check_kinematic_targets(&plan, &[(0, DVec3::new(2.0, 0.0, 0.0))]).is_ok());
-    let cases: Vec<(&str, Vec<(u32, DVec3)>, &str)> = vec![
+    type Targets = Vec<(u32, DVec3)>;
+    let cases: Vec<(&str, Targets, &str)> = vec![
         (
             "target 1e39",
             vec![(0, DVec3::new(1e39, 0.0, 0.0))],
