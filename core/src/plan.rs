@@ -268,9 +268,10 @@ pub const AUTO_CELL_MARGIN: f64 = 1e-4;
 pub const MAX_INDEXABLE_PARTICLES: usize = (u32::MAX - 1) as usize;
 
 /// The default largest particle count, 2²⁴ = 16 777 216 ([`Limits`]).
-/// At this size the serial backend alone needs about 1.5 GB in f32 (see
-/// [`MemoryEstimate`]) and the plan another 0.4–1 GB, which is more than a
-/// test run or a desktop simulation should take without a deliberate
+/// At this size the serial backend alone needs, in f32 ([`MemoryEstimate`]),
+/// 0.40 GB without contacts, 0.74 GB with linked or sorted cells and
+/// 5.7 GB with multi-cell contacts, and the plan another 0.40–1.07 GB: more
+/// than a test run or a desktop simulation should take without a deliberate
 /// choice; the benches stop at 10⁶. Raise it with [`Limits::max_particles`]
 /// on a large machine.
 pub const MAX_PARTICLES: usize = 1 << 24;
@@ -289,17 +290,19 @@ pub const MAX_BYTES: u64 = 1 << 35;
 /// relaxation sweeps over every constraint, so at 2²⁰ one step of a
 /// 10⁴-particle scene is ~10¹⁰ projections (hours on the serial backend):
 /// a larger product is a typo (`u32::MAX` used to pass), not a setting.
-/// It also bounds h = dt / substeps from below by 2⁻²⁰·dt, so h² stays a
-/// normal number for every dt validation admits. Substeps alone are bounded
-/// by the same number (iterations 0 still runs the substeps).
+/// Substeps alone are bounded by the same number (iterations 0 still runs
+/// the substeps); h = dt / substeps is checked on its own (h² must be a
+/// normal, finite number of the precision).
 pub const MAX_SWEEPS_PER_STEP: u64 = 1 << 20;
 
 /// Shortest and longest accepted length of a plane normal, line direction
-/// or circle normal (m, before normalisation): outside [1e-12, 1e12] the
-/// vector is degenerate — its square under- or overflows f32 (1e-24 is
-/// below f32's 1.2e-38 only after a further product, 1e24 stays finite),
-/// and in f32 a normal of length 1e20 or 1e-30 had no effect. Validation
-/// normalises accepted vectors once in f64.
+/// or circle normal (before normalisation). Inside [1e-12, 1e12] the
+/// squared length (1e-24 … 1e24) and its products with coordinates stay
+/// well inside f32's normal range; outside it the vector is a unit mistake
+/// or the remains of a degenerate computation (in f32 a plane normal of
+/// length 1e20 or 1e-30 had no effect: its square over- or underflows).
+/// Validation normalises accepted vectors once in f64, so backends get unit
+/// vectors.
 pub const NORMAL_LENGTH_RANGE: (f64, f64) = (1e-12, 1e12);
 
 /// Size limits checked by [`Scene::validate_with`] and
@@ -345,10 +348,13 @@ pub enum BackendKind {
 }
 
 /// Bytes a scene needs: the plan (the validated copy of the scene plus rest
-/// lengths), and what each backend allocates when it is created — particle
-/// state, the constant model, Jacobi accumulators, grid and gather tables —
-/// from the data layout of this version, rounded up. Buffers that grow with
-/// the number of contacts found while stepping are not included.
+/// lengths), and what each backend allocates for it — particle state, the
+/// constant model, Jacobi accumulators, the grid of the scene's strategy
+/// (multi-cell counted at its 8 cells per particle) and gather tables —
+/// from the data layout of this version (backend-cpu, backend-rayon and
+/// backend-gpu at the time of writing; keep in step when a layout changes).
+/// Buffers that grow with the number of contacts found while stepping are
+/// not included.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct MemoryEstimate {
     /// The plan: the scene in f64 and the derived per-item data.
@@ -414,7 +420,13 @@ impl MemoryEstimate {
         };
         let contacts = scene.collisions.enabled && n > 1;
         let jacobi = scene.solver.order != Order::GaussSeidel;
-        let table = if contacts { 4 * (2 * n + 1) } else { 0 };
+        let coloured = scene.solver.order == Order::Coloured;
+        // Bucket table: table_size(n) entries (the next power of two, ≤ 2n).
+        let m = crate::grid::table_size(p.len()) as u64;
+        // Multi-cell inserts a particle in every cell its box touches: at
+        // most 8 with the cell at least a diameter (seed §3.2).
+        const CELLS: u64 = 8;
+        let strategy = scene.collisions.strategy;
         // Particle state x, d and the attributes (docs/MODEL.md §1).
         let state = n * (2 * v + s * pp(&p.radius) + s * pp(&p.inv_mass));
         // The model: bars (a, b, rest), anchors (particle, point, distance),
@@ -425,33 +437,66 @@ impl MemoryEstimate {
             + guides * (8 + 2 * v + 2 * s)
             + points * v
             + colliders * (8 + 2 * v + s);
-        // Jacobi sums and counts per particle; colour batches per bar.
-        let accum = if jacobi { n * (v + 4) + bars * 8 } else { 0 };
-        // Grid: the largest strategy, multi-cell — up to 8 cell entries of
-        // 8 B per particle, bounding boxes (2 vectors), cell keys (12 B),
-        // a scratch index — plus the bucket table of 2n + 1 entries.
-        let grid = if contacts {
-            n * (64 + 2 * v + 12 + 8) + table
-        } else {
-            0
+        // Jacobi sums and counts per particle; colour batches (an index per
+        // bar) for the coloured order.
+        let accum = if jacobi { n * (v + 4) } else { 0 } + if coloured { bars * 4 } else { 0 };
+        // Grids (cell keys are 3 × i32, entries (index, cell) 16 B, scratch
+        // (bucket, index, cell) 20 B).
+        let cpu_grid = match strategy {
+            _ if !contacts => 0,
+            GridStrategy::LinkedCells => 4 * m + n * (4 + 12),
+            GridStrategy::SortedCells => 4 * (m + 1) + n * (4 + 12),
+            GridStrategy::MultiCell => 4 * (m + 1) + n * (CELLS * (16 + 20) + 2 * v),
         };
-        let cpu = state + model + accum + grid;
-        // Rayon adds per-particle contact counts and starts (8 B), packed
-        // grid entries (a vector and two indices), bar references (2 × 4 B
-        // and 2 vectors per bar) and anchor/guide gathers (8 B per particle
-        // each).
-        let rayon = cpu
-            + if contacts { n * (8 + v + 8) } else { 0 }
-            + if jacobi { bars * (8 + 2 * v) } else { 0 }
-            + if anchors > 0 { 8 * n } else { 0 }
-            + if guides > 0 { 8 * n } else { 0 };
-        // GPU: f32 state with 16-byte vectors (x, d, previous x), radius and
-        // inverse mass, Jacobi sums, grid keys, cell table; bars as 16 B,
-        // adjacency 2 × 4 B per bar; anchors/guides/colliders as 64 B.
-        let gpu = n * (3 * 16 + 8 + 16 + 4 + 32)
-            + table
-            + bars * (16 + 8)
-            + (anchors + guides + colliders + points) * 64;
+        let cpu = state + model + accum + cpu_grid;
+        // Rayon: the same state and model; its grids add packed entries
+        // (position, cell, index) or atomic counters; the contact pass keeps
+        // per-particle counts and starts (8 B); Jacobi bars keep references
+        // (2 × 4 B per bar, 4 B per particle) and both corrections (2
+        // vectors per bar); anchor and guide gathers a row per particle and
+        // an index per item.
+        let rayon_grid = match strategy {
+            _ if !contacts => 0,
+            GridStrategy::LinkedCells => 4 * m + n * (4 + 12),
+            GridStrategy::SortedCells => 4 * (m + 1) + n * (v + 16 + 12 + 4),
+            GridStrategy::MultiCell => 8 * m + 4 + n * (CELLS * (20 + 4 + 16) + 2 * v),
+        };
+        let rayon = state
+            + model
+            + accum
+            + rayon_grid
+            + if contacts { 8 * n + 4 } else { 0 }
+            + if jacobi {
+                bars * (8 + 2 * v) + 8 * n
+            } else {
+                0
+            }
+            + if anchors > 0 { 8 * n + 4 * anchors } else { 0 }
+            + if guides > 0 { 8 * n + 4 * guides } else { 0 };
+        // GPU (f32, vectors padded to 16 B): two position buffers and the
+        // displacements, 8 B of attributes per particle, the grid of the
+        // strategy, bars 16 B (+ adjacency 4 B per end and per particle for
+        // Jacobi), anchors 16 B + a row, guides 64 B + a row, polyline
+        // points 16 B, colliders 48 B, 64 B of parameters.
+        let gpu_grid = match strategy {
+            _ if !contacts => 0,
+            GridStrategy::LinkedCells => 4 * m + 16 * n,
+            GridStrategy::SortedCells => 4 * (2 * m + m / 64 + 1) + 48 * n,
+            GridStrategy::MultiCell => 4 * m + n * (CELLS * 16 + 32),
+        };
+        let gpu = 64
+            + n * (3 * 16 + 8)
+            + gpu_grid
+            + bars * 16
+            + if jacobi && !coloured {
+                4 * (n + 1 + 2 * bars)
+            } else {
+                0
+            }
+            + anchors * 20
+            + guides * 68
+            + points * 16
+            + colliders * 48;
         MemoryEstimate {
             plan,
             cpu,
