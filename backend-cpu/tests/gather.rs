@@ -86,3 +86,29 @@ fn unequal_masses_keep_the_centre_of_mass() {
         );
     }
 }
+
+/// The plan's memory estimate covers what the backend holds after
+/// stepping (state + grid + contact buffers), for every strategy: the
+/// estimate is what validation checks before anything is allocated, so it
+/// must not undercount.
+#[test]
+fn memory_estimate_covers_the_backend() {
+    for strategy in GridStrategy::ALL {
+        let plan = particula_core::scenes::granular_box(3000, strategy)
+            .validate()
+            .unwrap();
+        let mut sim = CpuBackend::new(&plan).unwrap();
+        sim.step(3).unwrap();
+        let held = (sim.stats().grid_bytes + sim.state_bytes()) as u64;
+        let est = plan.memory_estimate().cpu;
+        assert!(
+            held <= est,
+            "{strategy:?}: holds {held} B, estimate {est} B"
+        );
+        // And it is an estimate, not a blanket: within 2× of what is held.
+        assert!(
+            est <= 2 * held + 4096,
+            "{strategy:?}: estimate {est} B for {held} B held"
+        );
+    }
+}

@@ -69,7 +69,7 @@ fn run<B: Backend>(plan: &Plan, state_bytes: impl Fn(&B) -> usize) -> Run {
     let (mut x, mut d) = (vec![Default::default(); n], vec![Default::default(); n]);
     b.read_positions(&mut x).expect("read");
     b.read_displacements(&mut d).expect("read");
-    let m = measure(plan, &x, &d);
+    let m = measure(plan, &x, &d).expect("buffers of the plan's length");
     let st = b.stats();
     Run {
         ms,

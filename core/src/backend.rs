@@ -210,53 +210,5 @@ pub fn check_len(out_len: usize, n: usize, field: &str) -> Result<(), BackendErr
 /// given once, every particle pinned, every target finite. Shared by all backends so they
 /// reject exactly the same input.
 pub fn check_kinematic(plan: &Plan, targets: &[(u32, DVec3)]) -> Result<(), BackendError> {
-    let p = &plan.scene().particles;
-    let mut seen = std::collections::HashSet::with_capacity(targets.len());
-    for &(i, x) in targets {
-        let item = crate::plan::Item::Particle;
-        if !seen.insert(i) {
-            return Err(SceneError::new(
-                item,
-                Some(i as usize),
-                "index",
-                i,
-                "kinematic target given more than once in one call",
-            )
-            .into());
-        }
-        if i as usize >= p.len() {
-            return Err(SceneError::new(
-                item,
-                Some(i as usize),
-                "index",
-                i,
-                format!(
-                    "kinematic target out of range (the scene has {} particles)",
-                    p.len()
-                ),
-            )
-            .into());
-        }
-        if p.inv_mass.get(i as usize) != 0.0 {
-            return Err(SceneError::new(
-                item,
-                Some(i as usize),
-                "inv_mass",
-                p.inv_mass.get(i as usize),
-                "kinematic targets are for pinned particles (inv_mass = 0)",
-            )
-            .into());
-        }
-        if !x.is_finite() {
-            return Err(SceneError::new(
-                item,
-                Some(i as usize),
-                "kinematic position",
-                x,
-                "must be finite (no NaN or infinity)",
-            )
-            .into());
-        }
-    }
-    Ok(())
+    crate::plan::check_kinematic_targets(plan, targets).map_err(BackendError::from)
 }

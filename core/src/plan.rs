@@ -440,32 +440,53 @@ impl MemoryEstimate {
         // Jacobi sums and counts per particle; colour batches (an index per
         // bar) for the coloured order.
         let accum = if jacobi { n * (v + 4) } else { 0 } + if coloured { bars * 4 } else { 0 };
-        // Grids (cell keys are 3 × i32, entries (index, cell) 16 B, scratch
-        // (bucket, index, cell) 20 B).
-        let cpu_grid = match strategy {
+        // Grids (core::cells, shared by cpu and rayon): cell keys are
+        // 3 × i32, multi-cell entries (index, cell) 16 B and scratch
+        // (bucket, index, cell) 20 B; the sorted grid keeps per particle
+        // its cell, both maps, key, source and the permutation scratch, and
+        // a start table of the dense box (≤ 4·N + 65 entries) or the hash
+        // table.
+        let grid = match strategy {
             _ if !contacts => 0,
             GridStrategy::LinkedCells => 4 * m + n * (4 + 12),
-            GridStrategy::SortedCells => 4 * (m + 1) + n * (4 + 12),
+            GridStrategy::SortedCells => {
+                4 * (m + 1).max(4 * n + 65)
+                    + n * (12
+                        + 4
+                        + 4
+                        + 4
+                        + 4
+                        + 4
+                        + 12
+                        + v
+                        + s * u64::from(pp(&p.radius) + pp(&p.inv_mass) > 0))
+            }
             GridStrategy::MultiCell => 4 * (m + 1) + n * (CELLS * (16 + 20) + 2 * v),
         };
-        let cpu = state + model + accum + cpu_grid;
-        // Rayon: the same state and model; its grids add packed entries
-        // (position, cell, index) or atomic counters; the contact pass keeps
-        // per-particle counts and starts (8 B); Jacobi bars keep references
-        // (2 × 4 B per bar, 4 B per particle) and both corrections (2
-        // vectors per bar); anchor and guide gathers a row per particle and
-        // an index per item.
-        let rayon_grid = match strategy {
-            _ if !contacts => 0,
-            GridStrategy::LinkedCells => 4 * m + n * (4 + 12),
-            GridStrategy::SortedCells => 4 * (m + 1) + n * (v + 16 + 12 + 4),
-            GridStrategy::MultiCell => 8 * m + 4 + n * (CELLS * (20 + 4 + 16) + 2 * v),
+        // The Jacobi contact gather (core::contact): a correction per
+        // particle, counts with averaging, and with the sorted grid the
+        // candidate list (16 entries, a length and the build positions).
+        let gather = if contacts && jacobi {
+            n * (v
+                + if scene.solver.averaging { 4 } else { 0 }
+                + if strategy == GridStrategy::SortedCells {
+                    4 * crate::contact::LIST_CAPACITY as u64 + 4 + v
+                } else {
+                    0
+                })
+        } else {
+            0
         };
+        let cpu = state + model + accum + grid + gather;
+        // Rayon: the same state, model, grid and gather; Jacobi bars keep
+        // references (2 × 4 B per bar, 4 B per particle) and both
+        // corrections (2 vectors per bar); anchor and guide gathers a row
+        // per particle and an index per item.
         let rayon = state
             + model
             + accum
-            + rayon_grid
-            + if contacts { 8 * n + 4 } else { 0 }
+            + grid
+            + gather
             + if jacobi {
                 bars * (8 + 2 * v) + 8 * n
             } else {

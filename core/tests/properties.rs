@@ -205,7 +205,9 @@ fn stays_finite<R: Real>(plan: &Plan, substeps: usize) -> bool {
         for _ in 0..model.iterations {
             for b in &model.bars {
                 let (a, bb) = (b.a as usize, b.b as usize);
-                if let Some((da, db)) = b.corrections(st.x[a], st.x[bb], &st.inv_mass) {
+                if let Some((da, db)) =
+                    b.corrections(st.x[a], st.x[bb], st.inv_mass.get(a), st.inv_mass.get(bb))
+                {
                     add(&mut st, a, da);
                     add(&mut st, bb, db);
                 }
