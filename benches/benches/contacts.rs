@@ -12,7 +12,9 @@
 //! the same start, alternately, best of `PARTICULA_BENCH_REPS` (default 1).
 //! Knobs: `PARTICULA_BENCH_MAX_N` (default 10⁶), `PARTICULA_BENCH_MIN_N`
 //! (default 10³), `PARTICULA_BENCH_K` (e.g. `2` or `1,2,4`, the default),
-//! `PARTICULA_BENCH_WARM` (warm-up steps, overriding the default policy).
+//! `PARTICULA_BENCH_WARM` (warm-up steps, overriding the default policy);
+//! `PARTICULA_BENCH_ONE_CELL=1` runs only the 10⁴-particles-in-one-cell
+//! case and prints the memory held.
 //!
 //! ```text
 //! PARTICULA_BENCH_MAX_N=100000 cargo bench -p particula-benches --bench contacts
@@ -79,7 +81,57 @@ fn run<B: Backend>(plan: &Plan, state_bytes: impl Fn(&B) -> usize) -> Run {
     }
 }
 
+/// 10⁴ particles in one cell (radius 0.5 inside a cube of edge 0.9): the
+/// worst case of the candidate list (every list overflows and the gather
+/// searches the cell), which must stay O(N) in memory. One step, one
+/// substep, one iteration; prints the bytes the backends hold.
+fn one_cell() {
+    let mut b = particula_core::SceneBuilder::new();
+    b.random_fill(
+        particula_core::glam::DVec3::ZERO,
+        particula_core::glam::DVec3::splat(0.9),
+        10_000,
+        (0.5, 0.5),
+        1.0,
+        7,
+    );
+    b.gravity(particula_core::glam::DVec3::ZERO)
+        .collisions(GridStrategy::SortedCells);
+    let s = b.solver();
+    s.order = particula_core::Order::Jacobi;
+    s.substeps = 1;
+    s.iterations = 1;
+    let plan = b.build().validate().expect("valid scene");
+    for name in ["cpu", "rayon"] {
+        let t = Instant::now();
+        let (held, ok) = if name == "cpu" {
+            let mut sim = CpuBackend::new(&plan).expect("backend");
+            sim.step(1).expect("step");
+            (
+                sim.stats().grid_bytes + sim.state_bytes(),
+                sim.stats().contacts,
+            )
+        } else {
+            let mut sim = RayonBackend::new(&plan).expect("backend");
+            sim.step(1).expect("step");
+            (
+                sim.stats().grid_bytes + sim.state_bytes(),
+                sim.stats().contacts,
+            )
+        };
+        println!(
+            "10 000 particles in one cell, {name}: {:.1} MB held, {ok} contacts, {:.2} s for one step",
+            held as f64 / 1e6,
+            t.elapsed().as_secs_f64()
+        );
+    }
+}
+
 fn main() {
+    if std::env::var("PARTICULA_BENCH_ONE_CELL").is_ok_and(|v| v == "1") {
+        one_cell();
+        return;
+    }
     let (min_n, max_n) = (
         env_usize("PARTICULA_BENCH_MIN_N", 1_000),
         env_usize("PARTICULA_BENCH_MAX_N", 1_000_000),
