@@ -112,3 +112,46 @@ fn memory_estimate_covers_the_backend() {
         );
     }
 }
+
+/// The cell-ordered state of `SortedCells` keeps the user's indices for
+/// bars, anchors, guides, kinematic targets and reads: the demo (every
+/// stage) run with `SortedCells` and with `LinkedCells` differs only by
+/// the order in which a particle's contact corrections are summed, so in
+/// f64 over 3 steps the two agree to rounding (1e-9 m: ~10⁴ operations of
+/// relative 1e-16 on coordinates of order 10); a wrong index map would move
+/// particles by a bar length or a radius (≥ 0.05 m).
+#[test]
+fn sorted_state_order_keeps_user_indices() {
+    let mut base = particula_core::scenes::demo();
+    base.solver.order = Order::Jacobi;
+    base.solver.precision = Precision::F64;
+    // Pin one pile particle, to move it kinematically below.
+    let n = base.len();
+    let mut w: Vec<f64> = (0..n).map(|i| base.particles.inv_mass.get(i)).collect();
+    w[5] = 0.0;
+    base.particles.inv_mass = particula_core::Attribute::PerParticle(w);
+    let mut runs = Vec::new();
+    for strategy in [GridStrategy::LinkedCells, GridStrategy::SortedCells] {
+        let mut s = base.clone();
+        s.collisions.strategy = strategy;
+        let plan = s.validate().unwrap();
+        let mut sim = CpuBackend::new(&plan).unwrap();
+        sim.step(2).unwrap();
+        let pinned = 5u32;
+        let mut x = vec![DVec3::ZERO; plan.len()];
+        sim.read_positions(&mut x).unwrap();
+        let target = x[pinned as usize] + DVec3::new(0.01, 0.0, 0.0);
+        sim.set_kinematic(&[(pinned, target)]).unwrap();
+        sim.read_positions(&mut x).unwrap();
+        assert_eq!(x[pinned as usize], target, "{strategy:?}: kinematic target");
+        sim.step(1).unwrap();
+        sim.read_positions(&mut x).unwrap();
+        runs.push(x);
+    }
+    let e = runs[0]
+        .iter()
+        .zip(&runs[1])
+        .map(|(a, b)| a.distance(*b))
+        .fold(0.0, f64::max);
+    assert!(e < 1e-9, "SortedCells vs LinkedCells: {e:e} m");
+}
