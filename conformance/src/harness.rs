@@ -116,6 +116,10 @@ pub struct Ctx<'a> {
     backend: Option<&'static str>,
     /// The scenario being run.
     pub scenario: &'a Scenario,
+    /// Run the scenario's degraded twin ([`Scenario::twin`]): the same
+    /// scene with one knob made worse, checked against the *primary*
+    /// scene's bounds, which it must fail.
+    pub degraded: bool,
 }
 
 impl<'a> Ctx<'a> {
@@ -125,6 +129,16 @@ impl<'a> Ctx<'a> {
             factory,
             backend: None,
             scenario,
+            degraded: false,
+        }
+    }
+
+    /// `primary` for the scenario's own run, `twin` for its degraded twin.
+    pub fn pick<T>(&self, primary: T, twin: T) -> T {
+        if self.degraded {
+            twin
+        } else {
+            primary
         }
     }
 
@@ -234,8 +248,25 @@ pub fn run_scenario<B: Backend + 'static>(s: &Scenario) -> ScenarioResult {
 
 /// Runs one scenario with an explicit factory (used for wrapped backends).
 pub fn run_with(s: &Scenario, factory: Factory<'_>, fallback_name: String) -> ScenarioResult {
+    run_variant(s, factory, fallback_name, false)
+}
+
+/// Runs the degraded twin of a scenario ([`Scenario::twin`]) on backend
+/// `B`: a correct backend must *fail* it, or the scenario's bounds are too
+/// loose to catch the degradation.
+pub fn run_twin<B: Backend + 'static>(s: &Scenario) -> ScenarioResult {
+    run_variant(s, &boxed::<B>, short_type_name::<B>(), true)
+}
+
+fn run_variant(
+    s: &Scenario,
+    factory: Factory<'_>,
+    fallback_name: String,
+    degraded: bool,
+) -> ScenarioResult {
     let t0 = Instant::now();
     let mut ctx = Ctx::new(s, factory);
+    ctx.degraded = degraded;
     let r = catch_unwind(AssertUnwindSafe(|| (s.check)(&mut ctx)));
     let ms = t0.elapsed().as_secs_f64() * 1e3;
     let (outcome, metric) = match r {
@@ -390,79 +421,65 @@ pub fn agreement_with(
     }
 }
 
-/// Writes a line to the process's stderr directly, past the test
-/// harness's output capture, so that NOT RUN cases are visible in a plain
-/// `cargo test`.
-pub fn shout(line: &str) {
-    use std::io::Write;
-    let mut e = std::io::stderr().lock();
-    let _ = writeln!(e, "{line}");
+/// How a case ends in a test harness (see `tests/backends.rs`, run under
+/// `libtest-mimic`): passed, *not run* (reported as ignored, with the
+/// reason) or failed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Verdict {
+    /// Passed; the line says what was measured.
+    Pass(String),
+    /// Not run; the reason.
+    NotRun(String),
+    /// Failed; the message.
+    Fail(String),
 }
 
-/// The body of a generated per-scenario test (see [`crate::backend_tests!`]):
-/// runs scenario `name` on `B`, prints the outcome, panics on a failure,
-/// and on a not-run case either panics (`strict`, for the cpu reference,
-/// which supports every option) or prints `NOT RUN: …` loudly.
-pub fn expect<B: Backend + 'static>(name: &str, strict: bool) {
-    let s = crate::scenarios::by_name(name).unwrap_or_else(|| panic!("no scenario named {name}"));
-    report_case(run_scenario::<B>(s), strict);
-}
-
-/// The body of a generated agreement test: `tolerance` overrides the
-/// scenarios' own tolerances (0 for the cpu-against-itself determinism test).
-pub fn expect_agreement<B: Backend + 'static>(tolerance: Option<f64>) {
-    let mut failures = Vec::new();
-    for s in crate::scenarios::all() {
-        let r = agreement::<B>(s, tolerance);
-        println!(
-            "{:<20} {:<8} {:>12} {}",
-            r.scenario,
-            r.outcome.label(),
-            r.metric
-                .map(|m| format!("{m:.3e}"))
-                .unwrap_or_else(|| "-".into()),
-            r.outcome.reason()
-        );
-        match &r.outcome {
-            Outcome::Pass => {}
-            Outcome::NotRun(why) => shout(&format!(
-                "NOT RUN: {} agreement {}: {why}",
-                r.backend, r.scenario
-            )),
-            Outcome::Fail(why) => failures.push(format!("{}: {why}", r.scenario)),
-        }
-    }
-    assert!(
-        failures.is_empty(),
-        "agreement failures:\n{}",
-        failures.join("\n")
-    );
-}
-
-fn report_case(r: ScenarioResult, strict: bool) {
+/// The verdict on one scenario result. `strict` (for the cpu reference,
+/// which supports every option) turns a not-run case into a failure.
+pub fn verdict(r: &ScenarioResult, strict: bool) -> Verdict {
     let metric = r
         .metric
         .map(|m| format!("{m:.4e}"))
         .unwrap_or_else(|| "-".into());
-    println!(
-        "{} on {}: {} ({} = {metric}, {:.1} ms)",
-        r.scenario, r.backend, r.outcome, r.metric_name, r.ms
-    );
     match &r.outcome {
-        Outcome::Pass => {}
-        Outcome::Fail(why) => panic!("{} on {} FAILED: {why}", r.scenario, r.backend),
-        Outcome::NotRun(why) => {
-            if strict {
-                panic!(
-                    "{} on {} was NOT RUN, but this backend must support every option: {why}",
-                    r.scenario, r.backend
-                );
-            }
-            shout(&format!(
-                "\n*** NOT RUN: {} on {}: {why} (not counted as a pass) ***\n",
-                r.scenario, r.backend
-            ));
-        }
+        Outcome::Pass => Verdict::Pass(format!(
+            "{} on {}: pass ({} = {metric}, {:.1} ms)",
+            r.scenario, r.backend, r.metric_name, r.ms
+        )),
+        Outcome::Fail(why) => Verdict::Fail(format!(
+            "{} on {} FAILED ({} = {metric}): {why}",
+            r.scenario, r.backend, r.metric_name
+        )),
+        Outcome::NotRun(why) if strict => Verdict::Fail(format!(
+            "{} on {} was NOT RUN, but this backend must support every option: {why}",
+            r.scenario, r.backend
+        )),
+        Outcome::NotRun(why) => Verdict::NotRun(format!("not run on {}: {why}", r.backend)),
+    }
+}
+
+/// The verdict on a degraded twin ([`run_twin`]): it must *fail* the
+/// scenario's checks. A pass means the scenario's bounds are too loose to
+/// see the degradation; an error other than a failed check (a refused
+/// option, a panic) means the twin did not test the bounds at all.
+pub fn twin_verdict(s: &Scenario, r: &ScenarioResult) -> Verdict {
+    match &r.outcome {
+        Outcome::Fail(why) if !why.starts_with("panicked") => Verdict::Pass(format!(
+            "twin of {} ({}) fails as it must: {why}",
+            s.name, s.twin
+        )),
+        Outcome::Fail(why) => Verdict::Fail(format!(
+            "twin of {} ({}) panicked instead of failing a check: {why}",
+            s.name, s.twin
+        )),
+        Outcome::Pass => Verdict::Fail(format!(
+            "twin of {} ({}) PASSED the scenario's checks ({} = {:?}): the bounds cannot see the degradation",
+            s.name, s.twin, r.metric_name, r.metric
+        )),
+        Outcome::NotRun(why) => Verdict::Fail(format!(
+            "twin of {} ({}) was not run on {}: {why}",
+            s.name, s.twin, r.backend
+        )),
     }
 }
 

@@ -7,30 +7,36 @@
 //! ```
 //!
 //! Exit status: 0 when nothing failed (not-run cases are listed, not
-//! failures), 1 when a scenario failed, 2 on bad arguments.
+//! failures), 1 when a scenario failed or a requested backend ran nothing
+//! at all (every scenario not run, e.g. no GPU adapter: a message says
+//! why), 2 on bad arguments.
 
 use particula_conformance::backends::{self, Entry, KNOWN};
 use particula_conformance::report::Report;
 use particula_conformance::scenarios;
+use particula_conformance::Outcome;
 use std::process::ExitCode;
 
 const USAGE: &str =
     "usage: particula-conformance [--backend all|cpu|rayon|gpu[,...]] [--scenario NAME[,...]]
-                             [--agreement] [--markdown PATH] [--csv PATH] [--list] [--help]
+                             [--agreement] [--twins] [--markdown PATH] [--csv PATH] [--list] [--help]
 
   --backend B     backends to run (default: all compiled in); comma-separated list allowed
   --scenario S    run only these scenarios (default: all; see --list)
   --agreement     also compare each non-cpu backend with cpu over 10 steps per scenario
+  --twins         also run each scenario's degraded twin on cpu (each must FAIL)
   --markdown PATH write the table as Markdown
   --csv PATH      write the table as CSV
   --list          list the scenarios and the compiled-in backends, then exit
-exit status: 0 if nothing failed, 1 if anything failed, 2 on bad arguments";
+exit status: 0 if nothing failed, 1 if anything failed or a requested backend
+ran no scenario at all, 2 on bad arguments";
 
 #[derive(Debug)]
 struct Args {
     backends: Vec<Entry>,
     scenarios: Option<Vec<String>>,
     agreement: bool,
+    twins: bool,
     markdown: Option<String>,
     csv: Option<String>,
     list: bool,
@@ -42,6 +48,7 @@ fn parse(mut it: impl Iterator<Item = String>) -> Result<Option<Args>, String> {
         backends: Vec::new(),
         scenarios: None,
         agreement: false,
+        twins: false,
         markdown: None,
         csv: None,
         list: false,
@@ -72,6 +79,7 @@ fn parse(mut it: impl Iterator<Item = String>) -> Result<Option<Args>, String> {
             "--markdown" => a.markdown = Some(value("--markdown")?),
             "--csv" => a.csv = Some(value("--csv")?),
             "--agreement" => a.agreement = true,
+            "--twins" => a.twins = true,
             "--list" => a.list = true,
             other => return Err(format!("unknown argument `{other}`")),
         }
@@ -147,9 +155,19 @@ fn main() -> ExitCode {
         preamble += &format!("backend {}: {}\n", b.name, (b.describe)());
     }
     print!("{preamble}");
+    // Requested backends that ran no scenario at all, with the first reason.
+    let mut idle: Vec<(&str, String)> = Vec::new();
     for b in &args.backends {
+        let mut ran = false;
+        let mut first_reason = None;
         for s in &selected {
             let r = (b.run)(s);
+            match &r.outcome {
+                Outcome::NotRun(why) => {
+                    first_reason.get_or_insert_with(|| why.clone());
+                }
+                _ => ran = true,
+            }
             eprintln!(
                 "{:<18} {:<6} {} ({:.0} ms)",
                 r.scenario,
@@ -162,6 +180,12 @@ fn main() -> ExitCode {
                 agreement.rows.push((b.agree)(s));
             }
         }
+        if !ran {
+            idle.push((
+                b.name,
+                first_reason.unwrap_or_else(|| "no scenario selected".into()),
+            ));
+        }
     }
     println!("{}", report.text());
     if args.agreement {
@@ -170,6 +194,29 @@ fn main() -> ExitCode {
             particula_conformance::harness::AGREEMENT_STEPS,
             agreement.text()
         );
+    }
+    let mut twins_passing = Vec::new();
+    if args.twins {
+        println!("Degraded twins on cpu (each must FAIL the scenario's checks):");
+        for s in &selected {
+            let r = particula_conformance::harness::run_twin::<particula_cpu::CpuBackend>(s);
+            let v = particula_conformance::harness::twin_verdict(s, &r);
+            let metric = r.metric.map_or_else(|| "-".into(), |m| format!("{m:.3e}"));
+            println!(
+                "{:<22} {:<8} {:>11}  {}: {}",
+                s.name,
+                r.outcome.label(),
+                metric,
+                s.twin,
+                r.outcome.reason()
+            );
+            if !matches!(v, particula_conformance::harness::Verdict::Pass(_)) {
+                twins_passing.push(s.name);
+            }
+        }
+    }
+    for name in &twins_passing {
+        eprintln!("error: the degraded twin of {name} did not fail its checks");
     }
     let mut all = report.clone();
     all.rows.extend(agreement.rows.iter().cloned().map(|mut r| {
@@ -199,7 +246,13 @@ fn main() -> ExitCode {
             eprintln!("wrote {what} report to {p}");
         }
     }
-    if all.any_failed() {
+    for (name, why) in &idle {
+        eprintln!(
+            "error: backend {name} was requested but ran no scenario (all {} not run); first reason: {why}",
+            selected.len()
+        );
+    }
+    if all.any_failed() || !idle.is_empty() || !twins_passing.is_empty() {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS

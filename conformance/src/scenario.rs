@@ -17,7 +17,13 @@ pub struct Scenario {
     pub scene: fn() -> Scene,
     /// Steps of the primary run.
     pub steps: u32,
-    /// Runs the scenario on the backend behind `Ctx` and checks it.
+    /// The degraded twin: which knob [`crate::harness::Ctx::degraded`]
+    /// makes worse (half the iterations, one substep, ω halved, …). The
+    /// twin is checked against the primary scene's bounds and must fail
+    /// them on the cpu reference (shown by the `twin::…` tests).
+    pub twin: &'static str,
+    /// Runs the scenario (or, with [`crate::harness::Ctx::degraded`], its
+    /// twin) on the backend behind `Ctx` and checks it.
     pub check: fn(&mut Ctx<'_>) -> Result<Checks, Stop>,
     /// Largest position difference (m) allowed between a backend and cpu
     /// over [`crate::harness::AGREEMENT_STEPS`] steps of the primary scene.

@@ -6,16 +6,18 @@
 //! is Jacobi (every backend has it) except where a scenario is about
 //! Gauss–Seidel. `ε` is the machine epsilon of the state precision.
 //!
-//! Rounding bound used by the ballistic scenarios: one step rounds `d` once
-//! (`d ← δ·d + a·h²`, relative ε/2) and `x` once (`x ← x + d`, relative
-//! ε/2), so after n steps the error in `d` is at most n·ε·|d|max and the
-//! error in `x` at most n·ε·|x|max + n²·ε·|d|max (each step's `d` error is
-//! carried into every later `x`), plus ε·(distance travelled) for rounding
-//! the constant a·h² once. [`ballistic_tolerance`] is that bound; it is a
-//! worst case (errors of independent roundings mostly cancel), yet it is
-//! 10³–10⁵ times smaller than the quantities checked (for the particle at
-//! 1000 m from the origin, ≈ 7e-3 m against a 5 m fall; the measured error
-//! is below 1e-6 m).
+//! Rounding bound used by the ballistic scenarios (docs/MODEL.md §2, §7):
+//! one step rounds `d` once (`d ← δ·d + a·h²`, relative ε/2) and `x` once
+//! (`x ← x + d`, half the float spacing at |x|), so after n steps the error
+//! in `d` is at most n·ε·|d|max and the error in `x` at most
+//! n·spacing(|x|max) + n²·ε·|d|max (each step's `d` error is carried into
+//! every later `x`; one full spacing per step is a factor 2 over the worst
+//! case), plus ε·(distance travelled) for rounding the constant a·h² once.
+//! [`ballistic_tolerance`] is that bound. For the particle falling along y
+//! at y = 1000 m in f32 (spacing 6.1e-5 m) it is 60·6.1e-5 ≈ 3.7e-3 m
+//! after 60 steps; the displacement's own bound, 61·ε·|d| ≈ 1.2e-6 m, is
+//! what the displacement form buys — the textbook x_t − x_{t−h} would carry
+//! one spacing (6e-5 m) of error into every step's velocity.
 
 //!
 //! Cross-backend agreement tolerances (`agreement_tol`, 10 steps of the
@@ -38,7 +40,8 @@ use glam::{DVec3, UVec3};
 use particula_core::metrics::contact_pairs;
 use particula_core::rng::SplitMix64;
 use particula_core::{
-    scenes, Collider, GridStrategy, GuideShape, Order, Precision, Scene, SceneBuilder, Side,
+    scenes, Attribute, Collider, GridStrategy, GuideShape, Order, Precision, Scene, SceneBuilder,
+    Side,
 };
 
 /// Every scenario, in report order.
@@ -57,10 +60,11 @@ pub fn names() -> Vec<&'static str> {
     all().iter().map(|s| s.name).collect()
 }
 
-static SCENARIOS: [Scenario; 17] = [
+static SCENARIOS: [Scenario; 24] = [
     Scenario {
         name: "free_fall",
-        summary: "particles at rest under gravity, at 10 m and 1000 m from the origin: exact discrete free fall",
+        twin: "one substep more (h = dt/2): the bound must resolve the integrator's ½·g·h·t offset",
+        summary: "particles at rest under gravity, at y = 10 m and y = 1000 m (f32 spacing 6e-5 m): exact discrete free fall",
         metric: "max |x - x_exact| (m)",
         scene: free_fall_scene,
         steps: 60,
@@ -69,6 +73,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "projectile",
+        twin: "4 substeps instead of 3",
         summary: "particles thrown with initial velocities, 3 substeps: exact discrete parabola",
         metric: "max |x - x_exact| (m)",
         scene: projectile_scene,
@@ -78,6 +83,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "damping",
+        twin: "2 substeps instead of 1 (same δ per base step)",
         summary: "δ = 0.95 without gravity (geometric decay) and with gravity (terminal velocity): exact",
         metric: "max |x - x_exact| (m)",
         scene: damping_scene,
@@ -87,6 +93,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "pendulum",
+        twin: "4 substeps instead of 32",
         summary: "particle on a 1 m anchor released at 60°: length kept, period against 4√(L/g)·K(sin 30°)",
         metric: "period error (relative)",
         scene: pendulum_scene,
@@ -96,6 +103,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "catenary",
+        twin: "15 iterations instead of 30",
         summary: "16-link chain, 3 m long, pinned 2 m apart, settles onto the catenary",
         metric: "max |y - y_catenary| / span",
         scene: catenary_scene,
@@ -105,6 +113,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "cloth",
+        twin: "8 iterations instead of 16",
         summary: "8×8 cloth (structural + shear bars) hanging from two corners: bounded strain",
         metric: "max bar strain",
         scene: cloth_scene,
@@ -114,6 +123,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "head_on",
+        twin: "masses ignored (every free particle mass 1)",
         summary: "two head-on collisions (±5 m/s; masses 1 and 3 at 6 and −1 m/s): no overlap, momentum kept, symmetric, inelastic",
         metric: "|ΔP| (kg·m/s)",
         scene: head_on_scene,
@@ -123,6 +133,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "unequal_masses",
+        twin: "masses ignored (every free particle mass 1)",
         summary: "overlapping contact and a bar 0.5 m too short between masses 1 and 4: corrections split 4:1 by inverse mass",
         metric: "max correction error (m)",
         scene: unequal_masses_scene,
@@ -132,6 +143,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "pinned",
+        twin: "the post not pinned but 1000× heavier (w = 1e-3)",
         summary: "pinned cloth row, pinned post hit by falling spheres, pinned particle given a velocity: none moves",
         metric: "max pinned displacement (m)",
         scene: pinned_scene,
@@ -141,6 +153,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "in_box",
+        twin: "box collider 1e-5 m larger on every side",
         summary: "8 fast particles (up to 30 m/s) in a 2 m box collider: none ever leaves",
         metric: "max box violation (m)",
         scene: in_box_scene,
@@ -150,8 +163,9 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "sphere_container",
+        twin: "1 iteration instead of 4",
         summary: "40 colliding spheres dropped inside a sphere collider: all stay inside, overlaps bounded",
-        metric: "max collider violation (m)",
+        metric: "max penetration / r",
         scene: sphere_container_scene,
         steps: 120,
         check: sphere_container,
@@ -159,6 +173,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "bead_circle",
+        twin: "1 substep instead of 8",
         summary: "bead on a horizontal circle guide, 2 m/s: stays on it, keeps its speed, travels v·t",
         metric: "max guide error (m)",
         scene: bead_circle_scene,
@@ -168,6 +183,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "bead_plane",
+        twin: "2 substeps instead of 1",
         summary: "bead on a 30° plane guide slides with g·sin 30°: exact discrete free fall along the plane",
         metric: "max |x - x_exact| (m)",
         scene: bead_plane_scene,
@@ -177,6 +193,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "granular_pile",
+        twin: "1 iteration instead of 2",
         summary: "128 spheres (r = 0.5) settle into a pile in a box, 4 substeps, 2 Jacobi iterations with averaging",
         metric: "max penetration / r",
         scene: granular_pile_scene,
@@ -186,6 +203,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "dense_cluster",
+        twin: "1 step instead of 120 (not yet separated)",
         summary: "60 spheres (r = 0.5) in one grid cell, 5 of them coincident: they separate, no NaN",
         metric: "max penetration / r",
         scene: dense_cluster_scene,
@@ -195,6 +213,7 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "grid_strategies",
+        twin: "constraint averaging off",
         summary: "200 overlapping spheres: every grid strategy finds the reference contact set (metrics::contact_pairs)",
         metric: "max |x - x_reference_jacobi| (m)",
         scene: grid_scene,
@@ -204,16 +223,131 @@ static SCENARIOS: [Scenario; 17] = [
     },
     Scenario {
         name: "rope_convergence",
-        summary: "20-link falling rope: Jacobi, coloured and Gauss–Seidel reach 1% strain, Gauss–Seidel in fewer iterations",
-        metric: "Jacobi / GS iterations to 1% strain",
+        twin: "ω = 0.25 instead of 1 for Jacobi",
+        summary: "20-link falling rope: Jacobi and coloured reach 1% strain, coloured in no more iterations, Jacobi within 4× coloured",
+        metric: "Jacobi / coloured iterations to 1% strain",
         scene: rope_scene,
         steps: 30,
         check: rope_convergence,
         agreement_tol: 1e-4,
     },
+    Scenario {
+        name: "momentum_jacobi",
+        twin: "masses ignored in the unequal-mass runs",
+        summary: "dense 40-sphere cluster with bars, no gravity, Jacobi, averaging on/off, equal/unequal masses: momentum and centre of mass kept",
+        metric: "max |ΔP| / bound",
+        scene: momentum_scene,
+        steps: momentum::STEPS,
+        check: momentum_jacobi,
+        agreement_tol: 1e-3,
+    },
+    Scenario {
+        name: "momentum_coloured",
+        twin: "masses ignored in the unequal-mass runs",
+        summary: "the momentum cluster under the coloured order",
+        metric: "max |ΔP| / bound",
+        scene: momentum_scene,
+        steps: momentum::STEPS,
+        check: momentum_coloured,
+        agreement_tol: 1e-3,
+    },
+    Scenario {
+        name: "momentum_gauss_seidel",
+        twin: "masses ignored in the unequal-mass runs",
+        summary: "the momentum cluster under Gauss–Seidel (serial backends only)",
+        metric: "max |ΔP| / bound",
+        scene: momentum_scene,
+        steps: momentum::STEPS,
+        check: momentum_gauss_seidel,
+        agreement_tol: 1e-3,
+    },
+    Scenario {
+        name: "energy_closed",
+        twin: "ω = 2 (over-relaxed contacts)",
+        summary: "64 spheres thrown at each other, no gravity, δ = 1, averaging on/off: energy never grows from step to step",
+        metric: "max step growth of E / rounding allowance",
+        scene: energy_scene,
+        steps: energy::STEPS,
+        check: energy::check,
+        agreement_tol: 1e-3,
+    },
+    Scenario {
+        name: "forming_contact",
+        twin: "1 iteration instead of 2",
+        summary: "A overlaps B, C 0.05 m beyond B, 2 iterations: every grid strategy resolves the contact that forms (B–C)",
+        metric: "max |x - x_reference| (m)",
+        scene: forming_scene,
+        steps: 1,
+        check: forming_contact::check,
+        agreement_tol: 1e-4,
+    },
+    Scenario {
+        name: "substep_convergence",
+        twin: "damping not converted per substep (δ per substep)",
+        summary: "damped projectile with 1, 2, 4, 8 substeps: one trajectory, spread halving (O(h))",
+        metric: "|x_4 - x_8| (m)",
+        scene: substeps_scene,
+        steps: substeps::STEPS,
+        check: substeps::check,
+        agreement_tol: 1e-5,
+    },
+    Scenario {
+        name: "rope_gauss_seidel",
+        twin: "the Gauss–Seidel run done with Jacobi",
+        summary: "20-link falling rope: Gauss–Seidel reaches 1% strain in fewer iterations than Jacobi (serial backends only)",
+        metric: "Jacobi / GS iterations to 1% strain",
+        scene: rope_scene,
+        steps: 30,
+        check: rope_gauss_seidel,
+        agreement_tol: 1e-4,
+    },
 ];
 
+pub mod energy;
+pub mod forming_contact;
+pub mod momentum;
+pub mod substeps;
+
+fn momentum_scene() -> Scene {
+    momentum::scene(Order::Jacobi, true, true)
+}
+fn momentum_jacobi(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
+    momentum::check(ctx, Order::Jacobi)
+}
+fn momentum_coloured(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
+    momentum::check(ctx, Order::Coloured)
+}
+fn momentum_gauss_seidel(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
+    momentum::check(ctx, Order::GaussSeidel)
+}
+fn energy_scene() -> Scene {
+    energy::scene(1.0, true)
+}
+fn forming_scene() -> Scene {
+    forming_contact::scene(GridStrategy::MultiCell, 2)
+}
+fn substeps_scene() -> Scene {
+    substeps::scene(4, substeps::DELTA)
+}
+
 // ---------------------------------------------------------------- helpers
+
+/// The "masses ignored" twin: every free particle gets inverse mass 1
+/// (pinned ones stay pinned), as a backend keeping only a pinned flag would.
+pub fn masses_ignored(scene: &Scene) -> Scene {
+    let mut s = scene.clone();
+    let w: Vec<f64> = (0..s.len())
+        .map(|i| {
+            if s.particles.inv_mass.get(i) > 0.0 {
+                1.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    s.particles.inv_mass = Attribute::PerParticle(w);
+    s
+}
 
 fn jacobi(b: &mut SceneBuilder) {
     b.solver().order = Order::Jacobi;
@@ -233,7 +367,18 @@ fn rounded(scene: &Scene, x: DVec3) -> DVec3 {
 /// distance travelled `travel`.
 pub fn ballistic_tolerance(eps: f64, n: u64, x_max: f64, d_max: f64, travel: f64) -> f64 {
     let n = n as f64;
-    eps * (n * x_max + n * n * d_max + travel) + 1e-12
+    n * spacing(eps, x_max) + eps * (n * n * d_max + travel) + 1e-12
+}
+
+/// The spacing of floating-point numbers at `x` (one ulp: 2^⌊log₂ x⌋·ε,
+/// between ε·x/2 and ε·x). A rounding of `x ← x + d` errs by at most half
+/// of it; the bound uses one full spacing per step (a factor 2).
+pub fn spacing(eps: f64, x: f64) -> f64 {
+    if x > 0.0 {
+        x.log2().floor().exp2() * eps
+    } else {
+        0.0
+    }
 }
 
 fn initial_velocity(scene: &Scene, i: usize) -> DVec3 {
@@ -254,8 +399,14 @@ fn ballistic(
     checkpoints: &[u32],
     c: &mut Checks,
 ) -> Result<f64, Stop> {
-    let mut sim = ctx.sim(scene)?;
-    let h = sim.plan().h();
+    // The twin runs with one more substep per step; the reference below is
+    // always the primary scene's (h = dt / its substeps).
+    let mut run = scene.clone();
+    if ctx.degraded {
+        run.solver.substeps += 1;
+    }
+    let mut sim = ctx.sim(&run)?;
+    let h = scene.solver.h();
     let e = eps(sim.plan());
     let g = scene.forces.gravity;
     // Per substep: δ_h = δ^(h/dt) (docs/MODEL.md §2).
@@ -305,9 +456,10 @@ fn ballistic(
 fn free_fall_scene() -> Scene {
     let mut b = SceneBuilder::new();
     b.particle(DVec3::new(0.0, 10.0, 0.0), 0.1, 1.0);
-    // Far from the origin: the displacement form keeps the velocity exact
-    // where the textbook x_t − x_{t−h} cancels in f32 (DESIGN §3).
-    b.particle(DVec3::new(1000.0, 0.0, 0.0), 0.1, 1.0);
+    // Far from the origin, falling along the axis it is far on: the
+    // displacement form keeps the velocity exact where the textbook
+    // x_t − x_{t−h} cancels in f32 (docs/MODEL.md §2).
+    b.particle(DVec3::new(0.0, 1000.0, 0.0), 0.1, 1.0);
     jacobi(&mut b);
     b.build()
 }
@@ -322,7 +474,9 @@ fn free_fall(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut c = Checks::new();
     let worst = ballistic(ctx, &scene, &[10, 60], &mut c)?;
     // The O(h) offset from the continuous solution, on particle 0.
-    let mut sim = ctx.sim(&scene)?;
+    let mut run = scene.clone();
+    run.solver.substeps += u32::from(ctx.degraded);
+    let mut sim = ctx.sim(&run)?;
     sim.step(60)?;
     let y = sim.positions()?[0].y;
     let (h, t, g) = (scene.solver.h(), 60.0 * scene.solver.h(), -9.81);
@@ -398,8 +552,10 @@ fn damping(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut c = Checks::new();
     let scene = damping_scene();
     let mut worst = ballistic(ctx, &scene, &[10, 60], &mut c)?;
-    // The ratio, on particle 0 after 60 steps.
-    let mut sim = ctx.sim(&scene)?;
+    // The ratio, on particle 0 after 60 steps (the twin: one more substep).
+    let mut run = scene.clone();
+    run.solver.substeps += u32::from(ctx.degraded);
+    let mut sim = ctx.sim(&run)?;
     sim.step(60)?;
     let d = sim.displacements()?[0];
     let d0 = DVec3::new(2.0, 0.0, -1.0) * scene.solver.h();
@@ -414,7 +570,9 @@ fn damping(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut g = scene.clone();
     g.forces.gravity = DVec3::new(0.0, -9.81, 0.0);
     worst = worst.max(ballistic(ctx, &g, &[60, 300], &mut c)?);
-    let mut sim = ctx.sim(&g)?;
+    let mut run = g.clone();
+    run.solver.substeps += u32::from(ctx.degraded);
+    let mut sim = ctx.sim(&run)?;
     sim.step(300)?;
     let h = g.solver.h();
     let v = sim.displacements()?[1].y / h;
@@ -469,7 +627,11 @@ fn pendulum_scene() -> Scene {
 ///   still rejects the small-angle period 2π√(L/g) = 2.006 s (−6.8%).
 /// * Amplitude in the last period: at least 95% of θ0 (measured ≈ 98%).
 fn pendulum(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
-    let scene = pendulum_scene();
+    let mut scene = pendulum_scene();
+    if ctx.degraded {
+        // Twin: 4 substeps (period error ≈ −1.6%, beyond the 0.6% bound).
+        scene.solver.substeps = 4;
+    }
     let mut sim = ctx.sim(&scene)?;
     let dt = scene.solver.dt;
     let steps = ctx.scenario.steps;
@@ -525,7 +687,8 @@ const CHAIN_LINKS: u32 = 16;
 const CHAIN_SPAN: f64 = 2.0;
 const CHAIN_LENGTH: f64 = 3.0;
 
-fn catenary_scene() -> Scene {
+/// The catenary scenario's scene (16-link chain pinned 2 m apart, starting as a V).
+pub fn catenary_scene() -> Scene {
     // Start as a V of two straight halves with equal links of length S/N
     // (so the rest lengths are exactly S/N), bottom at the middle.
     let n = CHAIN_LINKS;
@@ -555,28 +718,47 @@ fn catenary_scene() -> Scene {
     b.build()
 }
 
+/// The stretch Jacobi relaxation leaves in a bar that carries `load`
+/// particles' weight, from the settings (docs/MODEL.md §2, §4.2–§4.3):
+/// each substep gravity moves every particle by g·h², and over k
+/// iterations the bar must take that back from the particles it holds.
+/// Against a pinned end (w = 0) the free particle takes the whole mass
+/// share of the correction, scaled by the shared divisor ω/c, so per
+/// iteration it moves ω·C/c and at rest k·ω·C/c = load·g·h²: strain
+/// C/ℓ = c·load·g·h²/(ω·k·ℓ), spread over `bars` bars sharing the load.
+/// `g_h2` is g·h² (m).
+pub fn bar_stretch(g_h2: f64, load: f64, c: f64, bars: f64, omega: f64, k: u32, l: f64) -> f64 {
+    c * load * g_h2 / (bars * omega * k as f64 * l)
+}
+
 /// A 16-link chain of length 3 m pinned at (±1, 0) starts as a V and settles
-/// (δ = 0.96 per substep, 4 substeps, 30 Jacobi iterations, 120 steps =
-/// 2 s, about 40 e-folding times of the damping).
+/// (δ = 0.96⁴ per step, 4 substeps, 30 Jacobi iterations, 120 steps = 2 s,
+/// about 40 e-folding times of the damping).
 ///
 /// References (f64): the catenary through both ends with the chain's
 /// length, a and the lowest point solved by Newton's method with nalgebra
 /// (`reference::Catenary::through`), and the exact equilibrium of the
 /// discrete chain of equal joint masses (`reference::discrete_chain`).
-/// * Shape against the catenary: max vertical deviation of the joints ≤
-///   gap + 0.002·span, where gap is the discrete chain's own deviation from
-///   the continuous catenary (computed: 0.0013·span for 16 links — point
-///   masses at the joints are not a uniform chain). Measured on cpu:
-///   0.0018·span, so 0.002·span is 4× the part not explained by the gap;
-///   it covers the residual stretch of Jacobi relaxation (a longer chain
-///   sags lower) and incomplete settling. With 2 substeps × 10 iterations
-///   the stretch alone gives 0.008·span, which fails.
-/// * Shape against the discrete equilibrium: every joint within 0.003·span
-///   (measured 0.0005·span).
-/// * Strain: max ≤ 0.3% (measured 0.07%).
-/// * At rest: max speed ≤ 0.01 m/s.
+/// * Strain ≤ 2·coth(1/a)·[`bar_stretch`] for an end bar: it holds half
+///   the 15 free joints (load 7.5), its free joint has c = 2 bars, and its
+///   tension exceeds the weight it holds by coth(x_end/a) (the catenary's
+///   slope at the pin). The estimate is 0.045% × 1.08; the factor 2 covers
+///   what the column argument leaves out (the neighbouring bar relaxing
+///   the same joint). Half the iterations (the twin) doubles the estimate.
+/// * Shape: a chain with every bar stretched by that bound is a catenary of
+///   length L·(1 + strain bound); the difference of its lowest point from
+///   the exact one, Δ, bounds the sag a stretch can cause. Max vertical
+///   deviation of the joints from the catenary ≤ gap + 1.5·Δ, where gap is
+///   the discrete chain's own deviation from the continuous catenary
+///   (computed: 0.0013·span for 16 links — point masses at the joints are
+///   not a uniform chain); every joint within 1.5·Δ of the discrete
+///   equilibrium. The 1.5 covers incomplete settling (δ^480 ≈ 3e-9 of the
+///   start is left: none) and the strain's uneven spread.
+/// * At rest: max speed ≤ 0.01 m/s (the damping leaves 3e-9 of the
+///   initial ≈ 3 m/s).
 fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
-    let scene = catenary_scene();
+    let mut scene = catenary_scene();
+    scene.solver.iterations = ctx.pick(30, 15);
     let mut sim = ctx.sim(&scene)?;
     sim.step(ctx.scenario.steps)?;
     let m = sim.metrics()?;
@@ -595,6 +777,24 @@ fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         .iter()
         .map(|p| (p.1 - cat.y(p.0)).abs())
         .fold(0.0, f64::max);
+    let primary = catenary_scene();
+    let sv = &primary.solver;
+    let links = CHAIN_LENGTH / CHAIN_LINKS as f64;
+    let strain_bound = 2.0
+        * (half / cat.a).tanh().recip()
+        * bar_stretch(
+            primary.forces.gravity.length() * sv.h() * sv.h(),
+            (CHAIN_LINKS - 1) as f64 / 2.0,
+            2.0,
+            1.0,
+            sv.omega,
+            sv.iterations,
+            links,
+        );
+    let stretched =
+        reference::Catenary::through(-half, 0.0, half, 0.0, CHAIN_LENGTH * (1.0 + strain_bound))
+            .map_err(Stop::Error)?;
+    let sag = (stretched.y(stretched.x0) - cat.y(cat.x0)).abs();
     let dev_cat = x
         .iter()
         .map(|p| (p.y - cat.y(p.x)).abs())
@@ -609,14 +809,14 @@ fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     c.le(
         "max |y - y_catenary| / span",
         dev_cat / CHAIN_SPAN,
-        gap / CHAIN_SPAN + 0.002,
+        (gap + 1.5 * sag) / CHAIN_SPAN,
     );
     c.le(
         "max |x - x_discrete_equilibrium| / span",
         dev_chain / CHAIN_SPAN,
-        0.003,
+        1.5 * sag / CHAIN_SPAN,
     );
-    c.le("max bar strain", m.bar_strain_max, 0.003);
+    c.le("max bar strain", m.bar_strain_max, strain_bound);
     c.le("max speed (m/s)", m.max_speed, 0.01);
     c.key(dev_cat / CHAIN_SPAN);
     Ok(c)
@@ -624,7 +824,8 @@ fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
 
 // ---------------------------------------------------------------- cloth
 
-fn cloth_scene() -> Scene {
+/// The cloth scenario's scene (`scenes::cloth(8)` with 4 substeps).
+pub fn cloth_scene() -> Scene {
     let mut s = scenes::cloth(8);
     s.solver.substeps = 4;
     s
@@ -636,15 +837,23 @@ fn cloth_scene() -> Scene {
 /// 10 steps.
 /// * The two pinned corners stay exactly where they were (w = 0 is never
 ///   moved: tolerance 0).
-/// * Max strain ≤ 6% at every sample, RMS ≤ 1.5%. Measured on cpu: ≤ 3.0%
-///   max, ≤ 0.7% RMS; the bounds are twice that. (With the scene's own
-///   single substep, Jacobi leaves up to 35% max strain in this cloth —
-///   averaging converges slowly where the whole cloth hangs on two
-///   particles — so the scenario uses 4 substeps, where the strain
-///   measures the solver rather than its known non-convergence.)
+/// * Max strain ≤ 4·[`bar_stretch`] with load 32 (each corner holds half
+///   the cloth), c = 8 (the bar count of an interior particle, the largest
+///   divisor), 3 bars at a corner sharing the load, ℓ = 0.1 m: 0.91%·4 =
+///   3.6%. The factor 4 covers what the one-bar argument leaves out: the
+///   load reaches the corner bars through a sheet that hangs folded and
+///   inclined (not straight down a column), so the corner bars pull at an
+///   angle and carry more than their share. A converged run (f64, 64
+///   iterations) leaves 0.7%; half the iterations (the twin) doubles the
+///   estimate and must fail.
+/// * RMS strain ≤ a third of that (the strain concentrates at the two
+///   corners; the other ≈ 200 bars carry less).
 /// * No NaN.
 fn cloth(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
-    let scene = cloth_scene();
+    let mut scene = cloth_scene();
+    if ctx.degraded {
+        scene.solver.iterations /= 2;
+    }
     let mut sim = ctx.sim(&scene)?;
     let mut c = Checks::new();
     let (mut smax, mut srms) = (0.0f64, 0.0f64);
@@ -664,8 +873,19 @@ fn cloth(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
             format!("moved to {} from {x0}", x[i])
         });
     }
-    c.le("max bar strain", smax, 0.06);
-    c.le("rms bar strain", srms, 0.015);
+    let sv = &cloth_scene().solver;
+    let bound = 4.0
+        * bar_stretch(
+            scene.forces.gravity.length() * sv.h() * sv.h(),
+            32.0,
+            8.0,
+            3.0,
+            sv.omega,
+            sv.iterations,
+            0.1,
+        );
+    c.le("max bar strain", smax, bound);
+    c.le("rms bar strain", srms, bound / 3.0);
     c.key(smax);
     Ok(c)
 }
@@ -708,7 +928,8 @@ fn head_on_scene() -> Scene {
 ///   ends at 2.5 m/s and breaks momentum.
 fn head_on(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = head_on_scene();
-    let mut sim = ctx.sim(&scene)?;
+    let run = ctx.pick(scene.clone(), masses_ignored(&scene));
+    let mut sim = ctx.sim(&run)?;
     let p0 = sim.metrics()?.momentum;
     sim.step(ctx.scenario.steps)?;
     let m = sim.metrics()?;
@@ -767,7 +988,8 @@ fn unequal_masses_scene() -> Scene {
 /// * The centre of mass does not move: ≤ 1e-6 m.
 fn unequal_masses(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = unequal_masses_scene();
-    let mut sim = ctx.sim(&scene)?;
+    let run = ctx.pick(scene.clone(), masses_ignored(&scene));
+    let mut sim = ctx.sim(&run)?;
     sim.step(1)?;
     let x = sim.positions()?.to_vec();
     let x0: Vec<DVec3> = scene
@@ -849,7 +1071,16 @@ fn pinned_scene() -> Scene {
 /// integration skips it — any motion is a bug, not rounding.
 fn pinned(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = pinned_scene();
-    let mut sim = ctx.sim(&scene)?;
+    let mut run = scene.clone();
+    if ctx.degraded {
+        // Twin: the post (particle 36) 1000× heavier than a sphere, not pinned.
+        let mut w: Vec<f64> = (0..run.len())
+            .map(|i| run.particles.inv_mass.get(i))
+            .collect();
+        w[36] = 1e-3;
+        run.particles.inv_mass = Attribute::PerParticle(w);
+    }
+    let mut sim = ctx.sim(&run)?;
     let mut c = Checks::new();
     let mut worst = 0.0f64;
     let pinned: Vec<usize> = (0..scene.len())
@@ -917,7 +1148,15 @@ fn in_box_scene() -> Scene {
 /// escape is a bug.
 fn in_box(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = in_box_scene();
-    let mut sim = ctx.sim(&scene)?;
+    let mut run = scene.clone();
+    if ctx.degraded {
+        run.colliders[0] = Collider::Box {
+            min: DVec3::splat(-1e-5),
+            max: DVec3::splat(BOX_MAX + 1e-5),
+            side: Side::Inside,
+        };
+    }
+    let mut sim = ctx.sim(&run)?;
     let mut c = Checks::new();
     let mut worst = 0.0f64;
     let r = 0.1;
@@ -951,7 +1190,8 @@ fn in_box(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
 
 const CONTAINER_R: f64 = 1.5;
 
-fn sphere_container_scene() -> Scene {
+/// The sphere-container scenario's scene (40 spheres inside a sphere collider).
+pub fn sphere_container_scene() -> Scene {
     let mut b = SceneBuilder::new();
     b.random_fill(
         DVec3::splat(-0.8),
@@ -979,12 +1219,17 @@ fn sphere_container_scene() -> Scene {
 /// steps.
 /// * All inside: |x| ≤ R − r + 1e-5 m (the sphere projection runs last in
 ///   every iteration; f32 rounding of |x| ≈ 1e-7 m).
-/// * Overlaps after settling: max penetration ≤ 0.1·r (Jacobi with
-///   averaging leaves overlaps in a pile pressed against a curved wall:
-///   measured 0.017·r on cpu; a missing contact stage shows penetrations
-///   near 2r).
+/// * Overlaps after settling: max penetration ≤ 4·[`column_overlap`] for
+///   a pile 3 layers deep (40 spheres of diameter 0.3 m fill the bottom of
+///   the 1.35 m bowl of reachable centres to about 0.8 m) at 2 substeps × 4
+///   iterations: 4 × 0.0091·r = 0.036·r. The factor 4 covers the bowl's
+///   inclined contacts and the maximum over ≈ 100 contacts (see
+///   granular_pile, whose deeper, wider packing needs 10). A converged run
+///   (f64, 8 substeps × 16 iterations) leaves 5e-4·r; 1 iteration (the
+///   twin, estimate ×4) must fail.
 fn sphere_container(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
-    let scene = sphere_container_scene();
+    let mut scene = sphere_container_scene();
+    scene.solver.iterations = ctx.pick(4, 1);
     let mut sim = ctx.sim(&scene)?;
     sim.step(ctx.scenario.steps)?;
     let m = sim.metrics()?;
@@ -997,8 +1242,18 @@ fn sphere_container(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     c.that("finite", m.finite, || "NaN or infinity in the state".into());
     c.le("max |x| - (R - r) (m)", outside, 1e-5);
     c.le("collider violation (m)", m.collider_violation_max, 1e-5);
-    c.le("max penetration / r", m.penetration_max, 0.1);
-    c.key(m.collider_violation_max.max(outside));
+    let sv = &sphere_container_scene().solver;
+    let bound = 4.0
+        * column_overlap(
+            scene.forces.gravity.length(),
+            sv.h(),
+            3.0,
+            sv.omega,
+            sv.iterations,
+            0.15,
+        );
+    c.le("max penetration / r", m.penetration_max, bound);
+    c.key(m.penetration_max);
     Ok(c)
 }
 
@@ -1069,7 +1324,11 @@ pub fn bead_circle_reference(x0: DVec3, v0: DVec3, g: DVec3, h: f64, n: u64) -> 
 /// * Travel: arc covered (unwrapped angle × R) within 3% of v0·t.
 fn bead_circle(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = bead_circle_scene();
-    let mut sim = ctx.sim(&scene)?;
+    let mut run = scene.clone();
+    run.solver.substeps = ctx.pick(8, 1);
+    let mut sim = ctx.sim(&run)?;
+    // Velocity is d / h of the run; the reference uses the scene's own h.
+    let h_run = run.solver.h();
     let h = scene.solver.h();
     let mut c = Checks::new();
     let mut worst = 0.0f64;
@@ -1091,7 +1350,7 @@ fn bead_circle(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         }
         angle += da;
         prev = a;
-        speed = sim.displacements()?[0].length() / h;
+        speed = sim.displacements()?[0].length() / h_run;
         max_speed = max_speed.max(speed);
     }
     let t = ctx.scenario.steps as f64 * scene.solver.dt;
@@ -1138,7 +1397,9 @@ fn bead_plane_scene() -> Scene {
 /// one rounding of x and d per step). Guide error ≤ 1e-5 m.
 fn bead_plane(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = bead_plane_scene();
-    let mut sim = ctx.sim(&scene)?;
+    let mut run = scene.clone();
+    run.solver.substeps += u32::from(ctx.degraded);
+    let mut sim = ctx.sim(&run)?;
     let h = scene.solver.h();
     let e = eps(sim.plan());
     let (s, co) = INCLINE.sin_cos();
@@ -1187,7 +1448,8 @@ fn bead_plane(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
 
 const PILE_W: f64 = 4.3;
 
-fn granular_pile_scene() -> Scene {
+/// The granular-pile scenario's scene (4×8×4 spheres in a box).
+pub fn granular_pile_scene() -> Scene {
     let mut b = SceneBuilder::new();
     let mut rng = SplitMix64::new(0x9111e);
     let ids = b.block(DVec3::splat(0.52), UVec3::new(4, 8, 4), 1.05, 0.5, 1.0);
@@ -1210,22 +1472,45 @@ fn granular_pile_scene() -> Scene {
     s
 }
 
+/// Layers of the pile.
+const PILE_LAYERS: f64 = 8.0;
+
+/// The residual overlap a resting column keeps under Jacobi relaxation with
+/// averaging, from the scene's own settings (docs/MODEL.md §2, §4.2–§4.3):
+/// each substep gravity moves every sphere down by g·h², and the contacts
+/// must push each back up by as much over k iterations. A contact between
+/// layers j and j+1 of an L-layer column carries the L−1−j layers above
+/// it, and an interior sphere (two contacts, divisor 2) gets ω/2·½ of the
+/// overlap below it per iteration, so at rest the overlaps grow linearly
+/// downward, o_j = 4·g·h²·(L−1−j)/(ω·k), and the bottom one is
+/// o_0 = 4·g·h²·(L−1)/(ω·k). Returned as a fraction of r.
+pub fn column_overlap(g: f64, h: f64, layers: f64, omega: f64, k: u32, r: f64) -> f64 {
+    4.0 * g * h * h * (layers - 1.0) / (omega * k as f64) / r
+}
+
 /// A column of 4×8×4 spheres (r = 0.5, jittered) in a 4.3 m wide box,
 /// gravity, 4 substeps at 60 Hz, 2 Jacobi iterations with constraint
-/// averaging (DESIGN §7's setting), 240 steps (4 s) to settle.
+/// averaging, 240 steps (4 s) to settle.
 /// * None escapes: every centre inside the box shrunk by r, to 1e-5 m.
-/// * Max penetration ≤ 0.1·r after settling: with averaging at two
-///   iterations an 8-layer pile compresses its bottom layers (DESIGN §7
-///   measured 3–10× the penetration of plain Jacobi). Measured 0.026·r on
-///   cpu and rayon, 0.037·r on the gpu backend (llvmpipe; a different but
-///   valid contact summation order); 0.1 is 2.7× the larger, below a run
-///   with too few relaxation passes (ignoring the 4 substeps gives 0.34)
-///   and far below a pile without working contacts (≈ 1–2).
-/// * No NaN; residual max speed ≤ 1 m/s (measured 0.34 m/s: few iterations
-///   never quite rest, DESIGN §7; this checks that the pile does not boil).
+/// * Max penetration ≤ 10·[`column_overlap`] = 10 × 0.0049·r = 0.049·r.
+///   The 1-D column estimate (0.0049·r here) is the mean load path; in a
+///   3-D random packing the load runs along contacts inclined to the
+///   vertical (normal overlap = vertical / cos θ) and concentrates on a few
+///   force chains, and the maximum over ≈ 500 contacts sits in that tail:
+///   a factor 10 allows cos θ ≈ 0.5 and a chain carrying 5× the mean load.
+///   The pile never quite rests (frictionless, δ = 1), so more iterations
+///   converge slowly (8 iterations: 0.021·r); a converged run (8 substeps ×
+///   32 Gauss–Seidel iterations) is below 1e-3·r. One iteration (the twin,
+///   estimate doubled) must exceed the bound.
+/// * No NaN; energy never grows: E(end) ≤ E(0) + 1e-4·|E(0)| (position
+///   projections only remove energy, see the `energy_closed` scenario;
+///   the allowance is f32 rounding of PE = Σ m·g·y over 240·4 substeps).
 fn granular_pile(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = granular_pile_scene();
-    let mut sim = ctx.sim(&scene)?;
+    let mut run = scene.clone();
+    run.solver.iterations = ctx.pick(2, 1);
+    let mut sim = ctx.sim(&run)?;
+    let e0 = sim.metrics()?.energy();
     sim.step(ctx.scenario.steps)?;
     let m = sim.metrics()?;
     let r = 0.5;
@@ -1236,18 +1521,29 @@ fn granular_pile(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         .iter()
         .map(|p| (lo - *p).max(*p - hi).max_element().max(0.0))
         .fold(0.0, f64::max);
+    let s = &scene.solver;
+    let bound = 10.0
+        * column_overlap(
+            scene.forces.gravity.length(),
+            s.h(),
+            PILE_LAYERS,
+            s.omega,
+            s.iterations,
+            r,
+        );
     let mut c = Checks::new();
     c.that("finite", m.finite, || "NaN or infinity in the state".into());
     c.le("max distance outside the box (m)", out, 1e-5);
-    c.le("max penetration / r", m.penetration_max, 0.1);
-    c.le("max residual speed (m/s)", m.max_speed, 1.0);
+    c.le("max penetration / r", m.penetration_max, bound);
+    c.le("E(end) - E(0) (J)", m.energy() - e0, 1e-4 * e0.abs());
     c.key(m.penetration_max);
     Ok(c)
 }
 
 // ---------------------------------------------------------------- dense cluster
 
-fn dense_cluster_scene() -> Scene {
+/// The dense-cluster scenario's scene (60 spheres in one grid cell, 5 coincident).
+pub fn dense_cluster_scene() -> Scene {
     let mut b = SceneBuilder::new();
     b.random_fill(
         DVec3::splat(0.05),
@@ -1277,11 +1573,16 @@ fn dense_cluster_scene() -> Scene {
 /// 120 steps.
 /// * Never NaN (checked after 1 step too: coincident centres are the
 ///   dangerous case).
-/// * Separates: max penetration ≤ 0.05·r at the end (measured: no overlap
-///   left on cpu, rayon and gpu; initially ≈ 2, i.e.
-///   complete overlap); the coincident group spread to ≥ 1.9·r apart.
+/// * Separates: max penetration ≤ 1e-4·r at the end. Without gravity or
+///   walls nothing presses the cluster together, and δ = 0.8 per step
+///   leaves 0.8^120 ≈ 2e-12 of any velocity, so the converged answer is no
+///   overlap at all; what may remain is f32 rounding of touching pairs
+///   (ε·|x| ≈ 1e-7 m = 2e-7·r), 1e-4·r is 500× that. The coincident group
+///   ends ≥ (2 − 1e-4)·r apart, the same bound. Twin: 1 step instead of
+///   120 (initially ≈ 2·r overlap; after one step ≈ 0.36·r is left).
 fn dense_cluster(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = dense_cluster_scene();
+    let steps = ctx.pick(ctx.scenario.steps, 1);
     let mut sim = ctx.sim(&scene)?;
     let mut c = Checks::new();
     sim.step(1)?;
@@ -1289,11 +1590,11 @@ fn dense_cluster(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     c.that("finite after 1 step", m1.finite, || {
         "NaN or infinity in the state".into()
     });
-    sim.step(ctx.scenario.steps - 1)?;
+    sim.step(steps - 1)?;
     let m = sim.metrics()?;
     let x = sim.positions()?.to_vec();
     c.that("finite", m.finite, || "NaN or infinity in the state".into());
-    c.le("max penetration / r", m.penetration_max, 0.05);
+    c.le("max penetration / r", m.penetration_max, 1e-4);
     let group = [0usize, 55, 56, 57, 58, 59];
     let mut closest = f64::INFINITY;
     for (k, &i) in group.iter().enumerate() {
@@ -1304,7 +1605,7 @@ fn dense_cluster(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     c.ge(
         "closest distance in the coincident group / r",
         closest / 0.5,
-        1.9,
+        2.0 - 1e-4,
     );
     c.key(m.penetration_max);
     Ok(c)
@@ -1370,7 +1671,9 @@ fn grid_strategies(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut worst = 0.0f64;
     let mut finals: Vec<(GridStrategy, Vec<DVec3>)> = Vec::new();
     for strategy in GridStrategy::ALL {
-        let scene = grid_scene_with(strategy);
+        let mut scene = grid_scene_with(strategy);
+        // Twin: averaging off (the reference step below always averages).
+        scene.solver.averaging = !ctx.degraded;
         let radius = scene.particles.radius.clone();
         let mut sim = ctx.sim(&scene)?;
         for step in 1..=ctx.scenario.steps {
@@ -1429,11 +1732,17 @@ fn rope_scene() -> Scene {
 
 const ITERATION_LADDER: [u32; 10] = [1, 2, 4, 8, 16, 32, 64, 128, 256, 512];
 
-fn iterations_to(ctx: &mut Ctx<'_>, order: Order, target: f64) -> Result<(Option<u32>, f64), Stop> {
+fn iterations_to(
+    ctx: &mut Ctx<'_>,
+    order: Order,
+    omega: f64,
+    target: f64,
+) -> Result<(Option<u32>, f64), Stop> {
     let mut last = f64::NAN;
     for k in ITERATION_LADDER {
         let mut scene = scenes::rope(20, k);
         scene.solver.order = order;
+        scene.solver.omega = omega;
         let mut sim = ctx.sim(&scene)?;
         sim.step(ctx.scenario.steps)?;
         let m = sim.metrics()?;
@@ -1446,20 +1755,57 @@ fn iterations_to(ctx: &mut Ctx<'_>, order: Order, target: f64) -> Result<(Option
 }
 
 /// `scenes::rope(20, k)`: a 20-link rope pinned at one end, released
-/// horizontal, 30 steps at 60 Hz (mid-swing, the hardest moment). For each
-/// order the smallest k of 1, 2, 4, …, 512 with max strain ≤ 1% after 30
-/// steps.
-/// * Gauss–Seidel, Jacobi and coloured all reach it (they converge).
-/// * Gauss–Seidel needs fewer iterations than Jacobi (strictly), and
-///   coloured no more than Jacobi.
+/// horizontal, 30 steps at 60 Hz (mid-swing, the hardest moment). For
+/// Jacobi and coloured (every backend has both) the smallest k of 1, 2, 4,
+/// …, 512 with max strain ≤ 1% after 30 steps.
+/// * Both reach it (they converge).
+/// * Coloured (bars in place, batch after batch: Gauss–Seidel convergence,
+///   docs/MODEL.md §4.4) needs no more iterations than Jacobi.
+/// * Jacobi reaches it within 4× the iterations coloured needs. For a
+///   chain, Jacobi with averaging (ω/2 per interior bar, docs/MODEL.md §4.3)
+///   has iteration matrix I − (ω/2)·L (L the chain's path Laplacian) while
+///   Gauss–Seidel-like sweeps take one step of I − ω·L per sweep in the
+///   symmetric split: the spectral radius gives Jacobi twice the iterations
+///   for the same error reduction; 4× is that with a factor 2 for the ladder
+///   (powers of 2). Halving ω (the twin) halves Jacobi's rate again and must
+///   exceed it.
 ///
-/// Gauss–Seidel is serial: parallel backends refuse it with `Unsupported`
-/// and the scenario is reported *not run* there.
+/// Gauss–Seidel is in [`rope_gauss_seidel`]'s scenario (not run on the
+/// parallel backends, which refuse it).
 fn rope_convergence(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let target = 0.01;
-    let (gs, gs_s) = iterations_to(ctx, Order::GaussSeidel, target)?;
-    let (ja, ja_s) = iterations_to(ctx, Order::Jacobi, target)?;
-    let (co, co_s) = iterations_to(ctx, Order::Coloured, target)?;
+    let omega = ctx.pick(1.0, 0.25);
+    let (ja, ja_s) = iterations_to(ctx, Order::Jacobi, omega, target)?;
+    let (co, co_s) = iterations_to(ctx, Order::Coloured, 1.0, target)?;
+    let mut c = Checks::new();
+    c.that("Jacobi reaches 1% strain", ja.is_some(), || {
+        format!("strain {ja_s:.3e} at 512 iterations")
+    });
+    c.that("coloured reaches 1% strain", co.is_some(), || {
+        format!("strain {co_s:.3e} at 512 iterations")
+    });
+    if let (Some(j), Some(k)) = (ja, co) {
+        c.that(
+            "coloured needs no more iterations than Jacobi",
+            k <= j,
+            || format!("coloured {k}, Jacobi {j}"),
+        );
+        c.le("Jacobi / coloured iterations", j as f64 / k as f64, 4.0);
+        c.key(j as f64 / k as f64);
+    }
+    Ok(c)
+}
+
+/// The same rope: Gauss–Seidel reaches 1% strain in strictly fewer
+/// iterations than Jacobi (docs/MODEL.md §4.1: each projection sees the
+/// corrections before it). Twin: the Gauss–Seidel run done with Jacobi —
+/// the two counts are then equal and the check must fail. Parallel
+/// backends refuse Gauss–Seidel (`Unsupported`): *not run* there.
+fn rope_gauss_seidel(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
+    let target = 0.01;
+    let gs_order = ctx.pick(Order::GaussSeidel, Order::Jacobi);
+    let (gs, gs_s) = iterations_to(ctx, gs_order, 1.0, target)?;
+    let (ja, ja_s) = iterations_to(ctx, Order::Jacobi, 1.0, target)?;
     let mut c = Checks::new();
     c.that("Gauss–Seidel reaches 1% strain", gs.is_some(), || {
         format!("strain {gs_s:.3e} at 512 iterations")
@@ -1467,19 +1813,11 @@ fn rope_convergence(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     c.that("Jacobi reaches 1% strain", ja.is_some(), || {
         format!("strain {ja_s:.3e} at 512 iterations")
     });
-    c.that("coloured reaches 1% strain", co.is_some(), || {
-        format!("strain {co_s:.3e} at 512 iterations")
-    });
-    if let (Some(g), Some(j), Some(k)) = (gs, ja, co) {
+    if let (Some(g), Some(j)) = (gs, ja) {
         c.that(
             "Gauss–Seidel needs fewer iterations than Jacobi",
             g < j,
             || format!("GS {g}, Jacobi {j}"),
-        );
-        c.that(
-            "coloured needs no more iterations than Jacobi",
-            k <= j,
-            || format!("coloured {k}, Jacobi {j}"),
         );
         c.key(j as f64 / g as f64);
     }

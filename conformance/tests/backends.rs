@@ -1,29 +1,65 @@
-//! One test per backend × scenario (`cpu::free_fall`, `rayon::pendulum`, …)
-//! and one cross-backend agreement test per backend
-//! (`rayon::agreement_with_cpu`). Backends other than cpu are compiled in
-//! with the cargo features `rayon` and `gpu`.
+//! The scenario × backend tests, run under a custom harness
+//! (`libtest-mimic`, `harness = false`) so that a case a backend cannot run
+//! (`BackendError::Unsupported`, or `NoDevice` where no device is
+//! required) is counted by cargo as **ignored**, with its reason, and never
+//! as ok.
+//!
+//! * `BACKEND::SCENARIO` — the scenario on the backend (cpu, rayon, gpu:
+//!   those compiled in, see `particula_conformance::backends`). On cpu, the
+//!   reference that supports every option, a not-run case fails.
+//! * `BACKEND::agreement::SCENARIO` — the backend against cpu over the
+//!   scenario's first steps (scenario tolerance); for cpu against itself,
+//!   bit-identical (determinism).
+//! * `twin::SCENARIO` — the scenario's degraded twin on cpu must FAIL the
+//!   scenario's checks: each bound is shown to bite.
+//!
+//! Filter as with the standard harness: `cargo test -p
+//! particula-conformance --test backends -- rayon::` (and `--list`).
 
-// The serial reference: supports every option, so a not-run case is a
-// failure; against itself it must agree bit for bit (determinism).
-particula_conformance::backend_tests!(
-    cpu,
-    particula_cpu::CpuBackend,
-    strict = true,
-    agreement_tol = Some(0.0)
-);
+use libtest_mimic::{Arguments, Completion, Failed, Trial};
+use particula_conformance::backends;
+use particula_conformance::harness::{agreement, run_twin, twin_verdict, verdict, Verdict};
+use particula_conformance::scenarios;
+use particula_cpu::CpuBackend;
 
-#[cfg(feature = "rayon")]
-particula_conformance::backend_tests!(
-    rayon,
-    particula_rayon::RayonBackend,
-    strict = false,
-    agreement_tol = None
-);
+fn conclude(v: Verdict) -> Result<Completion, Failed> {
+    match v {
+        Verdict::Pass(_) => Ok(Completion::Completed),
+        Verdict::NotRun(why) => Ok(Completion::ignored_with(why)),
+        Verdict::Fail(why) => Err(why.into()),
+    }
+}
 
-#[cfg(feature = "gpu")]
-particula_conformance::backend_tests!(
-    gpu,
-    particula_gpu::GpuBackend,
-    strict = false,
-    agreement_tol = None
-);
+fn main() {
+    let args = Arguments::from_args();
+    let mut trials = Vec::new();
+    for e in backends::registered() {
+        // The serial reference supports every option: not run is a failure.
+        let strict = e.name == "cpu";
+        for s in scenarios::all() {
+            trials.push(Trial::ignorable_test(
+                format!("{}::{}", e.name, s.name),
+                move || conclude(verdict(&(e.run)(s), strict)),
+            ));
+            trials.push(Trial::ignorable_test(
+                format!("{}::agreement::{}", e.name, s.name),
+                move || {
+                    let r = if strict {
+                        // cpu against itself: bit-identical (determinism).
+                        agreement::<CpuBackend>(s, Some(0.0))
+                    } else {
+                        (e.agree)(s)
+                    };
+                    conclude(verdict(&r, strict))
+                },
+            ));
+        }
+    }
+    for s in scenarios::all() {
+        trials.push(Trial::ignorable_test(
+            format!("twin::{}", s.name),
+            move || conclude(twin_verdict(s, &run_twin::<CpuBackend>(s))),
+        ));
+    }
+    libtest_mimic::run(&args, trials).exit();
+}

@@ -1,0 +1,103 @@
+//! The substep count is a speed/accuracy knob, not a change of model:
+//! damping is given per base step and applied as δ_h = δ^(1/s) per
+//! substep (docs/MODEL.md §2), so 1, 2, 4, 8 substeps converge to one
+//! trajectory, the continuous damped motion.
+
+use crate::harness::{Ctx, Stop};
+use crate::scenario::Checks;
+use glam::DVec3;
+use particula_core::{Order, Scene, SceneBuilder};
+
+/// Damping per base step.
+pub const DELTA: f64 = 0.9;
+/// Substep counts compared.
+pub const SUBSTEPS: [u32; 4] = [1, 2, 4, 8];
+/// Steps of each run (1 s at 60 Hz).
+pub const STEPS: u32 = 60;
+
+const X0: DVec3 = DVec3::new(0.0, 1.0, 0.0);
+const V0: DVec3 = DVec3::new(3.0, 5.0, -1.0);
+
+/// One particle thrown with `V0` from `X0`, gravity, damping δ = 0.9 per
+/// base step, `substeps` substeps. `damping` overrides the scene's δ (the
+/// twin's unconverted damping).
+pub fn scene(substeps: u32, damping: f64) -> Scene {
+    let mut b = SceneBuilder::new();
+    let i = b.particle(X0, 0.1, 1.0);
+    b.velocity(i, V0);
+    b.damping(damping);
+    let s = b.solver();
+    s.order = Order::Jacobi;
+    s.substeps = substeps;
+    b.build()
+}
+
+/// The continuous motion the substep counts converge to: ẍ = g − γ·ẋ with
+/// γ = −ln δ / dt (δ per base step dt, so e^(−γ·dt) = δ):
+/// `x(t) = x0 + g·t/γ + (v0 − g/γ)·(1 − e^(−γt))/γ`.
+pub fn continuous(g: DVec3, dt: f64, t: f64) -> DVec3 {
+    let gamma = -DELTA.ln() / dt;
+    X0 + g * (t / gamma) + (V0 - g / gamma) * ((1.0 - (-gamma * t).exp()) / gamma)
+}
+
+/// Runs the scene with 1, 2, 4, 8 substeps for 60 steps and compares the
+/// end positions x_s.
+///
+/// The error is first order in h = dt/s, derived from the scheme
+/// `v_{n+1} = δ_h·v_n + g·h`, `x_{n+1} = x_n + h·v_{n+1}` (v = d/h): the
+/// exact flow has `v_{n+1} = δ_h·v_n + g·(1 − δ_h)/γ = δ_h·v_n + g·h·(1 −
+/// γh/2 + O(h²))`, a local velocity error of g·γ·h²/2, and the position
+/// update takes the end-of-step velocity (a right-endpoint rule, local
+/// error h²·a/2). Both are O(h²) per substep, O(h) over a fixed time. So:
+/// * the spread |x_s − x_2s| halves with each doubling: the ratio of
+///   consecutive spreads is 2 + O(h); within [1.6, 2.4] (at s = 1,
+///   γh = 0.105 and the O(h²) term is about that fraction of the leading
+///   one, a factor 4 margin);
+/// * x_8 is within 2·e_1/8 of the continuous motion, e_1 = |x_1 − x_cont|:
+///   first order from e_1 with a factor 2 for the O(h²) term;
+///
+/// Rounding (f32, ≈ 60·8 substeps · ε · 5 m ≈ 3e-4 m at s = 8) is far
+/// below the spread at s = 4 → 8 (≈ 0.02 m).
+///
+/// Twin: damping not converted per substep — each run applies δ = 0.9 per
+/// *substep* (scene damping 0.9^s), the model before docs/MODEL.md §2's
+/// rule: the runs converge to nothing (more substeps, more damping) and
+/// the spread ratio fails.
+pub fn check(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
+    let mut ends = Vec::new();
+    let mut c = Checks::new();
+    let mut dt = 0.0;
+    let mut g = DVec3::ZERO;
+    for s in SUBSTEPS {
+        let damping = ctx.pick(DELTA, DELTA.powi(s as i32));
+        let scene = scene(s, damping);
+        dt = scene.solver.dt;
+        g = scene.forces.gravity;
+        let mut sim = ctx.sim(&scene)?;
+        sim.step(STEPS)?;
+        ends.push(sim.positions()?[0]);
+    }
+    let cont = continuous(g, dt, STEPS as f64 * dt);
+    let spreads: Vec<f64> = ends.windows(2).map(|w| w[0].distance(w[1])).collect();
+    for (k, w) in spreads.windows(2).enumerate() {
+        let (a, b) = (SUBSTEPS[k], SUBSTEPS[k + 1]);
+        c.near(
+            &format!(
+                "spread ratio |x_{a} - x_{b}| / |x_{b} - x_{}|",
+                SUBSTEPS[k + 2]
+            ),
+            w[0] / w[1],
+            2.0,
+            0.4,
+        );
+    }
+    let e1 = ends[0].distance(cont);
+    let e8 = ends[3].distance(cont);
+    c.le(
+        "|x_8 - x_continuous| (m), bound 2·e_1/8",
+        e8,
+        2.0 * e1 / 8.0,
+    );
+    c.key(spreads[2]);
+    Ok(c)
+}
