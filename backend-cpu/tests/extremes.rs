@@ -1,6 +1,8 @@
-//! Stability at the extremes (DESIGN §8) on the serial backend: no NaN or
-//! infinity ever appears, energy does not grow without bound, and bad input
-//! is an error. Where accuracy degrades the assertion states by how much.
+//! Stability at the extremes on the serial backend: no NaN or infinity ever
+//! appears, energy never grows (docs/MODEL.md §2–§4: integration and
+//! projection only remove it), and bad input is an error. Where accuracy
+//! degrades the assertion states by how much, and each bound says where it
+//! comes from.
 
 use glam::DVec3;
 use particula_core::scene::*;
@@ -8,16 +10,24 @@ use particula_core::{measure, scenes, Backend, Metrics, SceneBuilder};
 use particula_cpu::CpuBackend;
 
 fn run(scene: &Scene, steps: u32) -> Metrics {
+    run_from(scene, steps).1
+}
+
+/// Runs `steps` steps; returns the metrics before and after.
+fn run_from(scene: &Scene, steps: u32) -> (Metrics, Metrics) {
     let plan = scene.validate().unwrap();
     let mut b = CpuBackend::new(&plan).unwrap();
-    b.step(steps).unwrap();
     let mut x = vec![DVec3::ZERO; plan.len()];
     let mut d = vec![DVec3::ZERO; plan.len()];
     b.read_positions(&mut x).unwrap();
     b.read_displacements(&mut d).unwrap();
+    let m0 = measure(&plan, &x, &d);
+    b.step(steps).unwrap();
+    b.read_positions(&mut x).unwrap();
+    b.read_displacements(&mut d).unwrap();
     let m = measure(&plan, &x, &d);
     assert!(m.finite, "non-finite state");
-    m
+    (m0, m)
 }
 
 #[test]
@@ -41,7 +51,7 @@ fn damping_zero_and_one() {
     for damping in [0.0, 1.0] {
         let mut s = scenes::rope(10, 8);
         s.forces.damping = damping;
-        let m = run(&s, 200);
+        let (m0, m) = run_from(&s, 200);
         // δ = 0 forgets all velocity each step: the rope creeps down (speed
         // ≈ g·h = 0.16 m/s plus what the bar corrections carry) and never
         // swings; δ = 1 swings at metres per second.
@@ -50,10 +60,20 @@ fn damping_zero_and_one() {
         } else {
             assert!(m.max_speed > 1.0, "speed {}", m.max_speed);
         }
-        // Energy is bounded by the initial potential energy drop: the
-        // rope cannot gain energy (kinetic ≤ what the fall of the whole rope
-        // by its length could give).
-        assert!(m.kinetic < 11.0 * 9.81 * 1.0, "kinetic {}", m.kinetic);
+        // Energy never grows: integration loses ½·m·g²·h² per substep and a
+        // bar projection removes the stretching part of the velocity, so
+        // E(200) ≤ E(0); the allowance is f32 rounding of the potential
+        // energy, 200 steps × 10 particles × m·g·ε·1 m ≈ 3e-4 J, ×4.
+        assert!(
+            m.energy() <= m0.energy() + 1e-3,
+            "δ = {damping}: energy grew from {} to {} J",
+            m0.energy(),
+            m.energy()
+        );
+        // And the kinetic energy cannot exceed the largest potential drop
+        // possible: every link hanging straight down, particle i (mass 1)
+        // 0.1·i m below the pin: Σ m·g·0.1·i = 9.81 · 5.5 = 54 J.
+        assert!(m.kinetic <= 9.81 * 5.5, "kinetic {}", m.kinetic);
     }
 }
 
@@ -125,18 +145,52 @@ fn ten_thousand_particles_in_one_cell_and_all_coincident() {
         );
         b.gravity(DVec3::ZERO).collisions(GridStrategy::LinkedCells);
         b.solver().iterations = 1;
-        let m = run(&b.build(), 2);
-        assert!(m.max_speed.is_finite());
+        let scene = b.build();
+        let plan = scene.validate().unwrap();
+        let mut be = CpuBackend::new(&plan).unwrap();
+        be.step(2).unwrap();
+        let mut x = vec![DVec3::ZERO; plan.len()];
+        be.read_positions(&mut x).unwrap();
+        assert!(x.iter().all(|p| p.is_finite()), "spread {spread}: NaN");
+        let n = x.len() as f64;
+        let com0: DVec3 = scene.particles.positions.iter().copied().sum::<DVec3>() / n;
+        let com: DVec3 = x.iter().copied().sum::<DVec3>() / n;
+        // Equal masses, no gravity: every Gauss–Seidel projection moves a
+        // pair by ±½·C·n, so Σ x is unchanged in real arithmetic
+        // (docs/MODEL.md §3). Each of the ≤ 2·(contacts) additions to a
+        // position rounds by ε/2·|x|max; the centre of mass moves by at most
+        // their sum over n particles.
+        let x_max = x.iter().map(|p| p.abs().max_element()).fold(0.0, f64::max);
+        let additions = 2.0 * be.stats().contacts as f64;
+        let bound = additions * 0.5 * f32::EPSILON as f64 * x_max / n;
+        assert!(
+            com.distance(com0) <= bound,
+            "spread {spread}: centre of mass moved {:.3e} m (bound {bound:.3e} m)",
+            com.distance(com0)
+        );
+        // The cluster spreads: one pass of projections pushes every pair it
+        // meets to touching, so after two steps the cloud is wider than one
+        // sphere — RMS distance from the centre ≥ r (it starts at ≤ 0.2·√3·r).
+        let rms = (x.iter().map(|p| p.distance_squared(com)).sum::<f64>() / n).sqrt();
+        assert!(rms >= 0.5, "spread {spread}: RMS radius {rms} m");
     }
 }
 
 #[test]
 fn thousand_link_chain_stays_finite_and_bounded() {
-    let m = run(&scenes::rope(1000, 8), 60);
+    let (m0, m) = run_from(&scenes::rope(1000, 8), 60);
     // A 1000-link chain with 8 iterations is very soft (PBD stiffness falls
-    // with chain length): record, don't hide, that the strain is large, but
-    // bounded — each bar under 100 %.
-    assert!(m.bar_strain_max < 1.0, "strain {}", m.bar_strain_max);
+    // with chain length), but it can never gain energy: integration loses
+    // ½·m·g²·h² per substep, a bar projection only removes the stretching
+    // part of the velocity (docs/MODEL.md §2–§4), so E(60) ≤ E(0) up to f32
+    // rounding of the potential energy, 60 steps × 1000 particles ×
+    // m·g·ε·|x| (|x| ≤ 100 m) ≈ 0.7 J, ×2.
+    assert!(
+        m.energy() <= m0.energy() + 1.5,
+        "energy grew from {} to {} J",
+        m0.energy(),
+        m.energy()
+    );
 }
 
 #[test]

@@ -10,7 +10,7 @@ use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 /// Position and displacement after `n` integration steps of length `h` of
 /// the integrator `d ← d + g·h²; x ← x + d` from `x0` with `d0 = v0·h`
-/// (DESIGN §3, seed eq. 7 with δ = 1):
+/// (docs/MODEL.md §2 with δ = 1):
 ///
 /// `x_n = x0 + v0·n·h + g·h²·n(n+1)/2`, `d_n = v0·h + g·h²·n`.
 ///

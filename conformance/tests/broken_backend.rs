@@ -4,7 +4,7 @@
 //!
 //! * `MassBlind` projects every pair "half to each" whatever the masses —
 //!   the seed's equal-mass rule left in place of the mass-weighted one
-//!   (DESIGN §3), as a backend that keeps only a "pinned" flag instead of
+//!   (docs/MODEL.md §3), as a backend that keeps only a "pinned" flag instead of
 //!   the inverse mass would. It runs the cpu backend on a copy of the scene
 //!   whose free particles all have inverse mass 1.
 //! * `SubstepsIgnored` integrates with h = dt and one relaxation pass per
