@@ -1,0 +1,67 @@
+//! Damping δ per base step: geometric decay and terminal velocity against the closed form.
+
+use super::*;
+
+pub(super) const DAMPING: f64 = 0.95;
+
+pub(super) fn damping_scene() -> Scene {
+    let mut b = SceneBuilder::new();
+    let i = b.particle(DVec3::new(0.0, 1.0, 0.0), 0.1, 1.0);
+    b.velocity(i, DVec3::new(2.0, 0.0, -1.0));
+    let j = b.particle(DVec3::new(3.0, 0.0, 0.0), 0.1, 1.0);
+    b.velocity(j, DVec3::new(0.0, -4.0, 0.0));
+    b.gravity(DVec3::ZERO);
+    b.damping(DAMPING);
+    jacobi(&mut b);
+    b.build()
+}
+
+/// δ = 0.95 per step. Without gravity the displacement decays as δⁿ·d0 and
+/// the particle stops at x0 + d0·δ/(1 − δ); with gravity the velocity tends
+/// to the terminal g·h/(1 − δ). Both against the closed form
+/// (`reference::damped`) with [`ballistic_tolerance`] (which also covers δ
+/// rounded to f32: relative n·ε/2 in δⁿ). Also checks the decay ratio
+/// |d_n|/|d_0| = δⁿ to 2·n·ε relative (δ's own rounding, n·ε/2, plus one
+/// rounding of the product per step, n·ε/2, times a margin of 2).
+pub(super) fn damping(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
+    let mut c = Checks::new();
+    let scene = damping_scene();
+    let mut worst = ballistic(ctx, &scene, &[10, 60], &mut c)?;
+    // The ratio, on particle 0 after 60 steps (the twin: one more substep).
+    let mut run = scene.clone();
+    run.solver.substeps += u32::from(ctx.degraded);
+    let mut sim = ctx.sim(&run)?;
+    sim.step(60)?;
+    let d = sim.displacements()?[0];
+    let d0 = DVec3::new(2.0, 0.0, -1.0) * scene.solver.h();
+    let e = eps(sim.plan());
+    c.near(
+        "|d_60|/|d_0| against δ^60",
+        d.length() / d0.length(),
+        DAMPING.powi(60),
+        2.0 * 60.0 * e * DAMPING.powi(60),
+    );
+    // With gravity: terminal velocity.
+    let mut g = scene.clone();
+    g.forces.gravity = DVec3::new(0.0, -9.81, 0.0);
+    worst = worst.max(ballistic(ctx, &g, &[60, 300], &mut c)?);
+    let mut run = g.clone();
+    run.solver.substeps += u32::from(ctx.degraded);
+    let mut sim = ctx.sim(&run)?;
+    sim.step(300)?;
+    let h = g.solver.h();
+    let v = sim.displacements()?[1].y / h;
+    let terminal = -9.81 * h / (1.0 - DAMPING);
+    // v_n = terminal + δⁿ·(v0 − terminal): after 300 steps δ^300 ≈ 2e-7 of
+    // the initial difference is left. Rounding of d is damped too: at most
+    // (ε/2)·|d|/(1 − δ) = 10·ε·|d| ≈ 1.2e-6 relative; 1e-5 relative allows 8×.
+    let v0 = -4.0;
+    c.near(
+        "velocity after 300 steps (m/s) against terminal g·h/(1−δ)",
+        v,
+        terminal,
+        1e-5 * terminal.abs() + DAMPING.powi(300) * (v0 - terminal).abs(),
+    );
+    c.key(worst);
+    Ok(c)
+}

@@ -1,0 +1,114 @@
+//! Every grid strategy finds the reference contact set.
+
+use super::*;
+
+pub(super) fn grid_scene_with(strategy: GridStrategy) -> Scene {
+    let mut b = SceneBuilder::new();
+    b.random_fill(DVec3::ZERO, DVec3::splat(4.0), 200, (0.3, 0.3), 1.0, 5);
+    b.gravity(DVec3::ZERO);
+    // δ = 0 and no gravity make integration the identity (d ← 0·d + 0,
+    // x ← x + 0), so the state a step's relaxation starts from is exactly the
+    // state read back after the previous step.
+    b.damping(0.0);
+    b.collisions(strategy);
+    jacobi(&mut b);
+    b.solver().iterations = 1;
+    b.build()
+}
+
+pub(super) fn grid_scene() -> Scene {
+    grid_scene_with(GridStrategy::SortedCells)
+}
+
+/// Reference Jacobi contact step in f64: every overlapping pair of
+/// `contact_pairs(x)` gives each particle −w_a/(w_a+w_b)·(L − L0)·n; a
+/// particle's sum is divided by its contact count (averaging, ω = 1).
+pub(super) fn reference_contact_step(x: &[DVec3], r: f64, pairs: &[(u32, u32)]) -> Vec<DVec3> {
+    let mut sum = vec![DVec3::ZERO; x.len()];
+    let mut count = vec![0u32; x.len()];
+    for &(i, j) in pairs {
+        let (a, b) = (i as usize, j as usize);
+        let delta = x[b] - x[a];
+        let l = delta.length();
+        let n = if l > 1e-15 { delta / l } else { DVec3::X };
+        let corr = n * ((l - 2.0 * r) * 0.5);
+        sum[a] += corr;
+        sum[b] -= corr;
+        count[a] += 1;
+        count[b] += 1;
+    }
+    x.iter()
+        .zip(sum.iter().zip(&count))
+        .map(|(p, (s, &k))| if k > 0 { *p + *s / k as f64 } else { *p })
+        .collect()
+}
+
+/// 200 spheres (r = 0.3) at random in a 4 m cube (≈ 290 overlapping pairs),
+/// one Jacobi iteration per step, integration made the identity (δ = 0, no
+/// gravity), 5 steps, for each grid strategy (LinkedCells, MultiCell,
+/// SortedCells):
+/// * Every step resolves exactly as many contacts (`StepStats::contacts`)
+///   as the reference `metrics::contact_pairs` finds in the state before
+///   the step (a pair exactly at 2r within f32 rounding could differ; with
+///   random positions that has probability ~1e-6, and the seed is fixed).
+/// * The positions after each step equal a reference Jacobi step computed
+///   in f64 from that reference contact set, to 1e-5 m: a missing or extra
+///   pair moves two particles by ~0.1 m, rounding moves them ≈ 1e-7 m.
+/// * All three strategies end within 1e-5 m of each other.
+pub(super) fn grid_strategies(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
+    let mut c = Checks::new();
+    let mut worst = 0.0f64;
+    let mut finals: Vec<(GridStrategy, Vec<DVec3>)> = Vec::new();
+    for strategy in GridStrategy::ALL {
+        let mut scene = grid_scene_with(strategy);
+        // Twin: averaging off (the reference step below always averages).
+        scene.solver.averaging = !ctx.degraded;
+        let radius = scene.particles.radius.clone();
+        let mut sim = ctx.sim(&scene)?;
+        for step in 1..=ctx.scenario.steps {
+            let before = sim.positions()?.to_vec();
+            let pairs = contact_pairs(&before, &radius);
+            sim.step(1)?;
+            let found = sim.stats().contacts;
+            c.that(
+                &format!("{strategy:?} step {step}: contacts resolved = reference count"),
+                found == pairs.len() as u64,
+                || {
+                    format!(
+                        "backend resolved {found}, contact_pairs finds {}",
+                        pairs.len()
+                    )
+                },
+            );
+            let expected = reference_contact_step(&before, 0.3, &pairs);
+            let after = sim.positions()?;
+            let e = after
+                .iter()
+                .zip(&expected)
+                .map(|(a, b)| a.distance(*b))
+                .fold(0.0, f64::max);
+            worst = worst.max(e);
+            c.le(
+                &format!("{strategy:?} step {step}: |x - x_reference_jacobi| (m)"),
+                e,
+                1e-5,
+            );
+        }
+        finals.push((strategy, sim.positions()?.to_vec()));
+    }
+    for w in finals.windows(2) {
+        let e = w[0]
+            .1
+            .iter()
+            .zip(&w[1].1)
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f64::max);
+        c.le(
+            &format!("{:?} vs {:?}: final positions (m)", w[0].0, w[1].0),
+            e,
+            1e-5,
+        );
+    }
+    c.key(worst);
+    Ok(c)
+}
