@@ -50,7 +50,7 @@ pub const STEPS: u32 = 120;
 /// Rounding: each of the k Jacobi passes of a substep adds a correction to
 /// `d` (relative error ε/2 of |d|), changing ½m|v|² by up to ε·k·½m|v|²;
 /// over s substeps, with a factor 2, the allowance per step is
-/// `2·s·k·ε·E` (≈ 2e-4·E/1000 here: 2·2·4·1.2e-7 = 1.9e-6 relative).
+/// `2·s·k·ε·E` (2·2·4·1.2e-7 = 1.9e-6 of E here).
 /// Over the run E must also have fallen (collisions are inelastic).
 ///
 /// Twin: ω = 2 — every correction doubled, so a pair is pushed apart to

@@ -27,14 +27,23 @@ pub(super) fn pendulum_scene() -> Scene {
 /// * Period, from all zero crossings of x (linear interpolation between
 ///   samples; x(t) is nearly linear there; consecutive crossings are half a
 ///   period apart), against the exact large-angle period
-///   T = 4√(L/g)·K(sin(θ0/2)) = 2.15287 s: within 0.6%. The integrator's
-///   own phase error is O((ωh)²) ≈ 1e-6; the position projection loses
-///   energy at first order in h (the radial part of each step's motion is
-///   removed from the velocity), so the amplitude shrinks and the period
-///   with it: measured on cpu −1.6%, −0.86%, −0.45%, −0.23%, −0.12% at 4, 8,
-///   16, 32, 64 substeps. 0.6% is 2.5× the expected error at 32 substeps and
-///   still rejects the small-angle period 2π√(L/g) = 2.006 s (−6.8%).
-/// * Amplitude in the last period: at least 95% of θ0 (measured ≈ 98%).
+///   T = 4√(L/g)·K(sin(θ0/2)) = 2.15287 s. The integrator's own phase error
+///   is O((ωh)²) ≈ 1e-6; the error that matters is the energy the position
+///   projection removes (docs/MODEL.md §3, §6). In a substep the particle
+///   moves v·h along the tangent, the anchor pulls it back onto the circle,
+///   and the displacement it keeps points along the old tangent, off the
+///   new one by θ = v·h/L: the next projection removes that part, a
+///   relative speed loss of about θ² per substep (the bead_circle scenario
+///   shows the same loss). Over n substeps the energy falls by at most
+///   ΔE/E = 2·n·θ_max², θ_max = v_max·h/L with v_max² = 2gL(1 − cos θ0);
+///   the amplitude by Δθ0/θ0 = (ΔE/E)·(1 − cos θ0)/(θ0·sin θ0); the period
+///   by (d ln T/d ln θ0)·Δθ0/θ0, the slope computed from the exact period.
+///   Here 2·9600·2.7e-6 = 5.1% of energy, 2.8% of amplitude, 0.42% of
+///   period: the bound, with v_max taken at every substep as the factor
+///   that covers the loss being smaller away from the bottom. O(h): 4
+///   substeps (the twin) lose 8× more. The small-angle period 2π√(L/g)
+///   (−6.8%) is far outside.
+/// * Amplitude in the last period ≥ (1 − Δθ0/θ0)·θ0 (97.2%).
 pub(super) fn pendulum(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut scene = pendulum_scene();
     if ctx.degraded {
@@ -65,6 +74,21 @@ pub(super) fn pendulum(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         prev_x = p.x;
     }
     c.le("max | |x| - L | (m)", worst_len, 1e-5);
+    // The projection's energy loss, from the primary scene's settings.
+    let primary = pendulum_scene();
+    let (g, h) = (primary.forces.gravity.length(), primary.solver.h());
+    let th0 = PENDULUM_THETA0;
+    let v_max = (2.0 * g * PENDULUM_L * (1.0 - th0.cos())).sqrt();
+    let theta = v_max * h / PENDULUM_L;
+    let n = (steps * primary.solver.substeps) as f64;
+    let energy_loss = 2.0 * n * theta * theta;
+    let amplitude_loss = energy_loss * (1.0 - th0.cos()) / (th0 * th0.sin());
+    let slope = {
+        let d = 1e-4;
+        let t = |a: f64| reference::pendulum_period(PENDULUM_L, g, a).ln();
+        (t(th0 * (1.0 + d)) - t(th0 * (1.0 - d))) / (2.0 * d)
+    };
+    let period_bound = slope * amplitude_loss;
     let err = if crossings.len() >= 3 {
         let period =
             2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
@@ -72,7 +96,7 @@ pub(super) fn pendulum(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         c.le(
             &format!("period {period:.5} s vs exact {exact:.5} s: |relative error|"),
             rel.abs(),
-            0.006,
+            period_bound,
         );
         rel.abs()
     } else {
@@ -84,7 +108,7 @@ pub(super) fn pendulum(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     c.ge(
         "amplitude in the last period / θ0",
         last_period_max_angle / PENDULUM_THETA0,
-        0.95,
+        1.0 - amplitude_loss,
     );
     c.key(err);
     Ok(c)
