@@ -51,20 +51,23 @@ pub fn bead_circle_reference(x0: DVec3, v0: DVec3, g: DVec3, h: f64, n: u64) -> 
 /// (2 s), sampled every step.
 /// * On the circle: guide error ≤ 1e-5 m at every sample (the closest-point
 ///   projection is exact up to f32 rounding ≈ 1e-7 m).
-/// * The exact discrete trajectory ([`bead_circle_reference`], in f64):
-///   within 1e-3 m at the end in f32 (1e-9 m in f64). The motion along the
-///   circle is neutrally stable, so rounding accumulates as a phase drift:
-///   measured on cpu, the f32 run ends 3.1e-4 m from the reference after
-///   960 substeps, while the f64 run matches it exactly; 1e-3 m is 3× the
-///   f32 drift and 1/4 of one substep's travel, so a wrong projection (or a
-///   wrong h) is still caught.
+/// * The exact discrete trajectory ([`bead_circle_reference`], in f64),
+///   at the end: within twice [`ballistic_tolerance`] for n = 960 substeps
+///   (one rounding of x and of d per substep, as for a ballistic particle,
+///   plus one more for the projection; ≈ 1.1e-3 m in f32, 1e-12 m in f64).
+///   The motion along the circle is neutrally stable, so rounding
+///   accumulates as a phase drift, which that bound covers (its n²·ε·|d|
+///   term); a wrong projection or a wrong h is off by a substep's travel,
+///   4e-3 m, or more.
 /// * Speed: position projection loses speed at second order per substep —
-///   the chord that carries the velocity points off the circle by half the
-///   step angle θ = v·h/R, and that part is projected away — about 1e-4
-///   relative per substep here, ≈ 1.5% over the run (with 1 substep it is
-///   11%). Speed must stay within [0.97, 1.001]·v0: never grow, never lose
-///   more than twice that.
-/// * Travel: arc covered (unwrapped angle × R) within 3% of v0·t.
+///   the displacement kept points along the old tangent, off the new one by
+///   the step angle θ = v·h/R, and that part is projected away next
+///   substep: a relative loss of about θ² per substep, n·θ² = 1.7% over the
+///   run (with 1 substep, the twin, 8× more). Final speed ≥ (1 − 2·n·θ²)·v0
+///   (a factor 2), and it never grows: max speed ≤ (1 + 2·n·ε)·v0 (one
+///   rounding of d per substep).
+/// * Travel: arc covered (unwrapped angle × R) within 2·n·θ² of v0·t (the
+///   mean speed loses less than the final).
 pub(super) fn bead_circle(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = bead_circle_scene();
     let mut run = scene.clone();
@@ -102,11 +105,26 @@ pub(super) fn bead_circle(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let xr = bead_circle_reference(x0, DVec3::new(0.0, 0.0, BEAD_V), scene.forces.gravity, h, n);
     let x = sim.positions()?[0];
     c.le("max guide error (m)", worst, 1e-5);
-    let tol = if eps(sim.plan()) > 1e-10 { 1e-3 } else { 1e-9 };
+    let e = eps(sim.plan());
+    let radius = 1.0;
+    let tol = 2.0
+        * ballistic_tolerance(
+            e,
+            n,
+            x0.abs().max_element().max(radius + BEAD_CENTER.y),
+            BEAD_V * h,
+            BEAD_V * t,
+        );
     c.le("|x - x_exact_discrete| at the end (m)", x.distance(xr), tol);
-    c.ge("final speed / v0", speed / BEAD_V, 0.97);
-    c.le("max speed / v0", max_speed / BEAD_V, 1.001);
-    c.near("arc travelled / (v0·t)", angle / (BEAD_V * t), 1.0, 0.03);
+    let theta = BEAD_V * h / radius;
+    let loss = 2.0 * n as f64 * theta * theta;
+    c.ge("final speed / v0", speed / BEAD_V, 1.0 - loss);
+    c.le(
+        "max speed / v0",
+        max_speed / BEAD_V,
+        1.0 + 2.0 * n as f64 * e,
+    );
+    c.near("arc travelled / (v0·t)", angle / (BEAD_V * t), 1.0, loss);
     c.key(worst);
     Ok(c)
 }
