@@ -158,16 +158,10 @@ fn main() -> ExitCode {
     // Requested backends that ran no scenario at all, with the first reason.
     let mut idle: Vec<(&str, String)> = Vec::new();
     for b in &args.backends {
-        let mut ran = false;
-        let mut first_reason = None;
+        let mut outcomes = Vec::new();
         for s in &selected {
             let r = (b.run)(s);
-            match &r.outcome {
-                Outcome::NotRun(why) => {
-                    first_reason.get_or_insert_with(|| why.clone());
-                }
-                _ => ran = true,
-            }
+            outcomes.push(r.outcome.clone());
             eprintln!(
                 "{:<18} {:<6} {} ({:.0} ms)",
                 r.scenario,
@@ -180,11 +174,8 @@ fn main() -> ExitCode {
                 agreement.rows.push((b.agree)(s));
             }
         }
-        if !ran {
-            idle.push((
-                b.name,
-                first_reason.unwrap_or_else(|| "no scenario selected".into()),
-            ));
+        if let Some(why) = ran_nothing(&outcomes) {
+            idle.push((b.name, why));
         }
     }
     println!("{}", report.text());
@@ -259,6 +250,20 @@ fn main() -> ExitCode {
     }
 }
 
+/// `Some(reason)` when a backend's outcomes contain no pass and no failure
+/// (every case not run, or none selected): the first not-run reason.
+fn ran_nothing(outcomes: &[Outcome]) -> Option<String> {
+    if outcomes.iter().any(|o| !matches!(o, Outcome::NotRun(_))) {
+        return None;
+    }
+    Some(
+        outcomes
+            .first()
+            .map(|o| o.reason().to_string())
+            .unwrap_or_else(|| "no scenario selected".into()),
+    )
+}
+
 /// `agreement:NAME` for agreement rows in the written files (scenario names
 /// are `&'static str`; the handful of leaked strings live as long as the program).
 fn leak_agreement_name(name: &str) -> &'static str {
@@ -285,6 +290,18 @@ mod tests {
         let all = args(&[]).unwrap().unwrap();
         assert_eq!(all.backends.len(), backends::registered().len());
         assert!(args(&["--help"]).unwrap().is_none());
+    }
+
+    #[test]
+    fn a_backend_that_ran_nothing_is_reported() {
+        let no = |w: &str| Outcome::NotRun(w.into());
+        assert_eq!(
+            ran_nothing(&[no("no adapter"), no("no adapter")]).as_deref(),
+            Some("no adapter")
+        );
+        assert_eq!(ran_nothing(&[]).as_deref(), Some("no scenario selected"));
+        assert_eq!(ran_nothing(&[no("GS"), Outcome::Pass]), None);
+        assert_eq!(ran_nothing(&[Outcome::Fail("x".into()), no("GS")]), None);
     }
 
     #[test]
