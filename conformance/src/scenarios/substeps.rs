@@ -49,10 +49,12 @@ pub fn continuous(g: DVec3, dt: f64, t: f64) -> DVec3 {
 /// γh/2 + O(h²))`, a local velocity error of g·γ·h²/2, and the position
 /// update takes the end-of-step velocity (a right-endpoint rule, local
 /// error h²·a/2). Both are O(h²) per substep, O(h) over a fixed time. So:
-/// * the spread |x_s − x_2s| halves with each doubling: the ratio of
-///   consecutive spreads is 2 + O(h); within [1.6, 2.4] (at s = 1,
-///   γh = 0.105 and the O(h²) term is about that fraction of the leading
-///   one, a factor 4 margin);
+/// * the spread |x_s − x_2s| halves with each doubling. With
+///   e(h) = C·h·(1 + α·h + …) the ratio of consecutive spreads
+///   (x_s − x_2s against x_2s − x_4s) is 2·(1 + ¾·α·h_s) + O(h²); the
+///   scheme's only rate is γ, so |α| ≈ γ, and the ratio must be within
+///   2 ± 2·γ·h_s (γ·h = 0.105 at s = 1: ± 0.21, then ± 0.105), a factor
+///   1.3 over 1.5·γ·h;
 /// * x_8 is within 2·e_1/8 of the continuous motion, e_1 = |x_1 − x_cont|:
 ///   first order from e_1 with a factor 2 for the O(h²) term;
 ///
@@ -79,8 +81,10 @@ pub fn check(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     }
     let cont = continuous(g, dt, STEPS as f64 * dt);
     let spreads: Vec<f64> = ends.windows(2).map(|w| w[0].distance(w[1])).collect();
+    let gamma = -DELTA.ln() / dt;
     for (k, w) in spreads.windows(2).enumerate() {
         let (a, b) = (SUBSTEPS[k], SUBSTEPS[k + 1]);
+        let h = dt / a as f64;
         c.near(
             &format!(
                 "spread ratio |x_{a} - x_{b}| / |x_{b} - x_{}|",
@@ -88,7 +92,7 @@ pub fn check(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
             ),
             w[0] / w[1],
             2.0,
-            0.4,
+            2.0 * gamma * h,
         );
     }
     let e1 = ends[0].distance(cont);
