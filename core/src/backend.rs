@@ -184,10 +184,15 @@ pub trait Backend {
 }
 
 /// Whether a missing device must fail tests rather than skip them: true
-/// when `CI=true` or `PARTICULA_REQUIRE_GPU=1` is set.
+/// when `CI` is set to anything but empty, `false` (any case) or `0` — CI
+/// services set `CI=true`, `CI=1` or `CI=yes` — or when
+/// `PARTICULA_REQUIRE_GPU=1`.
 pub fn device_required() -> bool {
-    std::env::var("CI").is_ok_and(|v| v == "true")
-        || std::env::var("PARTICULA_REQUIRE_GPU").is_ok_and(|v| v == "1")
+    let ci = std::env::var("CI").is_ok_and(|v| {
+        let v = v.trim();
+        !(v.is_empty() || v.eq_ignore_ascii_case("false") || v == "0")
+    });
+    ci || std::env::var("PARTICULA_REQUIRE_GPU").is_ok_and(|v| v == "1")
 }
 
 /// Checks a read buffer's length.
