@@ -19,7 +19,9 @@ struct Batch {
 // Bars; for the coloured method sorted by colour.
 @group(1) @binding(0) var<storage, read> bars: array<Bar>;
 @group(1) @binding(1) var<uniform> batch: Batch;
-// Gather adjacency: [0, N] row offsets into the items that follow (bar indices).
+// Gather adjacency: [0, N] row offsets into the M = csr[N] items that follow
+// (bar indices); with averaging then N counts c_i (incident bars whose ends
+// are not both pinned, docs/MODEL.md §4.3), computed once on the host.
 @group(1) @binding(2) var<storage, read> csr: array<u32>;
 
 @compute @workgroup_size(64)
@@ -41,6 +43,13 @@ fn coloured(@builtin(workgroup_id) wid: vec3<u32>,
     }
 }
 
+fn bar_count(i: u32) -> u32 {
+    return csr[P.n + 1u + csr[P.n] + i];
+}
+
+// Jacobi bars as a gather (docs/MODEL.md §4.2): particle i sums its side
+// of each incident bar, divided with averaging by the pair's shared
+// max(c_i, c_o, 1) (§4.3), and writes x + ω·Σ into the next iterate.
 @compute @workgroup_size(64)
 fn gather(@builtin(workgroup_id) wid: vec3<u32>,
           @builtin(num_workgroups) nwg: vec3<u32>,
@@ -49,10 +58,16 @@ fn gather(@builtin(workgroup_id) wid: vec3<u32>,
     if (i >= P.n) {
         return;
     }
-    acc_reset();
     let xi = xa[i].xyz;
     let wi = attr_of(i).y;
+    var sum = vec3<f32>(0.0);
+    var any_bar = false;
     if (wi > 0.0) {
+        let avg = P.averaging != 0u;
+        var ci = 0u;
+        if (avg) {
+            ci = bar_count(i);
+        }
         let base = P.n + 1u;
         for (var k = csr[i]; k < csr[i + 1u]; k++) {
             let bar = bars[csr[base + k]];
@@ -61,10 +76,20 @@ fn gather(@builtin(workgroup_id) wid: vec3<u32>,
             // pair scatter (x_o − x_i = −(x_i − x_o)).
             let pc = pair_corrections(xi, xa[o].xyz, wi, attr_of(o).y, bar.rest, false, i, o);
             if (pc.ok) {
-                acc_sum += pc.da;
-                acc_count += 1u;
+                var div = 1.0;
+                if (avg) {
+                    div = f32(max(max(ci, bar_count(o)), 1u));
+                }
+                sum += pc.da / div;
+                any_bar = true;
             }
         }
     }
-    acc_finish(i, xi);
+    if (any_bar) {
+        let c = sum * P.omega;
+        xb[i] = vec4<f32>(xi + c, 0.0);
+        dd[i] = vec4<f32>(dd[i].xyz + c, 0.0);
+    } else {
+        xb[i] = vec4<f32>(xi, 0.0);
+    }
 }

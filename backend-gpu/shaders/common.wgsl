@@ -128,7 +128,9 @@ fn closest_on_segment(x: vec3<f32>, a: vec3<f32>, b: vec3<f32>) -> vec3<f32> {
     return a + ab * t;
 }
 
-// Model::jacobi_scale.
+// Model::jacobi_scale: ω / c_i for the constraints on one particle only
+// (anchors, guides; docs/MODEL.md §4.3). Pair stages (contacts, Jacobi
+// bars) use the divisor shared by both partners instead.
 fn jacobi_scale(count: u32) -> f32 {
     if (P.averaging != 0u && count > 1u) {
         return P.omega / f32(count);
@@ -173,50 +175,4 @@ fn neighbour(k: u32) -> vec3<i32> {
 
 fn same_cell(a: vec3<i32>, b: vec3<i32>) -> bool {
     return all(a == b);
-}
-
-// ---- contact accumulation (Jacobi gather), shared by the grid kernels ----
-
-var<private> acc_sum: vec3<f32>;
-var<private> acc_count: u32;
-var<private> acc_tests: u32;
-var<private> acc_contacts: u32;
-
-fn acc_reset() {
-    acc_sum = vec3<f32>(0.0);
-    acc_count = 0u;
-    acc_tests = 0u;
-    acc_contacts = 0u;
-}
-
-// One candidate pair (i, j) seen from particle i: the pair test and contact
-// counts are taken only from the lower index so each unordered pair counts
-// once; the correction is pair_correction_a(x_i, x_j, w_i, w_j, r_i + r_j,
-// true, i, j), the bit-exact mirror of the reference's pair scatter.
-fn acc_pair(i: u32, xi: vec3<f32>, wi: f32, ri: f32, j: u32, xj: vec3<f32>, wj: f32, rj: f32) {
-    if (j > i) {
-        acc_tests += 1u;
-    }
-    let pc = pair_corrections(xi, xj, wi, wj, ri + rj, true, i, j);
-    if (pc.ok) {
-        if (j > i) {
-            acc_contacts += 1u;
-        }
-        if (wi > 0.0) {
-            acc_sum += pc.da;
-            acc_count += 1u;
-        }
-    }
-}
-
-// Writes particle i's Jacobi result: x_out = x + Δ·scale, d += Δ·scale.
-fn acc_finish(i: u32, xi: vec3<f32>) {
-    if (acc_count > 0u) {
-        let c = acc_sum * jacobi_scale(acc_count);
-        xb[i] = vec4<f32>(xi + c, 0.0);
-        let d = dd[i];
-        dd[i] = vec4<f32>(d.xyz + c, 0.0);
-    } else {
-        xb[i] = vec4<f32>(xi, 0.0);
-    }
 }

@@ -29,6 +29,55 @@ fn insert(@builtin(workgroup_id) wid: vec3<u32>,
     cells[i] = vec4<i32>(c, bitcast<i32>(old));
 }
 
+// Walks particle i's 27 neighbour cells: the counting pass (c_i into
+// acc_n) or the contact gather (reading c_i and c_j).
+fn visit(i: u32, counting: bool) {
+    let xi = xa[i].xyz;
+    let ai = attr_of(i);
+    let ci = cells[i].xyz;
+    var cnt_i = 0u;
+    if (!counting) {
+        cnt_i = count_at(i);
+    }
+    for (var k = 0u; k < 27u; k++) {
+        let c = ci + neighbour(k);
+        var j = atomicLoad(&head[cell_hash(c)]);
+        // A list holds at most N particles; the cap keeps a list rebuilt
+        // without clearing (circular) from looping forever.
+        var walked = 0u;
+        loop {
+            if (j == NONE || walked >= P.walk_cap) {
+                break;
+            }
+            let cj = cells[j];
+            if (j != i && same_cell(cj.xyz, c)) {
+                let aj = attr_of(j);
+                if (counting) {
+                    acc_count(xi, ai.y, ai.x, xa[j].xyz, aj.y, aj.x);
+                } else {
+                    acc_pair(i, xi, ai.y, ai.x, cnt_i, j, xa[j].xyz, aj.y, aj.x, count_at(j));
+                }
+            }
+            j = bitcast<u32>(cj.w);
+            walked += 1u;
+        }
+    }
+}
+
+// Constraint averaging: c_i of this pass (docs/MODEL.md §4.3).
+@compute @workgroup_size(64)
+fn contact_counts(@builtin(workgroup_id) wid: vec3<u32>,
+                  @builtin(num_workgroups) nwg: vec3<u32>,
+                  @builtin(local_invocation_index) lid: u32) {
+    let i = linear_index(wid, nwg, lid);
+    if (i >= P.n) {
+        return;
+    }
+    acc_reset();
+    visit(i, true);
+    set_count(i, acc_n);
+}
+
 @compute @workgroup_size(64)
 fn contacts(@builtin(workgroup_id) wid: vec3<u32>,
             @builtin(num_workgroups) nwg: vec3<u32>,
@@ -36,29 +85,8 @@ fn contacts(@builtin(workgroup_id) wid: vec3<u32>,
     let i = linear_index(wid, nwg, lid);
     acc_reset();
     if (i < P.n) {
-        let xi = xa[i].xyz;
-        let ai = attr_of(i);
-        let ci = cells[i].xyz;
-        for (var k = 0u; k < 27u; k++) {
-            let c = ci + neighbour(k);
-            var j = atomicLoad(&head[cell_hash(c)]);
-            // A list holds at most N particles; the cap keeps a list rebuilt
-            // without clearing (circular) from looping forever.
-            var walked = 0u;
-            loop {
-                if (j == NONE || walked >= P.walk_cap) {
-                    break;
-                }
-                let cj = cells[j];
-                if (j != i && same_cell(cj.xyz, c)) {
-                    let aj = attr_of(j);
-                    acc_pair(i, xi, ai.y, ai.x, j, xa[j].xyz, aj.y, aj.x);
-                }
-                j = bitcast<u32>(cj.w);
-                walked += 1u;
-            }
-        }
-        acc_finish(i, xi);
+        visit(i, false);
+        acc_finish(i, xa[i].xyz);
     }
     flush_counts(lid);
 }

@@ -3,8 +3,10 @@
 // least the largest diameter), as entries 8·i + m of linked lists built by
 // an atomic exchange on head; a pair is tested only in the cell that holds
 // the lower corner max(lo_i, lo_j) of the intersection of their boxes
-// (DESIGN §4), so no pair is tested twice and no table of tested pairs is
-// needed.
+// (docs/MODEL.md §5), so no pair is tested twice and no table of tested
+// pairs is needed. The host rebuilds the lists from the current positions
+// before every contact pass, so contacts that form during the iterations
+// are found.
 
 @group(1) @binding(0) var<storage, read_write> head: array<atomic<u32>>;
 // Entry 8·i + m: xyz its cell, w the next entry of the bucket's list.
@@ -68,6 +70,70 @@ fn owns_pair(li: vec3<f32>, hi_i: vec3<f32>, lj: vec3<f32>, hj: vec3<f32>, c: ve
     return same_cell(cell_of(max(li, lj)), c);
 }
 
+// Walks particle i's entries: the counting pass (c_i into acc_n) or the
+// contact gather (reading c_i and c_j).
+fn visit(i: u32, counting: bool) {
+    let xi = xa[i].xyz;
+    let ai = attr_of(i);
+    var cnt_i = 0u;
+    if (!counting) {
+        cnt_i = count_at(i);
+    }
+    let li = bounds[2u * i].xyz;
+    let hi_i = bounds[2u * i + 1u].xyz;
+    let c0 = cell_of(li);
+    let c1 = cell_of(hi_i);
+    let nx = select(1u, 2u, c1.x != c0.x);
+    let ny = select(1u, 2u, c1.y != c0.y);
+    let nz = select(1u, 2u, c1.z != c0.z);
+    for (var z = 0u; z < nz; z++) {
+        for (var y = 0u; y < ny; y++) {
+            for (var xx = 0u; xx < nx; xx++) {
+                let c = vec3<i32>(select(c0.x, c1.x, xx == 1u), select(c0.y, c1.y, y == 1u),
+                                  select(c0.z, c1.z, z == 1u));
+                var k = atomicLoad(&head[cell_hash(c)]);
+                var walked = 0u;
+                loop {
+                    if (k == NONE || walked >= P.walk_cap) {
+                        break;
+                    }
+                    let e = entries[k];
+                    let j = k / 8u;
+                    if (j != i && same_cell(e.xyz, c)) {
+                        let lj = bounds[2u * j].xyz;
+                        let hj = bounds[2u * j + 1u].xyz;
+                        if (owns_pair(li, hi_i, lj, hj, c)) {
+                            let aj = attr_of(j);
+                            if (counting) {
+                                acc_count(xi, ai.y, ai.x, xa[j].xyz, aj.y, aj.x);
+                            } else {
+                                acc_pair(i, xi, ai.y, ai.x, cnt_i, j, xa[j].xyz, aj.y, aj.x,
+                                         count_at(j));
+                            }
+                        }
+                    }
+                    k = bitcast<u32>(e.w);
+                    walked += 1u;
+                }
+            }
+        }
+    }
+}
+
+// Constraint averaging: c_i of this pass (docs/MODEL.md §4.3).
+@compute @workgroup_size(64)
+fn contact_counts(@builtin(workgroup_id) wid: vec3<u32>,
+                  @builtin(num_workgroups) nwg: vec3<u32>,
+                  @builtin(local_invocation_index) lid: u32) {
+    let i = linear_index(wid, nwg, lid);
+    if (i >= P.n) {
+        return;
+    }
+    acc_reset();
+    visit(i, true);
+    set_count(i, acc_n);
+}
+
 @compute @workgroup_size(64)
 fn contacts(@builtin(workgroup_id) wid: vec3<u32>,
             @builtin(num_workgroups) nwg: vec3<u32>,
@@ -75,43 +141,8 @@ fn contacts(@builtin(workgroup_id) wid: vec3<u32>,
     let i = linear_index(wid, nwg, lid);
     acc_reset();
     if (i < P.n) {
-        let xi = xa[i].xyz;
-        let ai = attr_of(i);
-        let li = bounds[2u * i].xyz;
-        let hi_i = bounds[2u * i + 1u].xyz;
-        let c0 = cell_of(li);
-        let c1 = cell_of(hi_i);
-        let nx = select(1u, 2u, c1.x != c0.x);
-        let ny = select(1u, 2u, c1.y != c0.y);
-        let nz = select(1u, 2u, c1.z != c0.z);
-        for (var z = 0u; z < nz; z++) {
-            for (var y = 0u; y < ny; y++) {
-                for (var xx = 0u; xx < nx; xx++) {
-                    let c = vec3<i32>(select(c0.x, c1.x, xx == 1u), select(c0.y, c1.y, y == 1u),
-                                      select(c0.z, c1.z, z == 1u));
-                    var k = atomicLoad(&head[cell_hash(c)]);
-                    var walked = 0u;
-                    loop {
-                        if (k == NONE || walked >= P.walk_cap) {
-                            break;
-                        }
-                        let e = entries[k];
-                        let j = k / 8u;
-                        if (j != i && same_cell(e.xyz, c)) {
-                            let lj = bounds[2u * j].xyz;
-                            let hj = bounds[2u * j + 1u].xyz;
-                            if (owns_pair(li, hi_i, lj, hj, c)) {
-                                let aj = attr_of(j);
-                                acc_pair(i, xi, ai.y, ai.x, j, xa[j].xyz, aj.y, aj.x);
-                            }
-                        }
-                        k = bitcast<u32>(e.w);
-                        walked += 1u;
-                    }
-                }
-            }
-        }
-        acc_finish(i, xi);
+        visit(i, false);
+        acc_finish(i, xa[i].xyz);
     }
     flush_counts(lid);
 }

@@ -194,6 +194,52 @@ fn gather(@builtin(workgroup_id) wid: vec3<u32>,
     slots[s].x = xa[bitcast<u32>(slots[s].c.w)];
 }
 
+// Walks sorted slot t's 27 neighbour cells: the counting pass (c of the
+// slot into acc_n) or the contact gather (counts indexed by slot).
+fn visit(t: u32, counting: bool) {
+    let me = slots[t];
+    let i = bitcast<u32>(me.c.w);
+    let xi = me.x.xyz;
+    let ai = attr_of(i);
+    var cnt_i = 0u;
+    if (!counting) {
+        cnt_i = count_at(t);
+    }
+    for (var k = 0u; k < 27u; k++) {
+        let c = me.c.xyz + neighbour(k);
+        let b = cell_hash(c);
+        let s0 = atomicLoad(&buckets[P.table + b]);
+        let s1 = s0 + atomicLoad(&buckets[b]);
+        for (var s = s0; s < s1; s++) {
+            let o = slots[s];
+            if (s != t && same_cell(o.c.xyz, c)) {
+                let j = bitcast<u32>(o.c.w);
+                let aj = attr_of(j);
+                if (counting) {
+                    acc_count(xi, ai.y, ai.x, o.x.xyz, aj.y, aj.x);
+                } else {
+                    acc_pair(i, xi, ai.y, ai.x, cnt_i, j, o.x.xyz, aj.y, aj.x, count_at(s));
+                }
+            }
+        }
+    }
+}
+
+// Constraint averaging: the count of each slot in this pass
+// (docs/MODEL.md §4.3).
+@compute @workgroup_size(64)
+fn contact_counts(@builtin(workgroup_id) wid: vec3<u32>,
+                  @builtin(num_workgroups) nwg: vec3<u32>,
+                  @builtin(local_invocation_index) lid: u32) {
+    let t = linear_index(wid, nwg, lid);
+    if (t >= P.n) {
+        return;
+    }
+    acc_reset();
+    visit(t, true);
+    set_count(t, acc_n);
+}
+
 // One invocation per sorted slot (neighbours are close in memory).
 @compute @workgroup_size(64)
 fn contacts(@builtin(workgroup_id) wid: vec3<u32>,
@@ -202,25 +248,8 @@ fn contacts(@builtin(workgroup_id) wid: vec3<u32>,
     let t = linear_index(wid, nwg, lid);
     acc_reset();
     if (t < P.n) {
-        let me = slots[t];
-        let i = bitcast<u32>(me.c.w);
-        let xi = me.x.xyz;
-        let ai = attr_of(i);
-        for (var k = 0u; k < 27u; k++) {
-            let c = me.c.xyz + neighbour(k);
-            let b = cell_hash(c);
-            let s0 = atomicLoad(&buckets[P.table + b]);
-            let s1 = s0 + atomicLoad(&buckets[b]);
-            for (var s = s0; s < s1; s++) {
-                let o = slots[s];
-                if (s != t && same_cell(o.c.xyz, c)) {
-                    let j = bitcast<u32>(o.c.w);
-                    let aj = attr_of(j);
-                    acc_pair(i, xi, ai.y, ai.x, j, o.x.xyz, aj.y, aj.x);
-                }
-            }
-        }
-        acc_finish(i, xi);
+        visit(t, false);
+        acc_finish(bitcast<u32>(slots[t].c.w), slots[t].x.xyz);
     }
     flush_counts(lid);
 }

@@ -97,7 +97,8 @@ const WG: u32 = 64;
 const SCAN_WG: u32 = 256;
 /// Buckets per scan block (two per invocation).
 const SCAN_BLOCK: u32 = 512;
-/// Storage buffers the largest pipeline layout binds in one stage.
+/// Storage buffers the largest pipeline layout binds in one stage (one
+/// more, the contact counts, with constraint averaging).
 const STORAGE_PER_STAGE: u32 = 8;
 
 /// Options of [`GpuBackend::with_options`].
@@ -259,6 +260,9 @@ enum GridKind {
 
 struct GridGpu {
     kind: GridKind,
+    /// The counting pass of constraint averaging (`contact_counts`), run
+    /// before every contact pass; `None` without averaging.
+    counts: Option<Kernel>,
     bind: wgpu::BindGroup,
     table: u32,
     counters: wgpu::Buffer,
@@ -424,6 +428,9 @@ impl GpuBackend {
         let d0: Vec<[f32; 4]> = state.d.iter().map(|v| v4(*v)).collect();
 
         let strategy = stages.has(Stage::Grid).then_some(s.collisions.strategy);
+        // Constraint averaging of contacts needs the counts c_i of each pass
+        // (docs/MODEL.md §4.3): a counting kernel and a buffer of N counts.
+        let contact_counts = model.averaging && strategy.is_some() && stages.has(Stage::Contacts);
         let table = table_size(plan.len()) as u32;
         let blocks = table.div_ceil(SCAN_BLOCK);
         let walk_cap = match strategy {
@@ -503,6 +510,9 @@ impl GpuBackend {
         if strategy.is_some() {
             spec("grid.counters", 16, Use::Storage, true, None);
         }
+        if contact_counts {
+            spec("grid.counts", 4 * n64, Use::Storage, true, None);
+        }
 
         let bar_data: Vec<GBar> = model
             .bars
@@ -555,6 +565,19 @@ impl GpuBackend {
                 let adj = bar_adjacency(plan.len(), &pairs);
                 let mut csr = adj.offsets.clone();
                 csr.extend_from_slice(&adj.items);
+                if model.averaging {
+                    // c_i: incident bars whose ends are not both pinned
+                    // (docs/MODEL.md §4.3); static, so counted once here.
+                    let w = |i: u32| state.inv_mass.get(i as usize);
+                    let mut counts = vec![0u32; plan.len()];
+                    for b in &model.bars {
+                        if w(b.a) + w(b.b) > 0.0 {
+                            counts[b.a as usize] += 1;
+                            counts[b.b as usize] += 1;
+                        }
+                    }
+                    csr.extend_from_slice(&counts);
+                }
                 spec(
                     "bars",
                     16 * bar_data.len() as u64,
@@ -767,7 +790,7 @@ impl GpuBackend {
         };
         need(
             "storage buffers per shader stage",
-            STORAGE_PER_STAGE as u64,
+            (STORAGE_PER_STAGE + contact_counts as u32) as u64,
             limits.max_storage_buffers_per_shader_stage as u64,
         )?;
         need(
@@ -918,51 +941,74 @@ impl GpuBackend {
                     usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 });
+                let counts_buf = contact_counts.then(|| take("grid.counts"));
+                // Group 1 of a grid module: its own bindings, the statistics
+                // counters (15) and, with averaging, the counts (3).
+                let grid_layout = |own: u32| {
+                    let mut e: Vec<_> = (0..own).map(|b| storage_entry(b, false)).collect();
+                    if contact_counts {
+                        e.push(storage_entry(3, false));
+                    }
+                    e.push(storage_entry(15, false));
+                    group1(&e)
+                };
+                let grid_bind = |l: &wgpu::BindGroupLayout, own: &[&wgpu::Buffer]| {
+                    let mut res: Vec<(u32, wgpu::BindingResource)> = own
+                        .iter()
+                        .enumerate()
+                        .map(|(b, buf)| (b as u32, buf.as_entire_binding()))
+                        .collect();
+                    if let Some(c) = &counts_buf {
+                        res.push((3, c.as_entire_binding()));
+                    }
+                    res.push((15, counters.as_entire_binding()));
+                    bind(l, &res)
+                };
+                let module = |plain, avg| if contact_counts { avg } else { plain };
+                let label = |plain: &'static str, avg: &'static str| {
+                    if contact_counts {
+                        avg
+                    } else {
+                        plain
+                    }
+                };
+                let mut census = None;
                 let (kind, bind) = match st {
                     GridStrategy::LinkedCells => {
-                        let l = group1(&[
-                            storage_entry(0, false),
-                            storage_entry(1, false),
-                            storage_entry(15, false),
-                        ]);
+                        let l = grid_layout(2);
                         let (head, cells) = (take("grid.head"), take("grid.cells"));
-                        let bg = bind(
-                            &l,
-                            &[
-                                (0, head.as_entire_binding()),
-                                (1, cells.as_entire_binding()),
-                                (15, counters.as_entire_binding()),
-                            ],
+                        let bg = grid_bind(&l, &[&head, &cells]);
+                        let mut b = mb(
+                            &module(shaders::GRID_LINKED, shaders::GRID_LINKED_AVG),
+                            Some(&l),
                         );
-                        let mut b = mb(&shaders::GRID_LINKED, Some(&l));
+                        if contact_counts {
+                            census = Some(b.kernel("counts.linked", "contact_counts"));
+                        }
                         (
                             GridKind::Linked {
                                 clear: b.kernel("grid.linked.clear", "clear"),
                                 insert: b.kernel("grid.linked.insert", "insert"),
-                                contacts: b.kernel("contacts.linked", "contacts"),
+                                contacts: b.kernel(
+                                    label("contacts.linked", "contacts.linked.averaging"),
+                                    "contacts",
+                                ),
                             },
                             bg,
                         )
                     }
                     GridStrategy::SortedCells => {
-                        let l = group1(&[
-                            storage_entry(0, false),
-                            storage_entry(1, false),
-                            storage_entry(2, false),
-                            storage_entry(15, false),
-                        ]);
+                        let l = grid_layout(3);
                         let (bk, cells, slots) =
                             (take("grid.buckets"), take("grid.cells"), take("grid.slots"));
-                        let bg = bind(
-                            &l,
-                            &[
-                                (0, bk.as_entire_binding()),
-                                (1, cells.as_entire_binding()),
-                                (2, slots.as_entire_binding()),
-                                (15, counters.as_entire_binding()),
-                            ],
+                        let bg = grid_bind(&l, &[&bk, &cells, &slots]);
+                        let mut b = mb(
+                            &module(shaders::GRID_SORTED, shaders::GRID_SORTED_AVG),
+                            Some(&l),
                         );
-                        let mut b = mb(&shaders::GRID_SORTED, Some(&l));
+                        if contact_counts {
+                            census = Some(b.kernel("counts.sorted", "contact_counts"));
+                        }
                         (
                             GridKind::Sorted {
                                 clear: b.kernel("grid.sorted.clear", "clear"),
@@ -974,35 +1020,34 @@ impl GpuBackend {
                                 settle: b.kernel("grid.sorted.settle", "settle"),
                                 order: b.kernel("grid.sorted.order", "order"),
                                 gather: b.kernel("grid.sorted.gather", "gather"),
-                                contacts: b.kernel("contacts.sorted", "contacts"),
+                                contacts: b.kernel(
+                                    label("contacts.sorted", "contacts.sorted.averaging"),
+                                    "contacts",
+                                ),
                             },
                             bg,
                         )
                     }
                     GridStrategy::MultiCell => {
-                        let l = group1(&[
-                            storage_entry(0, false),
-                            storage_entry(1, false),
-                            storage_entry(2, false),
-                            storage_entry(15, false),
-                        ]);
+                        let l = grid_layout(3);
                         let (head, entries, bounds) =
                             (take("grid.head"), take("grid.entries"), take("grid.bounds"));
-                        let bg = bind(
-                            &l,
-                            &[
-                                (0, head.as_entire_binding()),
-                                (1, entries.as_entire_binding()),
-                                (2, bounds.as_entire_binding()),
-                                (15, counters.as_entire_binding()),
-                            ],
+                        let bg = grid_bind(&l, &[&head, &entries, &bounds]);
+                        let mut b = mb(
+                            &module(shaders::GRID_MULTI, shaders::GRID_MULTI_AVG),
+                            Some(&l),
                         );
-                        let mut b = mb(&shaders::GRID_MULTI, Some(&l));
+                        if contact_counts {
+                            census = Some(b.kernel("counts.multi", "contact_counts"));
+                        }
                         (
                             GridKind::Multi {
                                 clear: b.kernel("grid.multi.clear", "clear"),
                                 insert: b.kernel("grid.multi.insert", "insert"),
-                                contacts: b.kernel("contacts.multi", "contacts"),
+                                contacts: b.kernel(
+                                    label("contacts.multi", "contacts.multi.averaging"),
+                                    "contacts",
+                                ),
                             },
                             bg,
                         )
@@ -1010,6 +1055,7 @@ impl GpuBackend {
                 };
                 GridGpu {
                     kind,
+                    counts: census,
                     bind,
                     table,
                     counters,
@@ -1213,6 +1259,9 @@ impl GpuBackend {
                     }
                 }
             }
+            if let Some(k) = &g.counts {
+                push(k);
+            }
         }
         match &self.bars {
             Some(BarsGpu::Coloured { kernel, .. }) | Some(BarsGpu::Gather { kernel, .. }) => {
@@ -1337,10 +1386,12 @@ impl GpuBackend {
         if let Some(g) = &self.grid {
             let bg = Some(&g.bind);
             match &g.kind {
-                GridKind::Linked { clear, insert, .. } | GridKind::Multi { clear, insert, .. } => {
+                GridKind::Linked { clear, insert, .. } => {
                     self.read(pass, clear, bg, g.table, *cur);
                     self.read(pass, insert, bg, n, *cur);
                 }
+                // MultiCell is rebuilt before every contact pass (below).
+                GridKind::Multi { .. } => {}
                 GridKind::Sorted {
                     clear,
                     count,
@@ -1385,17 +1436,31 @@ impl GpuBackend {
             }
             if let Some(g) = &self.grid {
                 let bg = Some(&g.bind);
-                match &g.kind {
-                    GridKind::Linked { contacts, .. } | GridKind::Multi { contacts, .. } => {
-                        self.read(pass, contacts, bg, n, *cur);
+                let contacts = match &g.kind {
+                    GridKind::Linked { contacts, .. } => contacts,
+                    GridKind::Multi {
+                        clear,
+                        insert,
+                        contacts,
+                    } => {
+                        // Insertion from the current positions, so that a
+                        // contact formed by an earlier iteration is found
+                        // (each particle's box moves with it).
+                        self.read(pass, clear, bg, g.table, *cur);
+                        self.read(pass, insert, bg, n, *cur);
+                        contacts
                     }
                     GridKind::Sorted {
                         gather, contacts, ..
                     } => {
                         self.read(pass, gather, bg, n, *cur);
-                        self.read(pass, contacts, bg, n, *cur);
+                        contacts
                     }
+                };
+                if let Some(k) = &g.counts {
+                    self.read(pass, k, bg, n, *cur);
                 }
+                self.read(pass, contacts, bg, n, *cur);
                 *cur = 1 - *cur;
             }
             if let Some((k, bg)) = &self.colliders {

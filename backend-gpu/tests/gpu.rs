@@ -658,3 +658,365 @@ fn sorted_cells_runs_are_reproducible() {
     assert_eq!(da, db);
     assert_eq!(sa.contacts, sb.contacts);
 }
+
+// ---- constraint averaging keeps momentum (docs/MODEL.md §4.3) ----------
+
+/// One Jacobi contact pass evaluated on the host in f64 from the positions
+/// `y` the device sees (all pairs, so every overlapping pair is found, as
+/// the grids find every overlapping pair at a fresh build): the §4.3 rule
+/// (`new`), the per-particle ω/c_i rule it replaces (`old`), and for each
+/// particle the per-component error bound of an f32 evaluation of `new`.
+struct HostPass {
+    new: Vec<DVec3>,
+    old: Vec<DVec3>,
+    /// Per particle: Σ over its terms of (c_i + 6)·(|t| + w_i/(w_i + w_j)·(L + r_i + r_j))·ω/D,
+    /// per component (times ε it bounds the f32 rounding of `new`, below).
+    err: Vec<DVec3>,
+    /// Per particle: (c_i + 6)·Σ |t|·ω/D (times ε/w_i summed, it bounds the
+    /// momentum the f32 rounding of the antisymmetric terms can leave).
+    mom: Vec<DVec3>,
+}
+
+fn host_pass(y: &[DVec3], r: &[f64], w: &[f64], omega: f64, averaging: bool) -> HostPass {
+    let n = y.len();
+    let mut pairs = Vec::new();
+    let mut c = vec![0u32; n];
+    let mut c_free = vec![0u32; n];
+    for i in 0..n {
+        for j in i + 1..n {
+            let delta = y[j] - y[i];
+            let rest = r[i] + r[j];
+            if delta.length_squared() < rest * rest && w[i] + w[j] > 0.0 {
+                pairs.push((i, j));
+                c[i] += 1;
+                c[j] += 1;
+                c_free[i] += (w[i] > 0.0) as u32;
+                c_free[j] += (w[j] > 0.0) as u32;
+            }
+        }
+    }
+    let mut p = HostPass {
+        new: vec![DVec3::ZERO; n],
+        old: vec![DVec3::ZERO; n],
+        err: vec![DVec3::ZERO; n],
+        mom: vec![DVec3::ZERO; n],
+    };
+    let mut old_sum = vec![DVec3::ZERO; n];
+    for &(i, j) in &pairs {
+        // docs/MODEL.md §3: Δx_a = +w_a/(w_a + w_b)·(L − L0)·n.
+        let delta = y[j] - y[i];
+        let l = delta.length();
+        let nrm = delta / l;
+        let rest = r[i] + r[j];
+        let k = (l - rest) / (w[i] + w[j]);
+        let (ti, tj) = (nrm * (w[i] * k), nrm * (-(w[j] * k)));
+        // §4.3: s_ab = ω / max(c_a, c_b, 1), shared by both sides.
+        let div = if averaging {
+            c[i].max(c[j]).max(1) as f64
+        } else {
+            1.0
+        };
+        let s = omega / div;
+        p.new[i] += ti * s;
+        p.new[j] += tj * s;
+        old_sum[i] += ti;
+        old_sum[j] += tj;
+        for (a, t, wo) in [(i, ti, w[j]), (j, tj, w[i])] {
+            let wa = w[a];
+            let kk = (c[a] + 6) as f64 * s;
+            p.mom[a] += t.abs() * kk;
+            if wa > 0.0 {
+                p.err[a] += (t.abs() + DVec3::splat(wa / (wa + wo) * (l + rest))) * kk;
+            }
+        }
+    }
+    for i in 0..n {
+        let scale = if averaging && c_free[i] > 1 {
+            omega / c_free[i] as f64
+        } else {
+            omega
+        };
+        p.old[i] = old_sum[i] * scale;
+    }
+    p
+}
+
+/// Σ_i v_i / w_i over free particles (a momentum when v is a displacement).
+fn mass_sum(v: &[DVec3], w: &[f64]) -> DVec3 {
+    v.iter()
+        .zip(w)
+        .filter(|(_, w)| **w > 0.0)
+        .map(|(v, w)| *v / *w)
+        .sum()
+}
+
+/// Runs `scene` (no gravity, δ = 1, 1 substep × 1 iteration: every step is
+/// one integration, a fresh grid and one contact pass) for `steps` steps on
+/// the GPU and checks each pass against [`host_pass`]:
+/// - every particle's correction equals the §4.3 rule within the f32
+///   rounding bound ε·err_i + ε·|d'_i| (the device evaluates the same
+///   formulas in f32 from the same f32 positions: each term has a few
+///   roundings relative to |t| plus the rounding of L − (r_i + r_j), relative
+///   to L + r_i + r_j; the gather's recursive sum adds c_i·ε·Σ|t|; writing
+///   d' = d + Δ rounds by ε·|d'|);
+/// - with `momentum`, the pass's momentum Σ Δ_i/w_i and the move of the
+///   centre of mass are zero within ε·Σ (mom_i + |d'_i|)/w_i (the two sides
+///   of a pair are bit-exact mirrors up to the products by w and the
+///   division by D, so only those roundings and the sum's remain) and,
+///   for the centre of mass, + ε·Σ |x'_i|/w_i (the rounding of x' = y + Δ);
+/// - returns the largest ratio |P_old| / bound of the per-particle ω/c_i rule
+///   on the same positions, and the number of particles whose old-rule
+///   correction falls outside the bound (the degraded case).
+fn check_passes(name: &str, scene: &Scene, steps: u32, momentum: bool) -> (f64, usize) {
+    let eps = f32::EPSILON as f64;
+    let plan = scene.validate().unwrap();
+    let st = particula_core::state::State::<f32>::new(&plan);
+    let n = plan.len();
+    let r: Vec<f64> = (0..n).map(|i| st.radius.get(i) as f64).collect();
+    let w: Vec<f64> = (0..n).map(|i| st.inv_mass.get(i) as f64).collect();
+    let omega = scene.solver.omega as f32 as f64;
+    let averaging = scene.solver.averaging;
+    let mut g = GpuBackend::new(&plan).unwrap();
+    let mut x = vec![DVec3::ZERO; n];
+    let mut d = vec![DVec3::ZERO; n];
+    let mut x1 = vec![DVec3::ZERO; n];
+    let mut d1 = vec![DVec3::ZERO; n];
+    let (mut worst_old, mut old_outside) = (0.0f64, 0usize);
+    for step in 0..steps {
+        g.read_positions(&mut x).unwrap();
+        g.read_displacements(&mut d).unwrap();
+        // The integrated positions of the pass, as the device forms them:
+        // d·1 + 0 is exact, x + d one f32 addition (pinned: unchanged).
+        let y: Vec<DVec3> = (0..n)
+            .map(|i| {
+                if w[i] > 0.0 {
+                    let s = x[i].as_vec3() + d[i].as_vec3();
+                    s.as_dvec3()
+                } else {
+                    x[i]
+                }
+            })
+            .collect();
+        let h = host_pass(&y, &r, &w, omega, averaging);
+        g.step(1).unwrap();
+        g.read_positions(&mut x1).unwrap();
+        g.read_displacements(&mut d1).unwrap();
+        let corr: Vec<DVec3> = (0..n).map(|i| d1[i] - d[i]).collect();
+        let mut worst = 0.0f64;
+        for i in 0..n {
+            let b = h.err[i] * eps + d1[i].abs() * eps;
+            let e = (corr[i] - h.new[i]).abs();
+            assert!(
+                e.cmple(b).all(),
+                "{name}, pass {step}: particle {i} correction {:?} differs from the §4.3 rule {:?} by {e:?} > {b:?}",
+                corr[i],
+                h.new[i]
+            );
+            worst = worst.max((e / b.max(DVec3::splat(1e-300))).max_element());
+            if !(corr[i] - h.old[i]).abs().cmple(b).all() {
+                old_outside += 1;
+            }
+        }
+        let total: f64 = h.new.iter().map(|v| v.abs().element_sum()).sum();
+        eprintln!(
+            "[averaging] {name}, pass {step}: Σ|Δ| = {total:.3e} m, per-particle error / bound ≤ {worst:.2}"
+        );
+        if momentum {
+            let bound: DVec3 = (0..n)
+                .filter(|&i| w[i] > 0.0)
+                .map(|i| (h.mom[i] + d1[i].abs()) * (eps / w[i]))
+                .sum();
+            let p = mass_sum(&corr, &w);
+            let p_old = mass_sum(&h.old, &w);
+            let com = mass_sum(&(0..n).map(|i| x1[i] - y[i]).collect::<Vec<_>>(), &w);
+            let com_bound = bound
+                + (0..n)
+                    .filter(|&i| w[i] > 0.0)
+                    .map(|i| x1[i].abs() * (eps / w[i]))
+                    .sum::<DVec3>();
+            // Per component; a zero bound (a component no term has) is
+            // exceeded by any non-zero momentum.
+            let ratio_old = (0..3)
+                .map(|k| match (p_old[k].abs(), bound[k]) {
+                    (0.0, _) => 0.0,
+                    (_, 0.0) => f64::INFINITY,
+                    (a, b) => a / b,
+                })
+                .fold(0.0, f64::max);
+            eprintln!(
+                "[averaging] {name}, pass {step}: |momentum| {:.3e} (bound {:.3e}); \
+                 mass-weighted centre move {:.3e} (bound {:.3e}); \
+                 old ω/c_i rule {:.3e} = {ratio_old:.3e} × bound",
+                p.abs().max_element(),
+                bound.max_element(),
+                com.abs().max_element(),
+                com_bound.max_element(),
+                p_old.abs().max_element()
+            );
+            assert!(
+                p.abs().cmple(bound).all(),
+                "{name}, pass {step}: momentum {p:?} exceeds the rounding bound {bound:?}"
+            );
+            assert!(
+                com.abs().cmple(com_bound).all(),
+                "{name}, pass {step}: centre of mass moved {com:?} > {com_bound:?}"
+            );
+            worst_old = worst_old.max(ratio_old);
+        }
+    }
+    (worst_old, old_outside)
+}
+
+/// A dense overlapping cluster without gravity or colliders: `count`
+/// particles of radius 0.15–0.3 m at random in a 2 m box (volume fraction
+/// ≈ 0.9, so most particles overlap several others), undamped, Jacobi.
+fn cluster(count: u32, unequal: bool, pinned: bool, averaging: bool, st: GridStrategy) -> Scene {
+    let mut b = SceneBuilder::new();
+    b.random_fill(DVec3::ZERO, DVec3::splat(2.0), count, (0.15, 0.3), 1.0, 7);
+    if unequal {
+        // Inverse masses 0.2–5 (a 25:1 mass range), reproducible.
+        for i in 0..count {
+            let u = ((i as u64 * 2654435761) % 1000) as f64 / 1000.0;
+            b.inv_mass(i, 0.2 * 25f64.powf(u));
+        }
+    }
+    if pinned {
+        for i in [0, 5, 17] {
+            b.pin(i);
+        }
+    }
+    b.gravity(DVec3::ZERO);
+    b.damping(1.0);
+    b.collisions(st);
+    let s = b.solver();
+    s.order = Order::Jacobi;
+    s.substeps = 1;
+    s.iterations = 1;
+    s.averaging = averaging;
+    b.build()
+}
+
+#[test]
+fn averaging_keeps_the_momentum_of_a_dense_cluster() {
+    if !gpu("averaging_keeps_the_momentum_of_a_dense_cluster") {
+        return;
+    }
+    for st in GridStrategy::ALL {
+        for (unequal, averaging) in [(false, true), (true, true), (true, false)] {
+            let name = format!(
+                "cluster(150, {st:?}, {} masses, averaging {averaging})",
+                if unequal { "unequal" } else { "equal" }
+            );
+            let s = cluster(150, unequal, false, averaging, st);
+            let (old_ratio, old_outside) = check_passes(&name, &s, 4, true);
+            if averaging {
+                // The degraded case: the per-particle ω/c_i rule on the same
+                // positions leaves a momentum far outside the rounding bound
+                // and corrections outside the per-particle bound.
+                assert!(
+                    old_ratio > 10.0,
+                    "{name}: the old rule's momentum is only {old_ratio} × the bound"
+                );
+                assert!(old_outside > 0, "{name}: the old rule fits the bound");
+            }
+        }
+        // Pinned particles count their contacts too (c_i over every
+        // particle); momentum is not conserved against a pin, so only the
+        // per-particle rule is checked.
+        let name = format!("cluster(150, {st:?}, unequal masses, 3 pinned)");
+        check_passes(&name, &cluster(150, true, true, true, st), 2, false);
+    }
+}
+
+#[test]
+fn three_spheres_in_a_line_keep_zero_momentum() {
+    if !gpu("three_spheres_in_a_line_keep_zero_momentum") {
+        return;
+    }
+    // Equal spheres r = 0.5 at x = 0, 0.9, 1.6 (overlaps 0.1 and 0.3): the
+    // middle one has two contacts. The ω/c_i rule moves them by −0.05,
+    // −0.05, +0.15 (momentum +0.05 kg·m/s per unit mass); §4.3 by −0.025,
+    // −0.05, +0.075 (zero).
+    for st in GridStrategy::ALL {
+        let mut b = SceneBuilder::new();
+        for x in [0.0, 0.9, 1.6] {
+            b.particle(DVec3::new(x, 0.0, 0.0), 0.5, 1.0);
+        }
+        b.gravity(DVec3::ZERO);
+        b.damping(1.0);
+        b.collisions(st);
+        let s = b.solver();
+        s.order = Order::Jacobi;
+        s.substeps = 1;
+        s.iterations = 1;
+        s.averaging = true;
+        let (old_ratio, old_outside) =
+            check_passes(&format!("three in a line, {st:?}"), &b.build(), 3, true);
+        assert!(old_ratio > 10.0 && old_outside > 0, "{st:?}: {old_ratio}");
+    }
+}
+
+#[test]
+fn multi_cell_finds_contacts_formed_during_the_iterations() {
+    if !gpu("multi_cell_finds_contacts_formed_during_the_iterations") {
+        return;
+    }
+    // A (pinned) overlaps B by 0.25; C is 0.05 m beyond touching B. The
+    // first iteration pushes B 0.25 along x onto C (overlap 0.2), a contact
+    // whose bounding boxes did not intersect at the substep's grid build;
+    // the second iteration must resolve it in every strategy.
+    let eps = f32::EPSILON as f64;
+    for averaging in [false, true] {
+        let mut finals = Vec::new();
+        for st in GridStrategy::ALL {
+            for iterations in [1, 2] {
+                let mut b = SceneBuilder::new();
+                let a = b.particle(DVec3::ZERO, 0.5, 1.0);
+                b.particle(DVec3::new(0.75, 0.0, 0.0), 0.5, 1.0);
+                b.particle(DVec3::new(1.8, 0.0, 0.0), 0.5, 1.0);
+                b.pin(a);
+                b.gravity(DVec3::ZERO);
+                b.damping(1.0);
+                b.collisions(st);
+                let s = b.solver();
+                s.order = Order::Jacobi;
+                s.substeps = 1;
+                s.iterations = iterations;
+                s.averaging = averaging;
+                let plan = b.build().validate().unwrap();
+                let (x, _, stats) = run::<GpuBackend>(&plan, 1);
+                let overlap = 1.0 - (x[2] - x[1]).length();
+                // A resolved contact leaves an overlap of a few roundings of
+                // coordinates |x| ≤ 2 m: 8·ε·2 m.
+                let bound = 8.0 * eps * 2.0;
+                eprintln!(
+                    "[multi] {st:?}, averaging {averaging}, {iterations} iteration(s): B–C overlap {overlap:.3e} (bound {bound:.1e}), contacts {}",
+                    stats.contacts
+                );
+                if iterations == 1 {
+                    // The degraded case: without a second pass the B–C
+                    // contact stays (the first pass could not see it).
+                    assert!(overlap > 0.1, "{st:?}: {overlap}");
+                } else {
+                    assert!(
+                        overlap < bound,
+                        "{st:?}, averaging {averaging}: B–C left overlapping by {overlap}"
+                    );
+                    finals.push((st, x, stats.contacts));
+                }
+            }
+        }
+        for (st, x, c) in &finals[1..] {
+            assert_eq!(
+                *c, finals[0].2,
+                "{st:?}: contacts differ from {:?}",
+                finals[0].0
+            );
+            assert!(
+                max_err(x, &finals[0].1) <= 8.0 * eps * 2.0,
+                "{st:?}: positions differ from {:?}",
+                finals[0].0
+            );
+        }
+    }
+}
