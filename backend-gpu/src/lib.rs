@@ -35,7 +35,13 @@
 //!   adjacency, contacts) read one position buffer and write the other
 //!   (ping-pong), one invocation per particle summing its corrections
 //!   (`pair_correction_a`, the bit-exact mirror of the reference's pair
-//!   scatter) and scaling by `Model::jacobi_scale(count)`. No float atomics.
+//!   scatter; docs/MODEL.md §4.2). With constraint averaging each pair's
+//!   correction is divided by max(c_a, c_b, 1), shared by both partners
+//!   (§4.3), so every pair stays mass-balanced: contact counts c_i come from
+//!   a counting pass (`counts.*`, buffer `grid.counts`) before every contact
+//!   pass; bar counts are static and ride at the end of the bar adjacency.
+//!   Anchors and guides (one particle each) keep `Model::jacobi_scale(c_i)`.
+//!   No float atomics.
 //! - Stages that act on one particle at a time (integrate, anchors, guides,
 //!   colliders, coloured bar batches) work in place.
 //! - Grid: `LinkedCells` (clear + `atomicExchange` on bucket heads, `next`
@@ -43,7 +49,9 @@
 //!   ranks, three-pass prefix scan, scatter, each bucket then put in
 //!   particle-index order so sums are reproducible; positions gathered into sorted
 //!   order before each search), `MultiCell` (up to 8 entries per particle,
-//!   lower-corner rule). Cells are hashed exactly as `particula_core::grid`.
+//!   lower-corner rule, rebuilt from the current positions before every
+//!   contact pass so contacts formed during the iterations are found).
+//!   Cells are hashed exactly as `particula_core::grid`.
 //!
 //! Results agree with the serial reference within f32 rounding, not bit for
 //! bit: the order in which a particle's contact corrections are summed

@@ -522,6 +522,10 @@ fn pipelines_and_buffers_follow_the_plan() {
     let mut g = GpuBackend::new(&plan).unwrap();
     eprintln!("[plan] cloth pipelines {:?}", g.pipelines());
     assert_eq!(g.pipelines(), vec!["integrate", "bars.gather"]);
+    // Averaging without contacts: the bar counts ride in the adjacency, no
+    // contact counts buffer.
+    assert!(plan.scene().solver.averaging);
+    assert!(!g.buffers().iter().any(|b| b.name == "grid.counts"));
     assert!(g
         .buffers()
         .iter()
@@ -572,6 +576,22 @@ fn pipelines_and_buffers_follow_the_plan() {
             .sum();
         assert_eq!(gb as u64, sum);
         assert!(gb > 0);
+        // Constraint averaging (on in the granular box): the counting pass
+        // and its buffer of N counts; without averaging neither.
+        let short = match st {
+            GridStrategy::LinkedCells => "linked",
+            GridStrategy::SortedCells => "sorted",
+            GridStrategy::MultiCell => "multi",
+        };
+        let counts = |g: &GpuBackend| g.buffers().into_iter().find(|b| b.name == "grid.counts");
+        assert!(plan.scene().solver.averaging);
+        assert_eq!(counts(&g).map(|b| b.bytes), Some(4 * plan.len() as u64));
+        assert!(g.pipelines().contains(&format!("counts.{short}").as_str()));
+        let mut s = scenes::granular_box(300, st);
+        s.solver.averaging = false;
+        let g = GpuBackend::new(&s.validate().unwrap()).unwrap();
+        assert!(counts(&g).is_none(), "{st:?}: counts without averaging");
+        assert!(!g.pipelines().iter().any(|p| p.starts_with("counts")));
     }
 }
 
@@ -661,9 +681,8 @@ fn sorted_cells_runs_are_reproducible() {
 
 // ---- constraint averaging keeps momentum (docs/MODEL.md §4.3) ----------
 
-/// One Jacobi contact pass evaluated on the host in f64 from the positions
-/// `y` the device sees (all pairs, so every overlapping pair is found, as
-/// the grids find every overlapping pair at a fresh build): the §4.3 rule
+/// One Jacobi pass over the pair constraints `pairs` (i, j, L0) evaluated on
+/// the host in f64 from the positions `y` the device sees: the §4.3 rule
 /// (`new`), the per-particle ω/c_i rule it replaces (`old`), and for each
 /// particle the per-component error bound of an f32 evaluation of `new`.
 struct HostPass {
@@ -677,22 +696,39 @@ struct HostPass {
     mom: Vec<DVec3>,
 }
 
-fn host_pass(y: &[DVec3], r: &[f64], w: &[f64], omega: f64, averaging: bool) -> HostPass {
-    let n = y.len();
+/// The contacts of a fresh grid build at `y`: every overlapping pair with
+/// w_i + w_j > 0 (all pairs tested, so none is missed; the grids find every
+/// overlapping pair at a build), L0 = r_i + r_j.
+fn host_contacts(y: &[DVec3], r: &[f64], w: &[f64]) -> Vec<(usize, usize, f64)> {
     let mut pairs = Vec::new();
+    for i in 0..y.len() {
+        for j in i + 1..y.len() {
+            let rest = r[i] + r[j];
+            if (y[j] - y[i]).length_squared() < rest * rest && w[i] + w[j] > 0.0 {
+                pairs.push((i, j, rest));
+            }
+        }
+    }
+    pairs
+}
+
+fn host_pass(
+    y: &[DVec3],
+    w: &[f64],
+    pairs: &[(usize, usize, f64)],
+    omega: f64,
+    averaging: bool,
+) -> HostPass {
+    let n = y.len();
+    // c_i (§4.3) over every particle; the old rule counted only at free ones.
     let mut c = vec![0u32; n];
     let mut c_free = vec![0u32; n];
-    for i in 0..n {
-        for j in i + 1..n {
-            let delta = y[j] - y[i];
-            let rest = r[i] + r[j];
-            if delta.length_squared() < rest * rest && w[i] + w[j] > 0.0 {
-                pairs.push((i, j));
-                c[i] += 1;
-                c[j] += 1;
-                c_free[i] += (w[i] > 0.0) as u32;
-                c_free[j] += (w[j] > 0.0) as u32;
-            }
+    for &(i, j, _) in pairs {
+        if w[i] + w[j] > 0.0 {
+            c[i] += 1;
+            c[j] += 1;
+            c_free[i] += (w[i] > 0.0) as u32;
+            c_free[j] += (w[j] > 0.0) as u32;
         }
     }
     let mut p = HostPass {
@@ -702,12 +738,14 @@ fn host_pass(y: &[DVec3], r: &[f64], w: &[f64], omega: f64, averaging: bool) -> 
         mom: vec![DVec3::ZERO; n],
     };
     let mut old_sum = vec![DVec3::ZERO; n];
-    for &(i, j) in &pairs {
+    for &(i, j, rest) in pairs {
+        if w[i] + w[j] <= 0.0 {
+            continue;
+        }
         // docs/MODEL.md §3: Δx_a = +w_a/(w_a + w_b)·(L − L0)·n.
         let delta = y[j] - y[i];
         let l = delta.length();
         let nrm = delta / l;
-        let rest = r[i] + r[j];
         let k = (l - rest) / (w[i] + w[j]);
         let (ti, tj) = (nrm * (w[i] * k), nrm * (-(w[j] * k)));
         // §4.3: s_ab = ω / max(c_a, c_b, 1), shared by both sides.
@@ -750,9 +788,10 @@ fn mass_sum(v: &[DVec3], w: &[f64]) -> DVec3 {
         .sum()
 }
 
-/// Runs `scene` (no gravity, δ = 1, 1 substep × 1 iteration: every step is
-/// one integration, a fresh grid and one contact pass) for `steps` steps on
-/// the GPU and checks each pass against [`host_pass`]:
+/// Runs `scene` (no gravity, δ = 1, 1 substep × 1 iteration, either
+/// contacts or Jacobi bars, not both: every step is one integration, a
+/// fresh grid and one pass) for `steps` steps on the GPU and checks each
+/// pass against [`host_pass`]:
 /// - every particle's correction equals the §4.3 rule within the f32
 ///   rounding bound ε·err_i + ε·|d'_i| (the device evaluates the same
 ///   formulas in f32 from the same f32 positions: each term has a few
@@ -776,6 +815,13 @@ fn check_passes(name: &str, scene: &Scene, steps: u32, momentum: bool) -> (f64, 
     let w: Vec<f64> = (0..n).map(|i| st.inv_mass.get(i) as f64).collect();
     let omega = scene.solver.omega as f32 as f64;
     let averaging = scene.solver.averaging;
+    assert!(scene.bars.is_empty() || !scene.collisions.enabled);
+    let bars: Vec<(usize, usize, f64)> = scene
+        .bars
+        .iter()
+        .zip(plan.bar_rest())
+        .map(|(b, &l0)| (b.a as usize, b.b as usize, l0 as f32 as f64))
+        .collect();
     let mut g = GpuBackend::new(&plan).unwrap();
     let mut x = vec![DVec3::ZERO; n];
     let mut d = vec![DVec3::ZERO; n];
@@ -797,7 +843,12 @@ fn check_passes(name: &str, scene: &Scene, steps: u32, momentum: bool) -> (f64, 
                 }
             })
             .collect();
-        let h = host_pass(&y, &r, &w, omega, averaging);
+        let pairs = if scene.collisions.enabled {
+            host_contacts(&y, &r, &w)
+        } else {
+            bars.clone()
+        };
+        let h = host_pass(&y, &w, &pairs, omega, averaging);
         g.step(1).unwrap();
         g.read_positions(&mut x1).unwrap();
         g.read_displacements(&mut d1).unwrap();
@@ -1019,4 +1070,59 @@ fn multi_cell_finds_contacts_formed_during_the_iterations() {
             );
         }
     }
+}
+
+#[test]
+fn averaging_keeps_the_momentum_of_jacobi_bars() {
+    if !gpu("averaging_keeps_the_momentum_of_jacobi_bars") {
+        return;
+    }
+    // A free 8 × 8 cloth (no pins, no gravity) with jittered positions, so
+    // every bar is stretched or compressed; unequal masses. Interior
+    // particles have more bars than border ones, so the per-particle ω/c_i
+    // rule breaks the pairs' balance and §4.3's shared divisor keeps it.
+    let mut b = SceneBuilder::new();
+    let side = 8u32;
+    b.cloth(
+        DVec3::ZERO,
+        DVec3::X * 0.1,
+        DVec3::Z * 0.1,
+        side,
+        side,
+        0.02,
+        1.0,
+        true,
+    );
+    for i in 0..side * side {
+        let u = ((i as u64 * 2654435761) % 1000) as f64 / 1000.0;
+        b.inv_mass(i, 0.2 * 25f64.powf(u));
+    }
+    b.gravity(DVec3::ZERO);
+    b.damping(1.0);
+    let s = b.solver();
+    s.order = Order::Jacobi;
+    s.substeps = 1;
+    s.iterations = 1;
+    s.averaging = true;
+    let mut scene = b.build();
+    // Rest lengths of the regular lattice, then positions jittered by up
+    // to ±0.015 m per component (bars of 0.1 and 0.14 m: strains ~20 %).
+    let x0 = scene.particles.positions.clone();
+    for bar in &mut scene.bars {
+        bar.length = Some(x0[bar.a as usize].distance(x0[bar.b as usize]));
+    }
+    for (i, p) in scene.particles.positions.iter_mut().enumerate() {
+        let u = ((i as u64 * 40503) % 997) as f64 / 997.0;
+        *p += DVec3::new(
+            (u * 7.0).fract() - 0.5,
+            (u * 13.0).fract() - 0.5,
+            (u * 29.0).fract() - 0.5,
+        ) * 0.03;
+    }
+    assert!(scene.anchors.is_empty() && !scene.bars.is_empty());
+    let (old_ratio, old_outside) = check_passes("free cloth(8), Jacobi bars", &scene, 3, true);
+    assert!(
+        old_ratio > 10.0 && old_outside > 0,
+        "{old_ratio} {old_outside}"
+    );
 }

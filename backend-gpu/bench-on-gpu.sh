@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# The GPU check and benchmark, for a machine with a real GPU: builds in
+# release, runs the particula-gpu tests with a GPU required (a missing
+# adapter fails them instead of skipping), then prints the benchmark table
+# of examples/gpu_bench.rs (granular box at 10^5, 10^6, 10^7 particles,
+# every strategy, k = 1, 2, 4).
+#
+#   backend-gpu/bench-on-gpu.sh            # from anywhere in the repository
+#   PARTICULA_BENCH_N=10000 PARTICULA_BENCH_WARM=20 PARTICULA_BENCH_STEPS=10 \
+#       backend-gpu/bench-on-gpu.sh        # a quick run (e.g. on lavapipe)
+#
+# wgpu picks the adapter; WGPU_BACKEND=vulkan|gl|metal|dx12 and
+# WGPU_ADAPTER_NAME choose one. The adapter is printed in every row.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+# lavapipe and some drivers warn (or fail) without a private runtime dir.
+if [ -z "${XDG_RUNTIME_DIR:-}" ]; then
+    XDG_RUNTIME_DIR="$(mktemp -d)"
+    chmod 700 "$XDG_RUNTIME_DIR"
+    export XDG_RUNTIME_DIR
+fi
+
+echo "== build (release)"
+cargo build --release -p particula-gpu --tests --examples
+
+echo "== tests (PARTICULA_REQUIRE_GPU=1)"
+PARTICULA_REQUIRE_GPU=1 cargo test --release -p particula-gpu
+
+echo "== benchmark"
+cargo run --release -p particula-gpu --example gpu_bench

@@ -1,0 +1,111 @@
+//! The GPU contact benchmark: the granular box
+//! (`particula_core::scenes::granular_box`) at 10⁵, 10⁶ and 10⁷ particles,
+//! every grid strategy, k = 1, 2, 4 Jacobi iterations, one table:
+//! N, strategy, k, ms/step (device-synchronised), particle-steps per second,
+//! candidate pair tests per second (each unordered pair once), the largest
+//! penetration at the end (overlap / smaller radius, `particula_core::metrics`)
+//! and the adapter. A size the device cannot hold prints the backend's
+//! error in its row.
+//!
+//! `cargo run --release -p particula-gpu --example gpu_bench`; environment:
+//! `PARTICULA_BENCH_N` (comma-separated sizes, default `100000,1000000,10000000`),
+//! `PARTICULA_BENCH_K` (default `1,2,4`), `PARTICULA_BENCH_WARM` (steps run
+//! before timing so the pile settles, default 200), `PARTICULA_BENCH_STEPS`
+//! (timed steps, default 100). On a software adapter the figures only show
+//! that it runs. `backend-gpu/bench-on-gpu.sh` runs this after the tests.
+
+use particula_core::glam::DVec3;
+use particula_core::metrics::measure;
+use particula_core::{scenes, Backend, GridStrategy};
+use particula_gpu::GpuBackend;
+use std::time::Instant;
+
+fn list(var: &str, default: &str) -> Vec<u32> {
+    let text = std::env::var(var).unwrap_or_else(|_| default.to_string());
+    text.split(',')
+        .map(|s| {
+            s.trim()
+                .parse()
+                .unwrap_or_else(|e| panic!("{var}: `{s}` is not a count: {e}"))
+        })
+        .collect()
+}
+
+/// One row: ms/step, particle-steps/s, pair tests/s, max penetration; or
+/// the error that stopped it.
+fn row(n: u32, st: GridStrategy, k: u32, warm: u32, steps: u32) -> Result<[f64; 4], String> {
+    let mut scene = scenes::granular_box(n, st);
+    scene.solver.iterations = k;
+    let plan = scene.validate().map_err(|e| e.to_string())?;
+    let mut gpu = GpuBackend::new(&plan).map_err(|e| e.to_string())?;
+    if warm > 0 {
+        gpu.step(warm).map_err(|e| e.to_string())?;
+    }
+    gpu.wait().map_err(|e| e.to_string())?;
+    let t = Instant::now();
+    gpu.step(steps).map_err(|e| e.to_string())?;
+    gpu.wait().map_err(|e| e.to_string())?;
+    let secs = t.elapsed().as_secs_f64();
+    let tests = gpu.stats().pair_tests as f64;
+    let mut x = vec![DVec3::ZERO; plan.len()];
+    let mut d = vec![DVec3::ZERO; plan.len()];
+    gpu.read_positions(&mut x).map_err(|e| e.to_string())?;
+    gpu.read_displacements(&mut d).map_err(|e| e.to_string())?;
+    let m = measure(&plan, &x, &d);
+    if !m.finite {
+        return Err("non-finite state".into());
+    }
+    let per = secs / steps as f64;
+    Ok([
+        per * 1e3,
+        plan.len() as f64 / per,
+        tests / secs,
+        m.penetration_max,
+    ])
+}
+
+fn main() {
+    let sizes = list("PARTICULA_BENCH_N", "100000,1000000,10000000");
+    let ks = list("PARTICULA_BENCH_K", "1,2,4");
+    let warm = list("PARTICULA_BENCH_WARM", "200")[0];
+    let steps = list("PARTICULA_BENCH_STEPS", "100")[0].max(1);
+    let adapter = match particula_gpu::adapter() {
+        Ok(a) => a,
+        Err(e) => {
+            println!("no adapter: {e}");
+            std::process::exit(1);
+        }
+    };
+    println!(
+        "granular box, 60 Hz, 4 substeps, Jacobi with averaging; {warm} steps to settle, \
+         then {steps} timed steps{}",
+        if adapter.is_software() {
+            " — SOFTWARE adapter: the figures only show that it runs"
+        } else {
+            ""
+        }
+    );
+    println!(
+        "{:>9} | {:<11} | {:>1} | {:>10} | {:>16} | {:>16} | {:>9} | adapter",
+        "N", "strategy", "k", "ms/step", "particle-steps/s", "pair tests/s", "max pen/r"
+    );
+    println!("{}", "-".repeat(100));
+    for &n in &sizes {
+        for st in GridStrategy::ALL {
+            for &k in &ks {
+                match row(n, st, k, warm, steps) {
+                    Ok([ms, ps, pt, pen]) => println!(
+                        "{n:>9} | {:<11} | {k} | {ms:>10.3} | {ps:>16.3e} | {pt:>16.3e} | {pen:>9.4} | {}",
+                        format!("{st:?}"),
+                        adapter.name
+                    ),
+                    Err(e) => println!(
+                        "{n:>9} | {:<11} | {k} | not run: {e} | {}",
+                        format!("{st:?}"),
+                        adapter.name
+                    ),
+                }
+            }
+        }
+    }
+}
