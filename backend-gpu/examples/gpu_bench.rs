@@ -11,13 +11,15 @@
 //! `PARTICULA_BENCH_N` (comma-separated sizes, default `100000,1000000,10000000`),
 //! `PARTICULA_BENCH_K` (default `1,2,4`), `PARTICULA_BENCH_WARM` (steps run
 //! before timing so the pile settles, default 200), `PARTICULA_BENCH_STEPS`
-//! (timed steps, default 100). On a software adapter the figures only show
+//! (timed steps, default 100), `PARTICULA_BENCH_MAX_BUFFER_BYTES` (a cap on
+//! any one buffer, [`particula_gpu::GpuOptions::max_buffer_bytes`]; default
+//! the device's limits). On a software adapter the figures only show
 //! that it runs. `backend-gpu/bench-on-gpu.sh` runs this after the tests.
 
 use particula_core::glam::DVec3;
 use particula_core::metrics::measure;
 use particula_core::{scenes, Backend, GridStrategy};
-use particula_gpu::GpuBackend;
+use particula_gpu::{GpuBackend, GpuOptions};
 use std::time::Instant;
 
 fn list(var: &str, default: &str) -> Vec<u32> {
@@ -33,11 +35,18 @@ fn list(var: &str, default: &str) -> Vec<u32> {
 
 /// One row: ms/step, particle-steps/s, pair tests/s, max penetration; or
 /// the error that stopped it.
-fn row(n: u32, st: GridStrategy, k: u32, warm: u32, steps: u32) -> Result<[f64; 4], String> {
+fn row(
+    n: u32,
+    st: GridStrategy,
+    k: u32,
+    warm: u32,
+    steps: u32,
+    options: &GpuOptions,
+) -> Result<[f64; 4], String> {
     let mut scene = scenes::granular_box(n, st);
     scene.solver.iterations = k;
     let plan = scene.validate().map_err(|e| e.to_string())?;
-    let mut gpu = GpuBackend::new(&plan).map_err(|e| e.to_string())?;
+    let mut gpu = GpuBackend::with_options(&plan, options).map_err(|e| e.to_string())?;
     if warm > 0 {
         gpu.step(warm).map_err(|e| e.to_string())?;
     }
@@ -69,6 +78,15 @@ fn main() {
     let ks = list("PARTICULA_BENCH_K", "1,2,4");
     let warm = list("PARTICULA_BENCH_WARM", "200")[0];
     let steps = list("PARTICULA_BENCH_STEPS", "100")[0].max(1);
+    let options = GpuOptions {
+        max_buffer_bytes: std::env::var("PARTICULA_BENCH_MAX_BUFFER_BYTES")
+            .ok()
+            .map(|v| {
+                v.trim().parse().unwrap_or_else(|e| {
+                    panic!("PARTICULA_BENCH_MAX_BUFFER_BYTES: `{v}` is not a byte count: {e}")
+                })
+            }),
+    };
     let adapter = match particula_gpu::adapter() {
         Ok(a) => a,
         Err(e) => {
@@ -93,7 +111,7 @@ fn main() {
     for &n in &sizes {
         for st in GridStrategy::ALL {
             for &k in &ks {
-                match row(n, st, k, warm, steps) {
+                match row(n, st, k, warm, steps, &options) {
                     Ok([ms, ps, pt, pen]) => println!(
                         "{n:>9} | {:<11} | {k} | {ms:>10.3} | {ps:>16.3e} | {pt:>16.3e} | {pen:>9.4} | {}",
                         format!("{st:?}"),
