@@ -11,7 +11,9 @@
 //! `PARTICULA_BENCH_N` (comma-separated sizes, default `100000,1000000,10000000`),
 //! `PARTICULA_BENCH_K` (default `1,2,4`), `PARTICULA_BENCH_WARM` (steps run
 //! before timing so the pile settles, default 200), `PARTICULA_BENCH_STEPS`
-//! (timed steps, default 100), `PARTICULA_BENCH_MAX_BUFFER_BYTES` (a cap on
+//! (timed steps, default 100), `PARTICULA_BENCH_STRATEGY` (run only the
+//! strategies whose name contains it, e.g. `Sorted`),
+//! `PARTICULA_BENCH_MAX_BUFFER_BYTES` (a cap on
 //! any one buffer, [`particula_gpu::GpuOptions::max_buffer_bytes`]; default
 //! the device's limits). On a software adapter the figures only show
 //! that it runs. `backend-gpu/bench-on-gpu.sh` runs this after the tests.
@@ -87,6 +89,7 @@ fn main() {
                 })
             }),
     };
+    let only = std::env::var("PARTICULA_BENCH_STRATEGY").unwrap_or_default();
     let adapter = match particula_gpu::adapter() {
         Ok(a) => a,
         Err(e) => {
@@ -110,6 +113,9 @@ fn main() {
     println!("{}", "-".repeat(100));
     for &n in &sizes {
         for st in GridStrategy::ALL {
+            if !format!("{st:?}").contains(&only) {
+                continue;
+            }
             for &k in &ks {
                 match row(n, st, k, warm, steps, &options) {
                     Ok([ms, ps, pt, pen]) => println!(
