@@ -177,6 +177,31 @@ fn agrees_with_cpu_on_granular_box_every_strategy() {
 }
 
 #[test]
+fn agrees_with_cpu_without_averaging() {
+    if !gpu("agrees_with_cpu_without_averaging") {
+        return;
+    }
+    // Without constraint averaging a Jacobi pass is x + ω·Σ Δx in every
+    // backend (docs/MODEL.md §4.2–4.3), so the agreement does not depend on
+    // the averaging rule. (MultiCell is left to the every-strategy tests:
+    // it rebuilds its insertion before every contact pass.)
+    // (The cloth diverges under plain Jacobi with ω = 1 — up to 8 bars per
+    // particle, each correction applied in full — so the bar case is a rope.)
+    let mut s = jacobi(scenes::rope(40, 16));
+    s.solver.averaging = false;
+    agree("rope(40), Jacobi, no averaging", &s, TOL_CHAIN);
+    for st in [GridStrategy::LinkedCells, GridStrategy::SortedCells] {
+        let mut s = scenes::granular_box(1500, st);
+        s.solver.averaging = false;
+        agree(
+            &format!("granular_box(1500, {st:?}), no averaging"),
+            &s,
+            TOL_GRANULAR,
+        );
+    }
+}
+
+#[test]
 fn agrees_with_cpu_on_collision_cloth_every_strategy() {
     if !gpu("agrees_with_cpu_on_collision_cloth_every_strategy") {
         return;
