@@ -25,7 +25,14 @@ echo "== build (release)"
 cargo build --release -p particula-gpu --tests --examples
 
 echo "== tests (PARTICULA_REQUIRE_GPU=1)"
-PARTICULA_REQUIRE_GPU=1 cargo test --release -p particula-gpu
+tests_rc=0
+PARTICULA_REQUIRE_GPU=1 cargo test --release -p particula-gpu || tests_rc=$?
 
 echo "== benchmark"
 cargo run --release -p particula-gpu --example gpu_bench
+
+if [ "$tests_rc" -ne 0 ]; then
+    echo "== the GPU tests FAILED (exit $tests_rc): see above; the table is not a validated run"
+    exit "$tests_rc"
+fi
+echo "== the GPU tests passed"
