@@ -62,7 +62,7 @@ fn row(
     let mut d = vec![DVec3::ZERO; plan.len()];
     gpu.read_positions(&mut x).map_err(|e| e.to_string())?;
     gpu.read_displacements(&mut d).map_err(|e| e.to_string())?;
-    let m = measure(&plan, &x, &d);
+    let m = measure(&plan, &x, &d).map_err(|e| e.to_string())?;
     if !m.finite {
         return Err("non-finite state".into());
     }

@@ -3,7 +3,7 @@
 //! plan-driven allocation and the contact counts of the three grids.
 //!
 //! Without an adapter each test prints a loud SKIPPED banner and returns;
-//! with `CI=true` or `PARTICULA_REQUIRE_GPU=1` a missing adapter fails it.
+//! with `CI` set (anything but empty, `false`, `0`) or `PARTICULA_REQUIRE_GPU=1` a missing adapter fails it.
 //! All tests share one device (created once per process by the crate).
 
 use particula_core::glam::DVec3;
@@ -52,14 +52,14 @@ fn gpu(test: &str) -> bool {
         Err(e) => {
             if required() {
                 panic!(
-                    "[{test}] a GPU adapter is required (CI=true or PARTICULA_REQUIRE_GPU=1): {e}"
+                    "[{test}] a GPU adapter is required (CI set or PARTICULA_REQUIRE_GPU=1): {e}"
                 );
             }
             loud(format!(
                 "\n================================================================\n\
                  SKIPPED {test}: no GPU adapter — this test did NOT run (it reports\n\
                  `ok` only because libtest cannot skip at run time).\n\
-                 Set CI=true or PARTICULA_REQUIRE_GPU=1 to make this a failure.\n{e}\n\
+                 Set CI=1 or PARTICULA_REQUIRE_GPU=1 to make this a failure.\n{e}\n\
                  ================================================================\n"
             ));
             false
@@ -402,10 +402,15 @@ fn strategies_find_the_same_contacts() {
             g.contacts, c.contacts,
             "{st:?}: contact count differs from the CPU's"
         );
-        assert_eq!(
-            g.pair_tests, c.pair_tests,
-            "{st:?}: pair tests differ from the CPU's"
-        );
+        // The CPU's SortedCells tests a per-substep candidate list after one
+        // search of the cells (docs/MODEL.md §5), so its pair-test count is
+        // its own; the two cell-walking strategies test the same pairs.
+        if st != GridStrategy::SortedCells {
+            assert_eq!(
+                g.pair_tests, c.pair_tests,
+                "{st:?}: pair tests differ from the CPU's"
+            );
+        }
         counts.push(g.contacts);
     }
     assert!(
@@ -461,8 +466,9 @@ fn oversize_scene_is_a_limit_error() {
 
     // A scene beyond the device's own storage binding limit: MultiCell
     // entries take 128 bytes per particle, so limit / 128 + 1 particles
-    // need a larger binding. Only tried when that scene is small enough
-    // to build on the host (e.g. a 128 MiB limit: 1 048 577 particles).
+    // need a larger binding (e.g. a 128 MiB limit: 1 048 577 particles; a
+    // 4 GiB one: 33 554 433). Always built on the host, whatever the
+    // device: the backend must refuse it before allocating anything.
     let l = particula_gpu::limits().unwrap();
     let limit = l.max_storage_buffer_binding_size.min(l.max_buffer_size);
     eprintln!(
@@ -470,27 +476,26 @@ fn oversize_scene_is_a_limit_error() {
         l.max_storage_buffer_binding_size, l.max_buffer_size
     );
     let n = limit / 128 + 1;
-    if n <= 3_000_000 {
-        let plan = scenes::granular_box(n as u32, GridStrategy::MultiCell)
-            .validate()
-            .unwrap();
-        match GpuBackend::new(&plan) {
-            Err(BackendError::Limit {
-                what,
-                needed,
-                limit: l2,
-                ..
-            }) => {
-                eprintln!(
-                    "[limit] N = {n} refused by the device limit: {what} needs {needed} > {l2}"
-                );
-                assert_eq!(l2, limit);
-            }
-            Err(e) => panic!("expected a Limit error, got {e}"),
-            Ok(_) => panic!("N = {n} should exceed the device limit {limit}"),
+    let limits = particula_core::plan::Limits {
+        max_particles: (n as usize).max(particula_core::plan::Limits::default().max_particles),
+        max_bytes: u64::MAX,
+        ..Default::default()
+    };
+    let plan = scenes::granular_box(n as u32, GridStrategy::MultiCell)
+        .validate_with(&limits)
+        .unwrap();
+    match GpuBackend::new(&plan) {
+        Err(BackendError::Limit {
+            what,
+            needed,
+            limit: l2,
+            ..
+        }) => {
+            eprintln!("[limit] N = {n} refused by the device limit: {what} needs {needed} > {l2}");
+            assert_eq!(l2, limit);
         }
-    } else {
-        eprintln!("[limit] device limit {limit} B needs N = {n} to exceed: not built on the host");
+        Err(e) => panic!("expected a Limit error, got {e}"),
+        Ok(_) => panic!("N = {n} should exceed the device limit {limit}"),
     }
 }
 
@@ -675,11 +680,12 @@ fn sorted_cells_scan_handles_many_blocks() {
             c.contacts
         );
         assert!(g.contacts > 100_000);
-        assert_eq!(
-            (g.pair_tests, g.contacts),
-            (c.pair_tests, c.contacts),
-            "{st:?}"
-        );
+        assert_eq!(g.contacts, c.contacts, "{st:?}");
+        // The CPU's SortedCells counts its candidate-list tests (see
+        // strategies_find_the_same_contacts); LinkedCells walks the cells.
+        if st == GridStrategy::LinkedCells {
+            assert_eq!(g.pair_tests, c.pair_tests, "{st:?}");
+        }
         assert!(e <= TOL_GRANULAR, "{st:?}: {e}");
         seen.push((g.pair_tests, g.contacts));
     }
