@@ -13,6 +13,11 @@ use std::marker::PhantomData;
 /// little next to the work, small enough to balance two to many cores.
 const CHUNK: usize = 2048;
 
+/// Particles per work item of the contact passes: a pass over 10⁴
+/// particles splits into 20 items, so two to eight threads stay balanced
+/// (2 048 gave 5 items, a 3 : 2 split on two threads).
+const CONTACT_CHUNK: usize = 512;
+
 /// Batches (bars, anchored particles) below this size run on the calling
 /// thread: a parallel dispatch costs more than the work.
 const SERIAL_BELOW: usize = 2048;
@@ -434,9 +439,9 @@ impl<R: Real> Sim<R> {
         };
         let mut counted = false;
         if let Some(list) = cs.list.as_mut() {
-            let drift = (0..n.div_ceil(CHUNK))
+            let drift = (0..n.div_ceil(CONTACT_CHUNK))
                 .into_par_iter()
-                .map(|c| list.max_drift2(x, c * CHUNK..((c + 1) * CHUNK).min(n)))
+                .map(|c| list.max_drift2(x, c * CONTACT_CHUNK..((c + 1) * CONTACT_CHUNK).min(n)))
                 .reduce(|| R::ZERO, |a, b| a.max(b));
             if cs.stale || !list.drift_ok(drift) {
                 let NeighbourList {
@@ -447,21 +452,21 @@ impl<R: Real> Sim<R> {
                 } = list;
                 let skin = *skin;
                 let chunks = items
-                    .par_chunks_mut(CHUNK * LIST_CAPACITY)
-                    .zip(lens.par_chunks_mut(CHUNK))
-                    .zip(x_build.par_chunks_mut(CHUNK))
+                    .par_chunks_mut(CONTACT_CHUNK * LIST_CAPACITY)
+                    .zip(lens.par_chunks_mut(CONTACT_CHUNK))
+                    .zip(x_build.par_chunks_mut(CONTACT_CHUNK))
                     .enumerate();
                 stats.pair_tests += match cs.counts.as_mut() {
                     Some(counts) => chunks
-                        .zip(counts.par_chunks_mut(CHUNK))
+                        .zip(counts.par_chunks_mut(CONTACT_CHUNK))
                         .map(|((c, ((it, le), xb)), co)| {
-                            let r = c * CHUNK..c * CHUNK + le.len();
+                            let r = c * CONTACT_CHUNK..c * CONTACT_CHUNK + le.len();
                             pass.build_list(r, skin, it, le, xb, Some(co))
                         })
                         .sum::<u64>(),
                     None => chunks
                         .map(|(c, ((it, le), xb))| {
-                            let r = c * CHUNK..c * CHUNK + le.len();
+                            let r = c * CONTACT_CHUNK..c * CONTACT_CHUNK + le.len();
                             pass.build_list(r, skin, it, le, xb, None)
                         })
                         .sum::<u64>(),
@@ -473,23 +478,31 @@ impl<R: Real> Sim<R> {
         }
         if let (Some(counts), false) = (cs.counts.as_mut(), counted) {
             counts
-                .par_chunks_mut(CHUNK)
+                .par_chunks_mut(CONTACT_CHUNK)
                 .enumerate()
-                .for_each(|(c, out)| pass.count(c * CHUNK..c * CHUNK + out.len(), out));
+                .for_each(|(c, out)| {
+                    pass.count(c * CONTACT_CHUNK..c * CONTACT_CHUNK + out.len(), out)
+                });
         }
         let counts = cs.counts.as_deref();
         let pc = cs
             .dx
-            .par_chunks_mut(CHUNK)
+            .par_chunks_mut(CONTACT_CHUNK)
             .enumerate()
-            .map(|(c, out)| pass.gather(c * CHUNK..c * CHUNK + out.len(), counts, out))
+            .map(|(c, out)| {
+                pass.gather(
+                    c * CONTACT_CHUNK..c * CONTACT_CHUNK + out.len(),
+                    counts,
+                    out,
+                )
+            })
             .reduce(PassCounts::default, |a, b| a + b);
         stats.pair_tests += pc.tests;
         stats.contacts += pc.contacts;
         let dx = &cs.dx;
-        x.par_chunks_mut(CHUNK)
-            .zip(d.par_chunks_mut(CHUNK))
-            .zip(dx.par_chunks(CHUNK))
+        x.par_chunks_mut(CONTACT_CHUNK)
+            .zip(d.par_chunks_mut(CONTACT_CHUNK))
+            .zip(dx.par_chunks(CONTACT_CHUNK))
             .for_each(|((x, d), dx)| particula_core::contact::apply(x, d, dx));
     }
 }

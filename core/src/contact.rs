@@ -140,6 +140,7 @@ impl<'a, R: Real> ContactPass<'a, R> {
         }
         let x = self.x;
         let omega = self.omega;
+        let shared = Divisors::new(omega);
         let mut pc = PassCounts::default();
         for (o, i) in out.iter_mut().zip(range) {
             let (xi, ri, wi) = (x[i], radius(i), inv_mass(i));
@@ -160,9 +161,7 @@ impl<'a, R: Real> ContactPass<'a, R> {
                             if let Some(c) = project(xi, xj, wi, wj, rest, self.id(i), self.id(j)) {
                                 sum += match counts {
                                     // §4.3: s_ij = ω / max(c_i, c_j), shared.
-                                    Some(cs) => {
-                                        c * (omega / R::from_f64(cs[i].max(cs[j]).max(1) as f64))
-                                    }
+                                    Some(cs) => c * shared.get(cs[i].max(cs[j])),
                                     None => c,
                                 };
                             }
@@ -403,6 +402,7 @@ impl<'a, R: Real> ContactPass<'a, R> {
     ) -> PassCounts {
         let x = self.x;
         let omega = self.omega;
+        let shared = Divisors::new(omega);
         let mut pc = PassCounts::default();
         let (mut ranges, mut scratch) = (Ranges::default(), Vec::new());
         for (o, i) in out.iter_mut().zip(range) {
@@ -426,9 +426,7 @@ impl<'a, R: Real> ContactPass<'a, R> {
                             if let Some(c) = project(xi, xj, wi, wj, rest, self.id(i), self.id(j)) {
                                 sum += match counts {
                                     // §4.3: s_ij = ω / max(c_i, c_j), shared.
-                                    Some(cs) => {
-                                        c * (omega / R::from_f64(cs[i].max(cs[j]).max(1) as f64))
-                                    }
+                                    Some(cs) => c * shared.get(cs[i].max(cs[j])),
                                     None => c,
                                 };
                             }
@@ -475,6 +473,33 @@ impl Ranges {
             });
             self.len = len;
             self.cell = Some(c);
+        }
+    }
+}
+
+/// The shared averaging factors ω / c for c = 1 … 64, computed once per
+/// pass: `get(c)` returns exactly the IEEE quotient ω / max(c, 1) (from
+/// the table, or divided when c > 64), so a contact costs a load instead
+/// of a conversion and a division.
+struct Divisors<R> {
+    table: [R; 65],
+    omega: R,
+}
+
+impl<R: Real> Divisors<R> {
+    fn new(omega: R) -> Self {
+        let mut table = [omega; 65];
+        for (c, t) in table.iter_mut().enumerate().skip(1) {
+            *t = omega / R::from_f64(c as f64);
+        }
+        Divisors { table, omega }
+    }
+
+    #[inline(always)]
+    fn get(&self, c: u32) -> R {
+        match self.table.get(c as usize) {
+            Some(&t) => t,
+            None => self.omega / R::from_f64(c as f64),
         }
     }
 }
