@@ -1,32 +1,29 @@
 //! # particula-rayon
 //!
-//! particula's pipeline (DESIGN §3, after chapter 3 of Venetillo 2007) on
-//! all cores with [rayon]: the same results as the serial reference
-//! backend (`particula-cpu`) run with `Order::Jacobi` or `Order::Coloured`.
+//! particula's pipeline (docs/MODEL.md §2–§6, after chapter 3 of
+//! Venetillo 2007) on all cores with [rayon]: the same results, bit for
+//! bit, as the serial reference backend (`particula-cpu`) run with
+//! `Order::Jacobi` or `Order::Coloured`.
 //!
-//! * **Integration and colliders** run per particle in parallel, with the
-//!   shared math of `particula_core::math` / `particula_core::state`.
-//! * **Grid** (only when the plan has particle–particle contacts): built in
-//!   parallel for all three strategies — `LinkedCells` with an atomic
-//!   exchange on the cell heads, `SortedCells` by a parallel counting sort,
-//!   `MultiCell` by a parallel counting sort of (particle, cell) entries
-//!   with the lower-corner rule ([`grid`]).
-//! * **Jacobi bars and contacts** run in two parallel phases. *Find*:
-//!   every bar, or every candidate pair of the grid (each unordered pair
-//!   once, from the half neighbourhood, exactly as the serial scatter
-//!   enumerates them), is projected once with `pair_corrections` and the
-//!   pair of corrections recorded. *Apply*: each particle sums the
-//!   corrections that concern it — bars through a precomputed
-//!   particle → bar-slot list, contacts through a parallel counting sort of
-//!   record references by particle — and updates itself. No two threads
-//!   ever write one particle, no atomics on floats are needed, and each
-//!   particle adds its corrections **in the serial backend's order** (bar
-//!   order; the order of the serial pair walk, restored by a key per
-//!   partner), so results are **bit-identical** to serial Jacobi for every
-//!   grid strategy, f32 and f64.
-//! * **Anchors and guides** (Jacobi) read only the particle's own position:
-//!   each anchored particle sums its anchors in scene order and updates
-//!   itself in place.
+//! * **Integration, colliders, anchors and guides** run per particle in
+//!   parallel, with the shared math of `particula_core::math` /
+//!   `particula_core::state`.
+//! * **Grid** (only when the plan has particle–particle contacts): core's
+//!   one implementation (`particula_core::cells`), the same for both CPU
+//!   backends; with `SortedCells` the state is permuted into cell order and
+//!   the per-particle passes of the build (cells, keys, permutations) run
+//!   in parallel; the counting sort is serial.
+//! * **Jacobi contacts** are core's per-particle gather
+//!   (`particula_core::contact::ContactPass`, docs/MODEL.md §4.2) over
+//!   chunks of particles in parallel: each chunk reads the previous
+//!   iterate and writes only its own particles' corrections, then every
+//!   particle applies its own. With averaging, the counts c_i are a
+//!   parallel pass of their own (shared divisor ω / max(c_a, c_b),
+//!   §4.3). With `SortedCells`, the per-substep candidate list is built in
+//!   parallel too. No per-contact records, no atomics, no sorting.
+//! * **Jacobi bars**: every bar's pair of corrections once, then each
+//!   particle sums its bars in bar order (a precomputed particle → bar-slot
+//!   list), as the serial backend accumulates them.
 //! * **Coloured bars**: colour batches (`particula_core::graph::colour_bars`,
 //!   computed once) in sequence, the bars of one batch in parallel and in
 //!   place — bit-identical to serial coloured.
@@ -36,36 +33,23 @@
 //!
 //! ## Determinism
 //!
-//! The state after any number of steps is bit-identical run to run and for
-//! every thread count, for every strategy: every value is computed by one
-//! task with a fixed order of operations (tested with 1, 2 and 8 threads).
-//!
-//! What varies is only memory layout: with `LinkedCells` the order of a
-//! cell's list depends on which thread's atomic exchange on `head` came
-//! first, and with `SortedCells` the order inside a bucket on which
-//! thread's atomic cursor increment came first. Summed in that order, a
-//! particle's contact corrections would be rounded differently from run to
-//! run (and a chaotic pile would amplify the last-bit differences into
-//! visibly different trajectories), so the pair search hands out a key —
-//! neighbour cell, then the particle's position in the *serial* list
-//! (descending index for linked cells, ascending for sorted cells) — and
-//! each visitor's contacts are sorted by it before they are recorded.
-//! `MultiCell` sorts each bucket by (particle, corner) during the build.
+//! The state after any number of steps is bit-identical to the serial
+//! backend, run to run and for every thread count, for every strategy,
+//! f32 and f64 (tested with 1, 2 and 8 threads): every value is computed by
+//! the same core function, in the same order, by one task; how particles
+//! are split among threads never enters a sum.
 //!
 //! ## Statistics
 //!
-//! `stage_time` is wall time per stage (all threads); `pair_tests` and
-//! `contacts` count each unordered pair once and equal the serial
-//! backend's. `grid_bytes` includes the contact pass's buffers; it is 0
-//! for a plan without contacts, which builds no grid.
+//! `stage_time` is wall time per stage (all threads); `pair_tests` (the
+//! distance tests performed, each unordered pair once per pass) and
+//! `contacts` equal the serial backend's. `grid_bytes` includes the contact
+//! buffers; it is 0 for a plan without contacts, which builds no grid.
 //!
-//! ## Performance (2-core AMD EPYC, shared)
+//! ## Performance
 //!
-//! Single-threaded, this backend spends about 1.3× the serial CPU time on
-//! the granular box (the apply phase's counting sort ≈ 15 %, the parallel
-//! grid build's atomics and packed copy ≈ 5 %), and about 1.1× on the
-//! cloth; `examples/speed.rs` prints per-stage times. See the
-//! `rayon_vs_serial` bench in particula-benches.
+//! See ARCHITECTURE.md and the `contacts` and `rayon_vs_serial` benches in
+//! particula-benches; `examples/speed.rs` prints per-stage times.
 //!
 //! ```
 //! use particula_core::{scenes, Backend, GridStrategy};
