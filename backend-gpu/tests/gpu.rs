@@ -481,9 +481,21 @@ fn oversize_scene_is_a_limit_error() {
         max_bytes: u64::MAX,
         ..Default::default()
     };
-    let plan = scenes::granular_box(n as u32, GridStrategy::MultiCell)
-        .validate_with(&limits)
-        .unwrap();
+    // A cube of n particles (or a little more), built under the same raised
+    // limits: the standard scenes' builder keeps the default particle limit.
+    let side = (n as f64).cbrt().ceil() as u32;
+    let mut b = particula_core::SceneBuilder::with_limits(limits.clone());
+    b.block(
+        DVec3::ZERO,
+        particula_core::glam::UVec3::splat(side),
+        1.02,
+        0.5,
+        1.0,
+    );
+    b.collisions(GridStrategy::MultiCell);
+    b.solver().order = Order::Jacobi;
+    let plan = b.build().validate_with(&limits).unwrap();
+    let n = plan.len() as u64;
     match GpuBackend::new(&plan) {
         Err(BackendError::Limit {
             what,
