@@ -484,7 +484,7 @@ fn oversize_scene_is_a_limit_error() {
     // A cube of n particles (or a little more), built under the same raised
     // limits: the standard scenes' builder keeps the default particle limit.
     let side = (n as f64).cbrt().ceil() as u32;
-    let mut b = particula_core::SceneBuilder::with_limits(limits.clone());
+    let mut b = particula_core::SceneBuilder::with_limits(limits);
     b.block(
         DVec3::ZERO,
         particula_core::glam::UVec3::splat(side),
