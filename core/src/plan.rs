@@ -1111,6 +1111,12 @@ impl Scene {
         if !self.colliders.is_empty() && n > 0 {
             stages.insert(Stage::Colliders);
         }
+        // A fixed cell size is checked even where no grid is built (no
+        // collisions, or fewer than two particles): a NaN in the scene must
+        // not pass silently and turn up when the scene is edited later.
+        if let CellSize::Fixed(c) = self.collisions.cell_size {
+            V::at(Item::Collisions, None, prec).positive("cell_size", c)?;
+        }
         let mut cell_size = None;
         if self.collisions.enabled && n > 1 {
             let cell = match self.collisions.cell_size {

@@ -594,3 +594,19 @@ fn kinematic_targets_are_checked_in_the_precision() {
         .check_kinematic(&[(0, DVec3::new(0.0, 1e20, 0.0))])
         .is_ok());
 }
+
+/// A fixed cell size is checked even where no grid would be built (found by
+/// the property tests: `cell_size = NaN` with collisions off was accepted).
+#[test]
+fn fixed_cell_size_is_checked_without_collisions() {
+    use particula_core::CellSize;
+    for c in [f64::NAN, f64::INFINITY, -1.0, 0.0] {
+        let mut b = particula_core::SceneBuilder::new();
+        b.particle(glam::DVec3::ZERO, 0.1, 1.0);
+        let mut s = b.build();
+        s.collisions.enabled = false;
+        s.collisions.cell_size = CellSize::Fixed(c);
+        let e = s.validate().expect_err("a bad cell size must be refused");
+        assert_eq!(e.field, "cell_size", "{c}: {e}");
+    }
+}

@@ -394,8 +394,24 @@ fn poke(s: &mut Scene, k: usize, v: f64) -> &'static str {
     }
 }
 
+/// 256 cases from a fixed seed, so `cargo test` (and CI) is reproducible;
+/// `PROPTEST_RNG_SEED=<u64>` explores another part of the input space
+/// (the fuzz example, `core/examples/fuzz_scenes.rs`, explores at random).
+fn config() -> Config {
+    let seed = std::env::var("PROPTEST_RNG_SEED")
+        .ok()
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or(0x5eed_2026);
+    Config {
+        cases: 256,
+        failure_persistence: None,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(seed),
+        ..Config::default()
+    }
+}
+
 proptest! {
-    #![proptest_config(Config { cases: 256, failure_persistence: None, ..Config::default() })]
+    #![proptest_config(config())]
 
     /// Random valid scenes validate, never turn into NaN in their
     /// precision, and their files read back equal.
