@@ -1,6 +1,6 @@
 //! # particula-cpu
 //!
-//! The serial reference backend: the whole pipeline of DESIGN §3 (seed
+//! The serial reference backend: the whole pipeline of docs/MODEL.md §2–§6 (seed
 //! ch. 3) on one core, with every option — the three grid strategies
 //! (`LinkedCells`, `MultiCell`, `SortedCells`), Gauss–Seidel, Jacobi (with ω
 //! and constraint averaging) and coloured orders, substeps, f32 and f64.

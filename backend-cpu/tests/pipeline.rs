@@ -1,4 +1,4 @@
-//! Tests of the serial reference pipeline (issue 2, item 8).
+//! Tests of the serial reference pipeline.
 
 use approx::assert_relative_eq;
 use glam::{DVec3, UVec3};
@@ -51,7 +51,7 @@ fn free_fall_is_exact_for_constant_acceleration() {
 
 #[test]
 fn far_from_origin_f32_still_falls() {
-    // DESIGN §3: at x = 1000 under gravity at 600 Hz the textbook form
+    // docs/MODEL.md §2: at x = 1000 under gravity at 600 Hz the textbook form
     // x_t - x_{t-h} cancels in f32; the displacement form keeps it.
     let mut b = SceneBuilder::new();
     b.particle(DVec3::new(1000.0, 1000.0, 1000.0), 0.1, 1.0);

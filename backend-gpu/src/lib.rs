@@ -1,6 +1,6 @@
 //! # particula-gpu
 //!
-//! The wgpu compute backend of particula: the pipeline of DESIGN §3
+//! The wgpu compute backend of particula: the pipeline of docs/MODEL.md §2–§6
 //! (integrate, grid, relaxation of bars, anchors, guides, contacts and
 //! colliders over substeps and iterations) in WGSL compute kernels
 //! (`backend-gpu/shaders/*.wgsl`), mirroring `particula_core::math`.

@@ -1,4 +1,4 @@
-//! The wgpu backend's throughput (issue 4): the granular box (DESIGN §7) at
+//! The wgpu backend's throughput: the granular box (`scenes::granular_box`) at
 //! N = 10⁴, 10⁵, 10⁶ particles, and the two bar methods (coloured batches vs
 //! the Jacobi gather over the CSR adjacency) on a cloth.
 //!

@@ -1,4 +1,4 @@
-//! Serial against rayon, Jacobi, same settings (issue #3): the granular box
+//! Serial against rayon, Jacobi, same settings: the granular box
 //! at N = 10⁴, 10⁵, 10⁶ and the 256 × 256 cloth, side by side.
 //!
 //! First prints a table (N, ms/step serial, ms/step rayon, ratio) timed

@@ -1,7 +1,7 @@
 //! Shared helpers for particula's benches.
 //!
 //! [`rayon_vs_serial`]: the scenes, timing and table of the
-//! `rayon_vs_serial` criterion bench (issue #3).
+//! `rayon_vs_serial` criterion bench.
 
 #![warn(missing_docs)]
 

@@ -1,4 +1,4 @@
-//! The [`Backend`] trait (DESIGN §6), capabilities, errors and step statistics.
+//! The [`Backend`] trait, capabilities, errors and step statistics.
 
 use crate::plan::{Plan, SceneError, Stage};
 use crate::scene::{GridStrategy, Order, Precision};
@@ -150,7 +150,7 @@ impl StepStats {
     }
 }
 
-/// A simulation backend: runs a [`Plan`]'s pipeline (DESIGN §6).
+/// A simulation backend: runs a [`Plan`]'s pipeline (docs/MODEL.md §2–§6).
 ///
 /// Implementations: particula-cpu (serial reference, every option),
 /// particula-rayon (all cores), particula-gpu (wgpu compute).

@@ -1,5 +1,5 @@
 //! Constraint graphs: greedy bar colouring (batches that share no particle,
-//! DESIGN §3 "Coloured") and CSR adjacency (particle → constraints) for
+//! docs/MODEL.md §4.4) and CSR adjacency (particle → constraints) for
 //! per-particle gathers.
 
 /// Compressed sparse rows: `items[offsets[i]..offsets[i+1]]` belong to row i.

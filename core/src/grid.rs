@@ -1,4 +1,4 @@
-//! Grid keys shared by every backend (seed §3.2, DESIGN §4).
+//! Grid keys shared by every backend (seed §3.2, docs/MODEL.md §5).
 //!
 //! The world is unbounded: cell coordinates `floor(x / cell)` (saturating at
 //! the i32 range) are hashed into a table of `table_size(N)` buckets, and a

@@ -6,12 +6,12 @@ use crate::rng::SplitMix64;
 use crate::scene::*;
 use glam::{DVec3, UVec3};
 
-/// A granular box (DESIGN §7): `n` particles of radius 0.5 in a lattice
+/// A granular box: `n` particles of radius 0.5 in a lattice
 /// (spacing 1.02, a 0.01 jitter to break symmetry) over a square floor about
 /// √n/… wide so the pile is a few tens of layers high, inside a box
 /// collider, gravity on, particle–particle collisions with `strategy`,
 /// 4 substeps at 60 Hz, 2 Jacobi iterations with averaging (the setting
-/// DESIGN §7 found stable at 10⁵ particles).
+/// that holds at 10⁵ particles; see the `contacts` bench).
 pub fn granular_box(n: u32, strategy: GridStrategy) -> Scene {
     let r = 0.5;
     let spacing = 1.02;
