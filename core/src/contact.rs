@@ -87,19 +87,17 @@ impl<'a, R: Real> ContactPass<'a, R> {
         radius: impl Fn(usize) -> R,
         inv_mass: impl Fn(usize) -> R,
     ) {
-        if let Grid::Sorted(g) = self.grid {
-            return self.count_sorted(g, range, out, radius, inv_mass);
-        }
         let x = self.x;
+        let mut visit = Visit::default();
         for (o, i) in out.iter_mut().zip(range) {
             let (xi, ri, wi) = (x[i], radius(i), inv_mass(i));
             let mut c = 0u32;
-            self.grid.for_each_candidate(i, |j| {
+            for &j in visit.candidates(self, i) {
+                let j = j as usize;
                 let rest = ri + radius(j);
-                if (x[j] - xi).length_squared() < rest * rest && wi + inv_mass(j) > R::ZERO {
-                    c += 1;
-                }
-            });
+                let d = x[j] - xi;
+                c += (d.dot(d) < rest * rest && wi + inv_mass(j) > R::ZERO) as u32;
+            }
             *o = c;
         }
     }
@@ -135,25 +133,25 @@ impl<'a, R: Real> ContactPass<'a, R> {
         radius: impl Fn(usize) -> R,
         inv_mass: impl Fn(usize) -> R,
     ) -> PassCounts {
-        if let Grid::Sorted(g) = self.grid {
-            return self.gather_sorted(g, range, counts, out, radius, inv_mass);
-        }
         let x = self.x;
         let omega = self.omega;
         let shared = Divisors::new(omega);
         let mut pc = PassCounts::default();
+        let mut visit = Visit::default();
         for (o, i) in out.iter_mut().zip(range) {
             let (xi, ri, wi) = (x[i], radius(i), inv_mass(i));
             let free = wi > R::ZERO;
             let mut sum = R::V::ZERO;
             let (mut tests, mut contacts) = (0u64, 0u64);
-            self.grid.for_each_candidate(i, |j| {
+            for &j in visit.candidates(self, i) {
+                let j = j as usize;
                 let up = j > i;
                 tests += up as u64;
                 let xj = x[j];
                 let rest = ri + radius(j);
+                let d = xj - xi;
                 // The inequality test of pair_corrections, same operands.
-                if (xj - xi).length_squared() < rest * rest {
+                if d.dot(d) < rest * rest {
                     let wj = inv_mass(j);
                     if wi + wj > R::ZERO {
                         contacts += up as u64;
@@ -168,12 +166,47 @@ impl<'a, R: Real> ContactPass<'a, R> {
                         }
                     }
                 }
-            });
+            }
             pc.tests += tests;
             pc.contacts += contacts;
             *o = if counts.is_some() { sum } else { sum * omega };
         }
         pc
+    }
+}
+
+/// Where a pass finds the candidates of a particle, as one slice in the
+/// grid's order (so the pass's loop body is written and inlined once): the
+/// substep's candidate list on `Sorted`, else the cells searched into a
+/// scratch buffer (`Sorted` with an overflowed or no list: its slot ranges;
+/// `Linked`, `Multi`: [`Grid::for_each_candidate`]).
+#[derive(Default)]
+struct Visit {
+    ranges: Ranges,
+    scratch: Vec<u32>,
+}
+
+impl Visit {
+    #[inline(always)]
+    fn candidates<'s, R: Real>(&'s mut self, pass: &'s ContactPass<'_, R>, i: usize) -> &'s [u32] {
+        let Grid::Sorted(g) = pass.grid else {
+            self.scratch.clear();
+            let scratch = &mut self.scratch;
+            pass.grid.for_each_candidate(i, |j| scratch.push(j as u32));
+            return &self.scratch;
+        };
+        if let Some(l) = pass.list {
+            let len = l.lens[i] as usize;
+            if len <= LIST_CAPACITY {
+                return &l.items[i * LIST_CAPACITY..i * LIST_CAPACITY + len];
+            }
+        }
+        self.ranges.update(g, i);
+        self.scratch.clear();
+        for &(s0, s1) in self.ranges.list() {
+            self.scratch.extend((s0..s1).filter(|&j| j as usize != i));
+        }
+        &self.scratch
     }
 }
 
@@ -337,108 +370,6 @@ impl<'a, R: Real> ContactPass<'a, R> {
             }
         }
         tests
-    }
-
-    /// The candidates of slot `i`: its list entries, or (overflowed list, or
-    /// none) the slots of a search of the cells copied into `scratch`, in
-    /// the same order. One slice, so the caller's loop body is inlined once.
-    #[inline(always)]
-    fn listed<'s>(
-        &'s self,
-        g: &Sorted<R>,
-        ranges: &mut Ranges,
-        scratch: &'s mut Vec<u32>,
-        i: usize,
-    ) -> &'s [u32] {
-        if let Some(l) = self.list {
-            let len = l.lens[i] as usize;
-            if len <= LIST_CAPACITY {
-                return &l.items[i * LIST_CAPACITY..i * LIST_CAPACITY + len];
-            }
-        }
-        ranges.update(g, i);
-        scratch.clear();
-        for &(s0, s1) in ranges.list() {
-            scratch.extend((s0..s1).filter(|&j| j as usize != i));
-        }
-        scratch
-    }
-
-    #[inline(always)]
-    fn count_sorted(
-        &self,
-        g: &Sorted<R>,
-        range: Range<usize>,
-        out: &mut [u32],
-        radius: impl Fn(usize) -> R,
-        inv_mass: impl Fn(usize) -> R,
-    ) {
-        let x = self.x;
-        let (mut ranges, mut scratch) = (Ranges::default(), Vec::new());
-        for (o, i) in out.iter_mut().zip(range) {
-            let (xi, ri, wi) = (x[i], radius(i), inv_mass(i));
-            let mut c = 0u32;
-            for &j in self.listed(g, &mut ranges, &mut scratch, i) {
-                let j = j as usize;
-                let rest = ri + radius(j);
-                let d = x[j] - xi;
-                c += (d.dot(d) < rest * rest && wi + inv_mass(j) > R::ZERO) as u32;
-            }
-            *o = c;
-        }
-    }
-
-    /// [`ContactPass::gather`] on the cell-ordered state, through the
-    /// candidate list when there is one: bit-identical to the generic path.
-    #[inline(always)]
-    fn gather_sorted(
-        &self,
-        g: &Sorted<R>,
-        range: Range<usize>,
-        counts: Option<&[u32]>,
-        out: &mut [R::V],
-        radius: impl Fn(usize) -> R,
-        inv_mass: impl Fn(usize) -> R,
-    ) -> PassCounts {
-        let x = self.x;
-        let omega = self.omega;
-        let shared = Divisors::new(omega);
-        let mut pc = PassCounts::default();
-        let (mut ranges, mut scratch) = (Ranges::default(), Vec::new());
-        for (o, i) in out.iter_mut().zip(range) {
-            let (xi, ri, wi) = (x[i], radius(i), inv_mass(i));
-            let free = wi > R::ZERO;
-            let mut sum = R::V::ZERO;
-            let (mut tests, mut contacts) = (0u64, 0u64);
-            for &j in self.listed(g, &mut ranges, &mut scratch, i) {
-                let j = j as usize;
-                let up = j > i;
-                tests += up as u64;
-                let xj = x[j];
-                let rest = ri + radius(j);
-                let d = xj - xi;
-                // The inequality test of pair_corrections, same operands.
-                if d.dot(d) < rest * rest {
-                    let wj = inv_mass(j);
-                    if wi + wj > R::ZERO {
-                        contacts += up as u64;
-                        if free {
-                            if let Some(c) = project(xi, xj, wi, wj, rest, self.id(i), self.id(j)) {
-                                sum += match counts {
-                                    // §4.3: s_ij = ω / max(c_i, c_j), shared.
-                                    Some(cs) => c * shared.get(cs[i].max(cs[j])),
-                                    None => c,
-                                };
-                            }
-                        }
-                    }
-                }
-            }
-            pc.tests += tests;
-            pc.contacts += contacts;
-            *o = if counts.is_some() { sum } else { sum * omega };
-        }
-        pc
     }
 }
 
