@@ -1,7 +1,9 @@
 //! The serial pipeline at one precision (docs/MODEL.md §2–§6).
 
 use particula_core::cells::{slots, Grid, Slots};
-use particula_core::contact::{apply, bar_counts, ContactPass, NeighbourList};
+use particula_core::contact::{
+    apply, bar_counts, bar_scale, ContactPass, JacobiBuffers, NeighbourList,
+};
 use particula_core::graph::{colour_bars, Csr};
 use particula_core::math::{guide_correction, pair_corrections, point_correction};
 use particula_core::state::{collide_particle, integrate_all, run_substep, Model, State};
@@ -50,18 +52,6 @@ impl<V: Vector> Accum<V> {
     }
 }
 
-/// Buffers of the Jacobi contact gather: one correction per slot, and the
-/// constraint counts c_i when averaging (docs/MODEL.md §4.3).
-#[derive(Debug)]
-struct Gather<R: Real> {
-    dx: Vec<R::V>,
-    counts: Option<Vec<u32>>,
-    /// The substep's candidate list (`SortedCells`), and whether it must be
-    /// rebuilt (a new grid, i.e. new slots).
-    list: Option<NeighbourList<R>>,
-    stale: bool,
-}
-
 /// Serial simulation state at precision `R`.
 #[derive(Debug)]
 pub struct Sim<R: Real> {
@@ -70,7 +60,7 @@ pub struct Sim<R: Real> {
     grid: Option<Grid<R>>,
     colours: Option<Csr>,
     acc: Option<Accum<R::V>>,
-    gather: Option<Gather<R>>,
+    gather: Option<JacobiBuffers<R>>,
     /// c_i of Jacobi bars under averaging (user indices).
     bar_counts: Option<Vec<u32>>,
     stages: particula_core::Stages,
@@ -97,15 +87,8 @@ impl<R: Real> Sim<R> {
         let singles = stages.has(Stage::Anchors) || stages.has(Stage::Guides);
         let acc = (!gs && (jacobi_bars || singles)).then(|| Accum::new(n));
         let sorted = strategy == particula_core::GridStrategy::SortedCells;
-        let gather = (!gs && stages.has(Stage::Contacts)).then(|| Gather {
-            dx: vec![R::V::ZERO; n],
-            counts: model.averaging.then(|| vec![0; n]),
-            list: model
-                .cell
-                .filter(|_| sorted)
-                .map(|c| NeighbourList::new(n, c)),
-            stale: true,
-        });
+        let gather = (!gs && stages.has(Stage::Contacts))
+            .then(|| JacobiBuffers::new(n, model.averaging, model.cell.filter(|_| sorted)));
         let bar_counts = (jacobi_bars && model.averaging)
             .then(|| bar_counts(n, &model.bar_pairs(), &state.inv_mass));
         Sim {
@@ -123,12 +106,7 @@ impl<R: Real> Sim<R> {
 
     /// Bytes held by the grid and the contact buffers.
     pub fn grid_bytes(&self) -> usize {
-        self.grid.as_ref().map_or(0, |g| g.bytes())
-            + self.gather.as_ref().map_or(0, |g| {
-                g.dx.capacity() * std::mem::size_of::<R::V>()
-                    + g.counts.as_ref().map_or(0, |c| c.capacity() * 4)
-                    + g.list.as_ref().map_or(0, |l| l.bytes())
-            })
+        self.grid.as_ref().map_or(0, |g| g.bytes()) + self.gather.as_ref().map_or(0, |g| g.bytes())
     }
 
     /// The map between state slots and user indices.
@@ -370,17 +348,6 @@ impl<R: Real> Sim<R> {
                 apply(x, d, &buf.dx);
             }
         }
-    }
-}
-
-/// The factor of one Jacobi bar's corrections: the shared divisor
-/// ω / max(c_a, c_b) under averaging (docs/MODEL.md §4.3), 1 otherwise
-/// (ω is then applied to the sum).
-#[inline]
-pub(crate) fn bar_scale<R: Real>(counts: Option<&[u32]>, omega: R, a: u32, b: u32) -> R {
-    match counts {
-        Some(c) => omega / R::from_f64(c[a as usize].max(c[b as usize]).max(1) as f64),
-        None => R::ONE,
     }
 }
 

@@ -1,7 +1,9 @@
 //! The parallel pipeline at one precision (docs/MODEL.md §2–§6).
 
 use particula_core::cells::{slots, Grid, Slots};
-use particula_core::contact::{bar_counts, ContactPass, NeighbourList, PassCounts, LIST_CAPACITY};
+use particula_core::contact::{
+    bar_counts, bar_scale, ContactPass, JacobiBuffers, NeighbourList, PassCounts, LIST_CAPACITY,
+};
 use particula_core::graph::{colour_bars, Csr};
 use particula_core::math::{guide_correction, integrate, point_correction};
 use particula_core::state::{collide_particle, run_substep, Model, State};
@@ -114,7 +116,7 @@ pub struct Sim<R: Real> {
     stages: Stages,
     grid: Option<Grid<R>>,
     /// Buffers of the contact gather.
-    contact: Option<ContactBuffers<R>>,
+    contact: Option<JacobiBuffers<R>>,
     /// Bar colour batches (coloured order).
     colours: Option<Csr>,
     /// Jacobi bars: free particle → slots `2k` (end a of bar k) or
@@ -148,7 +150,7 @@ impl<R: Real> Sim<R> {
             None
         };
         let contact = model.cell.filter(|_| grid.is_some()).map(|c| {
-            ContactBuffers::new(
+            JacobiBuffers::new(
                 n,
                 model.averaging,
                 (strategy == GridStrategy::SortedCells).then_some(c),
@@ -515,46 +517,6 @@ impl particula_core::cells::Chunks for ParChunks {
         data.par_chunks_mut(CHUNK)
             .enumerate()
             .for_each(|(c, chunk)| f(c * CHUNK, chunk));
-    }
-}
-
-/// The factor of one Jacobi bar's corrections: the shared divisor
-/// ω / max(c_a, c_b) under averaging (docs/MODEL.md §4.3), 1 otherwise
-/// (ω is then applied to the sum) — as the serial backend.
-#[inline]
-fn bar_scale<R: Real>(counts: Option<&[u32]>, omega: R, a: u32, b: u32) -> R {
-    match counts {
-        Some(c) => omega / R::from_f64(c[a as usize].max(c[b as usize]).max(1) as f64),
-        None => R::ONE,
-    }
-}
-
-/// Buffers of the contact gather, kept between passes (no allocation once
-/// warm): one correction per particle, the counts c_i under averaging, and
-/// the candidate list with `SortedCells`. O(N), no per-contact storage.
-#[derive(Debug)]
-struct ContactBuffers<R: Real> {
-    dx: Vec<R::V>,
-    counts: Option<Vec<u32>>,
-    list: Option<NeighbourList<R>>,
-    /// The list belongs to an older grid.
-    stale: bool,
-}
-
-impl<R: Real> ContactBuffers<R> {
-    fn new(n: usize, averaging: bool, list_cell: Option<R>) -> Self {
-        ContactBuffers {
-            dx: vec![R::V::ZERO; n],
-            counts: averaging.then(|| vec![0; n]),
-            list: list_cell.map(|c| NeighbourList::new(n, c)),
-            stale: true,
-        }
-    }
-
-    fn bytes(&self) -> usize {
-        self.dx.capacity() * std::mem::size_of::<R::V>()
-            + self.counts.as_ref().map_or(0, |c| c.capacity() * 4)
-            + self.list.as_ref().map_or(0, |l| l.bytes())
     }
 }
 

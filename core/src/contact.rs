@@ -452,6 +452,53 @@ pub fn apply<V: Vector>(x: &mut [V], d: &mut [V], dx: &[V]) {
     }
 }
 
+/// Buffers of a backend's Jacobi contact stage, kept between passes (no
+/// allocation once warm): one correction per particle, the counts c_i
+/// under averaging, and the candidate list with `SortedCells`. O(N), no
+/// per-contact storage.
+#[derive(Debug)]
+pub struct JacobiBuffers<R: Real> {
+    /// Δx per particle of the current pass ([`ContactPass::gather`]).
+    pub dx: Vec<R::V>,
+    /// c_i per particle ([`ContactPass::count`]), with averaging only.
+    pub counts: Option<Vec<u32>>,
+    /// The substep's candidate list (`SortedCells` only).
+    pub list: Option<NeighbourList<R>>,
+    /// The list belongs to an older grid (new slots): rebuild it.
+    pub stale: bool,
+}
+
+impl<R: Real> JacobiBuffers<R> {
+    /// Buffers for `n` particles; `list_cell` is the cell edge when the grid
+    /// is `SortedCells` (then a candidate list is kept).
+    pub fn new(n: usize, averaging: bool, list_cell: Option<R>) -> Self {
+        JacobiBuffers {
+            dx: vec![R::V::ZERO; n],
+            counts: averaging.then(|| vec![0; n]),
+            list: list_cell.map(|c| NeighbourList::new(n, c)),
+            stale: true,
+        }
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.dx.capacity() * std::mem::size_of::<R::V>()
+            + self.counts.as_ref().map_or(0, |c| c.capacity() * 4)
+            + self.list.as_ref().map_or(0, |l| l.bytes())
+    }
+}
+
+/// The factor of one Jacobi bar's pair of corrections: the shared divisor
+/// ω / max(c_a, c_b) under averaging (docs/MODEL.md §4.3, `counts` from
+/// [`bar_counts`]), 1 otherwise (ω is then applied to each particle's sum).
+#[inline]
+pub fn bar_scale<R: Real>(counts: Option<&[u32]>, omega: R, a: u32, b: u32) -> R {
+    match counts {
+        Some(c) => omega / R::from_f64(c[a as usize].max(c[b as usize]).max(1) as f64),
+        None => R::ONE,
+    }
+}
+
 /// `c_i` of docs/MODEL.md §4.3 for Jacobi bars: the number of bars incident
 /// to each particle whose ends are not both pinned (a bar always acts, so
 /// the count is constant over a run). Indexed by user particle.
