@@ -154,6 +154,7 @@ impl<R: Real> Sim<R> {
             d,
             radius,
             inv_mass,
+            ..
         } = &mut self.state;
         for i in 0..x.len() {
             if inv_mass.get(i) > R::ZERO {
@@ -279,6 +280,7 @@ impl<R: Real> Sim<R> {
             d,
             radius,
             inv_mass,
+            ..
         } = &mut self.state;
         match self.gather.as_mut() {
             None => {

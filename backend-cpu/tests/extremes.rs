@@ -104,9 +104,11 @@ fn positions_1e6_from_the_origin() {
         let mut s = b.build();
         s.solver.precision = p;
         let m = run(&s, 5);
-        // f32 at 1e6 has an ulp of 0.0625: the pair still separates, to
-        // within that ulp (12.5 % of a radius); f64 exactly.
-        let tol = if p == Precision::F32 { 0.125 } else { 1e-9 };
+        // The state holds offsets from the plan's origin (docs/MODEL.md
+        // §7.1), at most 1.5 extents ≈ 2.7 m, where the f32 spacing is
+        // 2.4e-7 m: the pair separates to within two spacings, 1e-6 of a
+        // radius (without the origin, 0.0625 m spacing at 1e6 allowed 12.5 %).
+        let tol = if p == Precision::F32 { 1e-6 } else { 1e-9 };
         assert!(m.penetration_max <= tol, "{p:?}: {}", m.penetration_max);
     }
 }

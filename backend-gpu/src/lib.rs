@@ -1575,8 +1575,14 @@ impl GpuBackend {
         };
         let data = self.read_buffer(src, self.readback.as_ref().expect("created above"), bytes)?;
         let v: &[[f32; 4]] = bytemuck::cast_slice(&data);
+        // Positions are held relative to the plan's origin (docs/MODEL.md §7.1).
+        let shift = if which == 0 {
+            self.plan.origin()
+        } else {
+            DVec3::ZERO
+        };
         for (o, p) in out.iter_mut().zip(v) {
-            *o = DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+            *o = DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64) + shift;
         }
         Ok(())
     }
@@ -1673,7 +1679,10 @@ impl Backend for GpuBackend {
             .iter()
             .enumerate()
             .filter(|(k, (i, _))| last[i] == *k)
-            .map(|(_, (i, x))| [x.x as f32, x.y as f32, x.z as f32, f32::from_bits(*i)])
+            .map(|(_, (i, x))| {
+                let x = *x - self.plan.origin();
+                [x.x as f32, x.y as f32, x.z as f32, f32::from_bits(*i)]
+            })
             .collect();
         let bytes = 16 * data.len() as u64;
         let ctx = self.ctx.clone();

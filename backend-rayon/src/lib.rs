@@ -135,12 +135,13 @@ pub fn threads() -> usize {
     rayon::current_num_threads()
 }
 
-/// Writes positions or displacements in the user's order, in parallel.
-fn read<V: Vector>(src: &[V], sl: particula_core::cells::Slots, out: &mut [DVec3]) {
+/// Writes positions (`shift` = the solver origin, docs/MODEL.md §7.1) or
+/// displacements (`shift` = 0) in the user's order, in parallel.
+fn read<V: Vector>(src: &[V], shift: DVec3, sl: particula_core::cells::Slots, out: &mut [DVec3]) {
     out.par_iter_mut()
         .enumerate()
         .with_min_len(4096)
-        .for_each(|(user, o)| *o = src[sl.slot(user as u32)].to_dvec3());
+        .for_each(|(user, o)| *o = src[sl.slot(user as u32)].to_dvec3() + shift);
 }
 
 impl Backend for RayonBackend {
@@ -198,13 +199,13 @@ impl Backend for RayonBackend {
 
     fn read_positions(&mut self, out: &mut [DVec3]) -> Result<(), BackendError> {
         check_len(out.len(), self.plan.len(), "positions")?;
-        with_sim!(&self.inner, s => read(&s.state.x, s.slots(), out));
+        with_sim!(&self.inner, s => read(&s.state.x, s.state.origin, s.slots(), out));
         Ok(())
     }
 
     fn read_displacements(&mut self, out: &mut [DVec3]) -> Result<(), BackendError> {
         check_len(out.len(), self.plan.len(), "displacements")?;
-        with_sim!(&self.inner, s => read(&s.state.d, s.slots(), out));
+        with_sim!(&self.inner, s => read(&s.state.d, DVec3::ZERO, s.slots(), out));
         Ok(())
     }
 

@@ -274,6 +274,7 @@ impl<R: Real> Sim<R> {
             d,
             radius,
             inv_mass,
+            ..
         } = &mut self.state;
         let (radius, inv_mass) = (&*radius, &*inv_mass);
         let colliders = &self.model.colliders;
@@ -428,6 +429,7 @@ impl<R: Real> Sim<R> {
             d,
             radius,
             inv_mass,
+            ..
         } = &mut self.state;
         let n = x.len();
         let mut pass = ContactPass {

@@ -61,7 +61,7 @@ pub fn names() -> Vec<&'static str> {
     all().iter().map(|s| s.name).collect()
 }
 
-static SCENARIOS: [Scenario; 24] = [
+static SCENARIOS: [Scenario; 25] = [
     Scenario {
         name: "free_fall",
         twin: "one substep more (h = dt/2): the bound must resolve the integrator's ½·g·h·t offset",
@@ -70,6 +70,16 @@ static SCENARIOS: [Scenario; 24] = [
         scene: free_fall_scene,
         steps: 60,
         check: free_fall,
+        agreement_tol: 1e-5,
+    },
+    Scenario {
+        name: "far_from_origin",
+        twin: "a pinned particle at the world's origin stretches the extent: no solver origin can help",
+        summary: "one second of free fall 1e6 and 1e7 m from the origin in f32 (spacing 0.06 m and 1 m there): exact discrete drop within 0.5 %",
+        metric: "max |drop / exact drop - 1|",
+        scene: far_from_origin_scene,
+        steps: 60,
+        check: far_from_origin,
         agreement_tol: 1e-5,
     },
     Scenario {
@@ -311,6 +321,7 @@ pub mod cloth;
 pub mod damping;
 pub mod dense_cluster;
 pub mod energy;
+pub mod far_from_origin;
 pub mod forming_contact;
 pub mod free_fall;
 pub mod granular_pile;
@@ -331,6 +342,7 @@ use catenary::*;
 use cloth::*;
 use damping::*;
 use dense_cluster::*;
+use far_from_origin::*;
 use free_fall::*;
 use granular_pile::*;
 use grid_strategies::*;
@@ -390,9 +402,14 @@ fn jacobi(b: &mut SceneBuilder) {
 
 /// The state a backend starts from: the scene's positions rounded to the
 /// state precision.
+/// The state holds the offset from the plan's origin (docs/MODEL.md §7.1),
+/// rounded once.
 fn rounded(scene: &Scene, x: DVec3) -> DVec3 {
+    let p = &scene.particles;
+    let max_radius = (0..p.len()).map(|i| p.radius.get(i)).fold(0.0, f64::max);
+    let origin = particula_core::plan::scene_origin(&p.positions, max_radius);
     match scene.solver.precision {
-        Precision::F32 => x.as_vec3().as_dvec3(),
+        Precision::F32 => origin + (x - origin).as_vec3().as_dvec3(),
         Precision::F64 => x,
     }
 }

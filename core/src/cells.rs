@@ -721,6 +721,7 @@ mod tests {
                 (0..n).map(|k| 0.2 + 0.3 * (k % 3) as f64 / 2.0).collect(),
             ),
             inv_mass: Attribute::Uniform(1.0),
+            origin: glam::DVec3::ZERO,
         }
     }
 

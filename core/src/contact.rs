@@ -548,6 +548,7 @@ mod tests {
                     })
                     .collect(),
             ),
+            origin: DVec3::ZERO,
         }
     }
 
@@ -635,6 +636,7 @@ mod tests {
             d: vec![DVec3::ZERO; 2],
             radius: Attribute::Uniform(r),
             inv_mass: Attribute::Uniform(1.0),
+            origin: DVec3::ZERO,
         };
         let cell = 2.0 * r * 1.5;
         let skin = NeighbourList::<f64>::new(2, cell).skin;

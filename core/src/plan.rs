@@ -192,6 +192,7 @@ struct PlanData {
     anchor_distance: Vec<f64>,
     cell_size: Option<f64>,
     max_radius: f64,
+    origin: DVec3,
     memory: MemoryEstimate,
 }
 
@@ -219,6 +220,15 @@ impl Plan {
     /// The largest particle radius (0 for an empty scene).
     pub fn max_radius(&self) -> f64 {
         self.0.max_radius
+    }
+    /// The solver's origin (docs/MODEL.md §7.1): backends store every
+    /// position, point and shape as its offset from this point, and add it
+    /// back when they report positions, so a scene far from the world's
+    /// origin keeps the precision it has near it. Zero unless the particles'
+    /// centre lies more than [`ORIGIN_SHIFT_EXTENTS`] extents from the
+    /// world's origin; see [`scene_origin`].
+    pub fn origin(&self) -> DVec3 {
+        self.0.origin
     }
     /// Number of particles.
     pub fn len(&self) -> usize {
@@ -1162,6 +1172,7 @@ impl Scene {
 impl Plan {
     fn assemble(mut scene: Scene, c: Checked) -> Plan {
         normalise(&mut scene);
+        let origin = scene_origin(&scene.particles.positions, c.max_radius);
         Plan(Arc::new(PlanData {
             scene,
             stages: c.stages,
@@ -1169,9 +1180,47 @@ impl Plan {
             anchor_distance: c.anchor_distance,
             cell_size: c.cell_size,
             max_radius: c.max_radius,
+            origin,
             memory: c.memory,
         }))
     }
+}
+
+/// How many extents from the world's origin the particles' centre must lie
+/// before [`scene_origin`] moves the solver's origin to it: nearer than
+/// that, a shift gains at most log₂ 8 = 3 bits and would only change
+/// results that are already as precise as the scene allows.
+pub const ORIGIN_SHIFT_EXTENTS: f64 = 8.0;
+
+/// The solver's origin for particles at `positions` with largest radius
+/// `max_radius` (docs/MODEL.md §7.1).
+///
+/// The extent e is the largest side of the particles' bounding box, at
+/// least one diameter (at least 2⁻⁶⁰ m for point particles). When the box's
+/// centre c lies within [`ORIGIN_SHIFT_EXTENTS`]·e of the world's origin
+/// (in every coordinate) the origin stays at zero. Otherwise it is c rounded
+/// to a multiple of q = 2^⌈log₂ e⌉: a point with few significant bits, so
+/// that `p − origin` is exact in f64 for every position p of the scene (p
+/// and the origin are both multiples of p's spacing, and the difference is
+/// smaller than p), and a state in f32 holds the correctly rounded offset,
+/// at most 1.5·e from zero in every coordinate.
+pub fn scene_origin(positions: &[DVec3], max_radius: f64) -> DVec3 {
+    let Some(first) = positions.first() else {
+        return DVec3::ZERO;
+    };
+    let (lo, hi) = positions
+        .iter()
+        .fold((*first, *first), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    let extent = (hi - lo)
+        .max_element()
+        .max(2.0 * max_radius)
+        .max(f64::powi(2.0, -60));
+    let centre = 0.5 * lo + 0.5 * hi;
+    if centre.abs().max_element() <= ORIGIN_SHIFT_EXTENTS * extent {
+        return DVec3::ZERO;
+    }
+    let q = extent.log2().ceil().exp2();
+    (centre / q).round() * q
 }
 
 /// Validates kinematic targets against a plan: every index in range and

@@ -796,46 +796,73 @@ impl Scene {
     }
 }
 
-/// Converts a shape to another precision.
+/// Converts a shape to another precision, as an offset from a solver
+/// origin (docs/MODEL.md §7.1): points become `point − origin` (computed in
+/// f64, then rounded once), directions, normals and radii are unchanged.
 pub trait ConvertPrecision<T> {
-    /// The converted value.
-    fn convert(&self) -> T;
+    /// The value relative to `origin`, in the target precision.
+    fn convert_from(&self, origin: DVec3) -> T;
+    /// The value relative to the world's origin.
+    fn convert(&self) -> T {
+        self.convert_from(DVec3::ZERO)
+    }
 }
 
 fn cv<V: crate::Vector>(v: DVec3) -> V {
     V::from_dvec3(v)
 }
 
+/// The point of the plane through `point` with unit `normal` nearest to
+/// `origin`, as an offset from `origin`: the plane is the same set, but its
+/// reference point is as small as it can be, so rounding it to f32 loses
+/// no more than the plane's distance from the origin requires.
+fn plane_point_nearest(point: DVec3, normal: DVec3, origin: DVec3) -> DVec3 {
+    if origin == DVec3::ZERO {
+        return point;
+    }
+    normal * (point - origin).dot(normal)
+}
+
+/// The point of the line through `point` along unit `direction` nearest to
+/// `origin`, as an offset from `origin` (see [`plane_point_nearest`]).
+fn line_point_nearest(point: DVec3, direction: DVec3, origin: DVec3) -> DVec3 {
+    if origin == DVec3::ZERO {
+        return point;
+    }
+    let p = point - origin;
+    p - direction * p.dot(direction)
+}
+
 impl<V> ConvertPrecision<GuideShape<V>> for GuideShape
 where
     V: crate::Vector + HasScalar<Scalar = <V as crate::Vector>::S>,
 {
-    fn convert(&self) -> GuideShape<V> {
+    fn convert_from(&self, o: DVec3) -> GuideShape<V> {
         use crate::Real;
         match self {
             GuideShape::Plane { point, normal } => GuideShape::Plane {
-                point: cv(*point),
+                point: cv(plane_point_nearest(*point, *normal, o)),
                 normal: cv(*normal),
             },
             GuideShape::Line { point, direction } => GuideShape::Line {
-                point: cv(*point),
+                point: cv(line_point_nearest(*point, *direction, o)),
                 direction: cv(*direction),
             },
             GuideShape::Segment { a, b } => GuideShape::Segment {
-                a: cv(*a),
-                b: cv(*b),
+                a: cv(*a - o),
+                b: cv(*b - o),
             },
             GuideShape::Circle {
                 center,
                 normal,
                 radius,
             } => GuideShape::Circle {
-                center: cv(*center),
+                center: cv(*center - o),
                 normal: cv(*normal),
                 radius: <V as crate::Vector>::S::from_f64(*radius),
             },
             GuideShape::Polyline { points, closed } => GuideShape::Polyline {
-                points: points.iter().map(|p| cv(*p)).collect(),
+                points: points.iter().map(|p| cv(*p - o)).collect(),
                 closed: *closed,
             },
         }
@@ -846,17 +873,17 @@ impl<V> ConvertPrecision<Collider<V>> for Collider
 where
     V: crate::Vector + HasScalar<Scalar = <V as crate::Vector>::S>,
 {
-    fn convert(&self) -> Collider<V> {
+    fn convert_from(&self, o: DVec3) -> Collider<V> {
         use crate::Real;
         let s = <V as crate::Vector>::S::from_f64;
         match self {
             Collider::Plane { point, normal } => Collider::Plane {
-                point: cv(*point),
+                point: cv(plane_point_nearest(*point, *normal, o)),
                 normal: cv(*normal),
             },
             Collider::Box { min, max, side } => Collider::Box {
-                min: cv(*min),
-                max: cv(*max),
+                min: cv(*min - o),
+                max: cv(*max - o),
                 side: *side,
             },
             Collider::Sphere {
@@ -864,13 +891,13 @@ where
                 radius,
                 side,
             } => Collider::Sphere {
-                center: cv(*center),
+                center: cv(*center - o),
                 radius: s(*radius),
                 side: *side,
             },
             Collider::Capsule { a, b, radius } => Collider::Capsule {
-                a: cv(*a),
-                b: cv(*b),
+                a: cv(*a - o),
+                b: cv(*b - o),
                 radius: s(*radius),
             },
         }

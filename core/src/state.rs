@@ -16,6 +16,9 @@ pub struct State<R: Real> {
     pub radius: Attribute<R>,
     /// Inverse masses (stored once when uniform); 0 = pinned.
     pub inv_mass: Attribute<R>,
+    /// The solver origin (docs/MODEL.md §7.1): `x` holds positions minus
+    /// this point; [`State::read`] adds it back.
+    pub origin: glam::DVec3,
 }
 
 impl<R: Real> State<R> {
@@ -23,7 +26,13 @@ impl<R: Real> State<R> {
     pub fn new(plan: &Plan) -> Self {
         let p = &plan.scene().particles;
         let h = plan.h();
-        let x = p.positions.iter().map(|v| R::V::from_dvec3(*v)).collect();
+        let origin = plan.origin();
+        // x − origin is exact in f64 (docs/MODEL.md §7.1); one rounding to R.
+        let x = p
+            .positions
+            .iter()
+            .map(|v| R::V::from_dvec3(*v - origin))
+            .collect();
         let d = if p.velocities.is_empty() {
             vec![R::V::ZERO; p.len()]
         } else {
@@ -45,6 +54,7 @@ impl<R: Real> State<R> {
             d,
             radius: p.radius.map(R::from_f64),
             inv_mass: p.inv_mass.map(R::from_f64),
+            origin,
         }
     }
 
@@ -65,18 +75,23 @@ impl<R: Real> State<R> {
     pub fn apply_kinematic(&mut self, targets: &[(u32, glam::DVec3)], slots: crate::cells::Slots) {
         for &(i, p) in targets {
             let k = slots.slot(i);
-            let new = R::V::from_dvec3(p);
+            let new = R::V::from_dvec3(p - self.origin);
             self.d[k] = new - self.x[k];
             self.x[k] = new;
         }
     }
 
-    /// Writes positions (`displacements` false) or displacements in the
-    /// user's order into `out` (length checked by the caller).
+    /// Writes positions (`displacements` false; the origin added back) or
+    /// displacements in the user's order into `out` (length checked by the
+    /// caller).
     pub fn read(&self, displacements: bool, slots: crate::cells::Slots, out: &mut [glam::DVec3]) {
-        let src = if displacements { &self.d } else { &self.x };
+        let (src, shift) = if displacements {
+            (&self.d, glam::DVec3::ZERO)
+        } else {
+            (&self.x, self.origin)
+        };
         for (user, o) in out.iter_mut().enumerate() {
-            *o = src[slots.slot(user as u32)].to_dvec3();
+            *o = src[slots.slot(user as u32)].to_dvec3() + shift;
         }
     }
 
@@ -167,6 +182,7 @@ impl<R: Real> Model<R> {
     pub fn new(plan: &Plan) -> Self {
         let s = plan.scene();
         let h = plan.h();
+        let origin = plan.origin();
         Model {
             bars: s
                 .bars
@@ -184,7 +200,7 @@ impl<R: Real> Model<R> {
                 .zip(plan.anchor_distance())
                 .map(|(a, &d)| AnchorR {
                     particle: a.particle,
-                    point: R::V::from_dvec3(a.point),
+                    point: R::V::from_dvec3(a.point - origin),
                     distance: R::from_f64(d),
                 })
                 .collect(),
@@ -193,11 +209,11 @@ impl<R: Real> Model<R> {
                 .iter()
                 .map(|g| GuideR {
                     particle: g.particle,
-                    shape: g.shape.convert(),
+                    shape: g.shape.convert_from(origin),
                     distance: R::from_f64(g.distance),
                 })
                 .collect(),
-            colliders: s.colliders.iter().map(|c| c.convert()).collect(),
+            colliders: s.colliders.iter().map(|c| c.convert_from(origin)).collect(),
             accel_h2: R::V::from_dvec3(s.forces.gravity * (h * h)),
             damping: R::from_f64(plan.damping_per_substep()),
             omega: R::from_f64(s.solver.omega),
