@@ -5,7 +5,9 @@ use particula_core::contact::{
     apply, bar_counts, bar_scale, ContactPass, JacobiBuffers, NeighbourList,
 };
 use particula_core::graph::{colour_bars, Csr};
-use particula_core::math::{guide_correction, pair_corrections, point_correction};
+use particula_core::math::{
+    contact_displacement, guide_correction, pair_corrections, point_correction,
+};
 use particula_core::state::{collide_particle, integrate_all, run_substep, Model, State};
 use particula_core::{Order, Plan, Real, Stage, StepStats, Vector};
 
@@ -282,6 +284,7 @@ impl<R: Real> Sim<R> {
             inv_mass,
             ..
         } = &mut self.state;
+        let max_sep = self.model.max_separation;
         match self.gather.as_mut() {
             None => {
                 let mut contacts = 0u64;
@@ -298,9 +301,9 @@ impl<R: Real> Sim<R> {
                         sl.user(b),
                     ) {
                         x[a] += da;
-                        d[a] += da;
+                        d[a] = contact_displacement(d[a], da, max_sep);
                         x[b] += db;
-                        d[b] += db;
+                        d[b] = contact_displacement(d[b], db, max_sep);
                         contacts += 1;
                     }
                 });
@@ -347,7 +350,7 @@ impl<R: Real> Sim<R> {
                 let pc = pass.gather(0..n, buf.counts.as_deref(), &mut buf.dx);
                 stats.pair_tests += pc.tests;
                 stats.contacts += pc.contacts;
-                apply(x, d, &buf.dx);
+                apply(x, d, &buf.dx, max_sep);
             }
         }
     }

@@ -20,7 +20,9 @@ struct Params {
     inv_cell: f32,
     table: u32,
     walk_cap: u32,
-    pad0: u32,
+    // The largest separating displacement a contact pass may leave per
+    // substep (docs/MODEL.md §4.5); negative: no limit.
+    max_sep: f32,
     pad1: u32,
 }
 

@@ -70,13 +70,33 @@ fn acc_pair(i: u32, xi: vec3<f32>, wi: f32, ri: f32, ci: u32,
     }
 }
 
-// Writes particle i's Jacobi result: x_out = x + ω·Σ, d += ω·Σ.
+// d + c with the separating speed along c limited to P.max_sep per
+// substep (docs/MODEL.md §4.5); mirrors core::math::contact_displacement.
+fn contact_displacement(d: vec3<f32>, c: vec3<f32>) -> vec3<f32> {
+    let dn = d + c;
+    if (P.max_sep < 0.0) {
+        return dn;
+    }
+    let l2 = dot(c, c);
+    if (!(l2 > 0.0)) {
+        return dn;
+    }
+    let n = c * (1.0 / sqrt(l2));
+    let s = dot(dn, n);
+    if (s > P.max_sep) {
+        return dn - n * (s - P.max_sep);
+    }
+    return dn;
+}
+
+// Writes particle i's Jacobi result: x_out = x + ω·Σ, d += ω·Σ (its
+// separating part limited, contact_displacement).
 fn acc_finish(i: u32, xi: vec3<f32>) {
     if (acc_any) {
         let c = acc_sum * P.omega;
         xb[i] = vec4<f32>(xi + c, 0.0);
         let d = dd[i];
-        dd[i] = vec4<f32>(d.xyz + c, 0.0);
+        dd[i] = vec4<f32>(contact_displacement(d.xyz, c), 0.0);
     } else {
         xb[i] = vec4<f32>(xi, 0.0);
     }

@@ -143,7 +143,9 @@ struct Params {
     inv_cell: f32,
     table: u32,
     walk_cap: u32,
-    pad0: u32,
+    /// The largest separating displacement per contact pass (docs/MODEL.md
+    /// §4.5), negative for none: WGSL may assume no infinities.
+    max_sep: f32,
     pad1: u32,
 }
 
@@ -458,7 +460,11 @@ impl GpuBackend {
             inv_cell: 1.0 / cell,
             table,
             walk_cap,
-            pad0: 0,
+            max_sep: if model.max_separation.is_finite() {
+                model.max_separation
+            } else {
+                -1.0
+            },
             pad1: 0,
         };
         spec(

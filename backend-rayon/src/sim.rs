@@ -503,11 +503,11 @@ impl<R: Real> Sim<R> {
             .reduce(PassCounts::default, |a, b| a + b);
         stats.pair_tests += pc.tests;
         stats.contacts += pc.contacts;
-        let dx = &cs.dx;
+        let (dx, max_sep) = (&cs.dx, self.model.max_separation);
         x.par_chunks_mut(CONTACT_CHUNK)
             .zip(d.par_chunks_mut(CONTACT_CHUNK))
             .zip(dx.par_chunks(CONTACT_CHUNK))
-            .for_each(|((x, d), dx)| particula_core::contact::apply(x, d, dx));
+            .for_each(|((x, d), dx)| particula_core::contact::apply(x, d, dx, max_sep));
     }
 }
 

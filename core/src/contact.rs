@@ -443,12 +443,14 @@ fn project<V: Vector>(xa: V, xb: V, wa: V::S, wb: V::S, rest: V::S, a: u32, b: u
 }
 
 /// Adds the corrections of a pass to positions and displacements
-/// (docs/MODEL.md §3: every correction also enters `d`).
+/// (docs/MODEL.md §3: every correction also enters `d`, its separating part
+/// limited to `max_sep` per substep, §4.5 and
+/// [`crate::math::contact_displacement`]).
 #[inline]
-pub fn apply<V: Vector>(x: &mut [V], d: &mut [V], dx: &[V]) {
+pub fn apply<V: Vector>(x: &mut [V], d: &mut [V], dx: &[V], max_sep: V::S) {
     for ((x, d), &c) in x.iter_mut().zip(d.iter_mut()).zip(dx) {
         *x += c;
-        *d += c;
+        *d = crate::math::contact_displacement(*d, c, max_sep);
     }
 }
 

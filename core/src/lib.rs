@@ -19,6 +19,7 @@
 
 #![warn(missing_docs)]
 
+pub mod advice;
 pub mod backend;
 pub mod builder;
 pub mod cells;
@@ -34,6 +35,7 @@ pub mod scene;
 pub mod scenes;
 pub mod state;
 
+pub use advice::{SubstepAdvice, SubstepMotion, MAX_MOVE_FRACTION};
 pub use backend::{Backend, BackendError, Capabilities, StepStats};
 pub use builder::SceneBuilder;
 pub use glam;

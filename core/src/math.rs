@@ -19,6 +19,33 @@ pub fn integrate<V: Vector>(x: &mut V, d: &mut V, accel_h2: V, damping: V::S) {
     *x += *d;
 }
 
+/// Adds a contact correction `c` to a displacement `d` (docs/MODEL.md §3:
+/// every correction also enters `d`), then limits the speed at which the
+/// particle separates along `c` to `max_sep` per substep (docs/MODEL.md
+/// §4.5: `max_sep` = the scene's maximum depenetration speed × h; +∞ for
+/// none, which returns `d + c` exactly). Only the component of the new `d`
+/// along `c` is reduced, and only when it exceeds `max_sep`: an approaching
+/// particle still has its approach cancelled in full, and tangential motion
+/// is untouched. The WGSL contact kernel mirrors it.
+#[inline]
+pub fn contact_displacement<V: Vector>(d: V, c: V, max_sep: V::S) -> V {
+    let d = d + c;
+    if !max_sep.is_finite() {
+        return d;
+    }
+    let l2 = c.length_squared();
+    if !(l2 > V::S::ZERO) {
+        return d;
+    }
+    let n = c * (V::S::ONE / l2.sqrt());
+    let s = d.dot(n);
+    if s > max_sep {
+        d - n * (s - max_sep)
+    } else {
+        d
+    }
+}
+
 /// A 32-bit integer hash (PCG output permutation); the WGSL mirrors it.
 #[inline]
 pub fn hash_u32(v: u32) -> u32 {

@@ -1127,6 +1127,13 @@ impl Scene {
         if let CellSize::Fixed(c) = self.collisions.cell_size {
             V::at(Item::Collisions, None, prec).positive("cell_size", c)?;
         }
+        if let Some(v) = self.collisions.max_depenetration_speed {
+            // A speed > 0; its displacement per substep, v·h, is a length
+            // the pipeline compares with (docs/MODEL.md §4.5).
+            let c = V::at(Item::Collisions, None, prec);
+            c.positive("max_depenetration_speed", v)?;
+            c.positive("max_depenetration_speed", v * self.solver.h())?;
+        }
         let mut cell_size = None;
         if self.collisions.enabled && n > 1 {
             let cell = match self.collisions.cell_size {

@@ -330,6 +330,14 @@ pub struct Collisions {
     pub strategy: GridStrategy,
     /// The cell edge.
     pub cell_size: CellSize,
+    /// The largest speed (m/s) at which a contact may push particles apart
+    /// (docs/MODEL.md §4.5): a contact correction still moves the positions
+    /// fully, but of what it adds to the displacement, the part separating
+    /// the particle along the correction is limited to this speed × h. Keeps
+    /// scenes that start overlapped from bursting apart. `None` (the
+    /// default): no limit, the seed's projection unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_depenetration_speed: Option<f64>,
 }
 
 impl Default for Collisions {
@@ -338,6 +346,7 @@ impl Default for Collisions {
             enabled: false,
             strategy: GridStrategy::SortedCells,
             cell_size: CellSize::Auto,
+            max_depenetration_speed: None,
         }
     }
 }

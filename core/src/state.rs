@@ -175,6 +175,10 @@ pub struct Model<R: Real> {
     pub substeps: u32,
     /// Grid cell edge, when there is a grid.
     pub cell: Option<R>,
+    /// The largest separating displacement a contact pass may leave per
+    /// substep: the scene's maximum depenetration speed × h, +∞ without one
+    /// (docs/MODEL.md §4.5).
+    pub max_separation: R,
 }
 
 impl<R: Real> Model<R> {
@@ -222,6 +226,11 @@ impl<R: Real> Model<R> {
             iterations: s.solver.iterations,
             substeps: s.solver.substeps,
             cell: plan.cell_size().map(R::from_f64),
+            max_separation: R::from_f64(
+                s.collisions
+                    .max_depenetration_speed
+                    .map_or(f64::INFINITY, |v| v * h),
+            ),
         }
     }
 

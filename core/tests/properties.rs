@@ -179,6 +179,7 @@ fn scene() -> impl Strategy<Value = Scene> {
                     enabled,
                     strategy,
                     cell_size,
+                    max_depenetration_speed: None,
                 };
                 s.solver = solver;
                 s
