@@ -61,7 +61,7 @@ pub fn names() -> Vec<&'static str> {
     all().iter().map(|s| s.name).collect()
 }
 
-static SCENARIOS: [Scenario; 25] = [
+static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "free_fall",
         twin: "one substep more (h = dt/2): the bound must resolve the integrator's ½·g·h·t offset",
@@ -312,6 +312,96 @@ static SCENARIOS: [Scenario; 25] = [
         check: rope_gauss_seidel,
         agreement_tol: 1e-4,
     },
+    Scenario {
+        name: "time_steps",
+        twin: "the spheres start 25 % overlapped (1.5 r apart): the start holds energy",
+        summary: "dt 1e-6 and 0.1 s: 64 spheres in a box stay in it, energy never grows",
+        metric: "max penetration / r",
+        scene: time_steps_scene,
+        steps: 30,
+        check: time_steps,
+        agreement_tol: 1e-3,
+    },
+    Scenario {
+        name: "damping_extremes",
+        twin: "δ = 1 where the scene asks for 0",
+        summary: "δ = 0 and 1 on a 10-link rope: creeping vs swinging, energy never grows",
+        metric: "max speed at δ = 0 (m/s)",
+        scene: damping_extremes_scene,
+        steps: 200,
+        check: damping_extremes,
+        agreement_tol: 1e-4,
+    },
+    Scenario {
+        name: "radii",
+        twin: "one step of one iteration",
+        summary: "radii 1e-4 and 1e3 m and grains 1e-4 on a sphere 1e3, 5 % overlapped: separated",
+        metric: "max penetration / smaller r",
+        scene: radii_scene,
+        steps: 30,
+        check: radii,
+        agreement_tol: 1e-6,
+    },
+    Scenario {
+        name: "overlapped_start",
+        twin: "no maximum depenetration speed (the seed's projection)",
+        summary: "spheres of radius 1e3 m started 5 % overlapped, depenetration speed 1 m/s: no burst",
+        metric: "max speed (m/s)",
+        scene: overlapped_start_scene,
+        steps: 30,
+        check: overlapped_start,
+        agreement_tol: 0.05,
+    },
+    Scenario {
+        name: "mass_ratio",
+        twin: "ω = 0.5 on the bar",
+        summary: "mass ratio 1 : 1e6 on a bar and in a head-on collision",
+        metric: "bar strain",
+        scene: mass_ratio_scene,
+        steps: 60,
+        check: mass_ratio,
+        agreement_tol: 1e-4,
+    },
+    Scenario {
+        name: "one_cell_crowd",
+        twin: "no maximum depenetration speed",
+        summary: "3000 particles in one cell and 3000 at one point, plain Jacobi, depenetration speed 1 m/s",
+        metric: "max speed (m/s)",
+        scene: one_cell_crowd_scene,
+        steps: 2,
+        check: one_cell_crowd,
+        agreement_tol: 0.5,
+    },
+    Scenario {
+        name: "long_chain",
+        twin: "ω = 4, outside 0 < ω < 2",
+        summary: "a 1000-link chain in Jacobi, 8 iterations: energy never grows, strain recorded",
+        metric: "max bar strain",
+        scene: long_chain_scene,
+        steps: 60,
+        check: long_chain,
+        agreement_tol: 1e-3,
+    },
+    Scenario {
+        name: "degenerate",
+        twin: "one particle of the pinned pile unpinned",
+        summary: "every particle pinned, one particle, the empty scene",
+        metric: "max |x - x_exact| (m) of the single particle",
+        scene: degenerate_scene,
+        steps: 10,
+        check: degenerate,
+        agreement_tol: 1e-6,
+    },
+    Scenario {
+        name: "thin_wall",
+        twin: "one substep instead of the advised 17",
+        summary: "a particle at 50 m/s against a 1 cm wall with the plan's substep advice: no tunnelling",
+        metric: "final x (m), wall face at 0.9",
+        scene: thin_wall_scene,
+        steps: 10,
+        check: thin_wall,
+        agreement_tol: 1e-5,
+    },
 ];
 
 pub mod bead_circle;
@@ -321,6 +411,7 @@ pub mod cloth;
 pub mod damping;
 pub mod dense_cluster;
 pub mod energy;
+pub mod extremes;
 pub mod far_from_origin;
 pub mod forming_contact;
 pub mod free_fall;
@@ -342,6 +433,7 @@ use catenary::*;
 use cloth::*;
 use damping::*;
 use dense_cluster::*;
+use extremes::*;
 use far_from_origin::*;
 use free_fall::*;
 use granular_pile::*;
