@@ -354,7 +354,7 @@ static SCENARIOS: [Scenario; 34] = [
     },
     Scenario {
         name: "mass_ratio",
-        twin: "ω = 0.5 on the bar",
+        twin: "ω = 0.1 on the bar",
         summary: "mass ratio 1 : 1e6 on a bar and in a head-on collision",
         metric: "bar strain",
         scene: mass_ratio_scene,
@@ -374,7 +374,7 @@ static SCENARIOS: [Scenario; 34] = [
     },
     Scenario {
         name: "long_chain",
-        twin: "ω = 4, outside 0 < ω < 2",
+        twin: "plain Jacobi at ω = 2, no averaging",
         summary: "a 1000-link chain in Jacobi, 8 iterations: energy never grows, strain recorded",
         metric: "max bar strain",
         scene: long_chain_scene,

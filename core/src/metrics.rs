@@ -95,8 +95,16 @@ pub fn contact_pairs(x: &[DVec3], radius: &Attribute) -> Result<Vec<(u32, u32)>,
     for (i, p) in x.iter().enumerate() {
         let (cx, cy, cz) = key(*p);
         for o in crate::grid::NEIGHBOURS {
-            let k = (cx + o.x as i64, cy + o.y as i64, cz + o.z as i64);
-            if let Some(list) = cells.get(&k) {
+            // Cells of coordinates beyond ±2⁶³ cells saturate; a neighbour
+            // past the end does not exist (no overflow, no cell visited twice).
+            let (Some(kx), Some(ky), Some(kz)) = (
+                cx.checked_add(o.x as i64),
+                cy.checked_add(o.y as i64),
+                cz.checked_add(o.z as i64),
+            ) else {
+                continue;
+            };
+            if let Some(list) = cells.get(&(kx, ky, kz)) {
                 for &j in list {
                     if (j as usize) > i {
                         let r = radius.get(i) + radius.get(j as usize);

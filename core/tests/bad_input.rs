@@ -610,3 +610,21 @@ fn fixed_cell_size_is_checked_without_collisions() {
         assert_eq!(e.field, "cell_size", "{c}: {e}");
     }
 }
+
+/// A state that blew up to coordinates near the f64 limit (a diverging
+/// relaxation) is measured, never a panic: the reference contact search's
+/// cell coordinates saturate and their neighbours past ±2⁶³ are skipped.
+#[test]
+fn measuring_a_blown_up_state_does_not_overflow() {
+    use particula_core::metrics::contact_pairs;
+    let x = [
+        DVec3::splat(1e300),
+        DVec3::splat(1e300),
+        DVec3::splat(-1e300),
+        DVec3::new(f64::MAX, -f64::MAX, 0.0),
+    ];
+    let pairs = contact_pairs(&x, &Attribute::Uniform(0.5)).unwrap();
+    // The two coincident particles touch; nothing else does, and no pair is
+    // reported twice.
+    assert_eq!(pairs, vec![(0, 1)]);
+}

@@ -284,11 +284,11 @@ pub(super) fn mass_ratio_scene() -> Scene {
 /// only by the rounding of the two displacements, ε·(m_l + m_h)·|v| per
 /// step; the light particle ends moving with the heavy one, at
 /// m_l/(m_l + m_h) ≈ 10⁻⁶ m/s (bound 1e-3 m/s, f32 rounding of d at the
-/// heavy's scale). The twin projects the bar with ω = 0.5: half the error
-/// stays.
+/// heavy's scale). The twin projects the bar with ω = 0.1: most of the
+/// error stays.
 pub(super) fn mass_ratio(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut c = Checks::new();
-    let (bar, hit) = mass_ratio_scenes(ctx.pick(1.0, 0.5));
+    let (bar, hit) = mass_ratio_scenes(ctx.pick(1.0, 0.1));
     let (m0, m, _) = before_after(ctx, &bar, 60, &mut c, "bar")?;
     c.le("bar: strain", m.bar_strain_max, 1e-6);
     c.le("bar: energy gained (J)", m.energy() - m0.energy(), 1e-6);
@@ -403,13 +403,17 @@ pub(super) fn long_chain_scene() -> Scene {
 /// length; the strain is the key, recorded), but it can never gain energy:
 /// integration loses ½·m·g²·h² per substep and a projection only removes
 /// the stretching part of the velocity, so E(60) ≤ E(0) up to
-/// [`energy_allowance`] for 1 000 particles at up to 100 m. The twin
-/// over-relaxes, ω = 4 (beyond the 0 < ω < 2 in which a Jacobi relaxation
-/// converges, docs/MODEL.md §4.3), which pumps energy in.
+/// [`energy_allowance`] for 1 000 particles at up to 100 m. The twin runs
+/// plain Jacobi at ω = 2 without averaging: an interior particle takes both
+/// its bars' full corrections twice over, the iteration overshoots
+/// (docs/MODEL.md §4.3), and energy is pumped in.
 pub(super) fn long_chain(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut c = Checks::new();
     let mut s = long_chain_scene();
-    s.solver.omega = ctx.pick(1.0, 4.0);
+    if ctx.degraded {
+        s.solver.omega = 2.0;
+        s.solver.averaging = false;
+    }
     let (m0, m, _) = before_after(ctx, &s, 60, &mut c, "chain")?;
     c.le(
         "energy gained (J)",
