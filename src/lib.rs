@@ -2,7 +2,9 @@
 //!
 //! A particle-system physics library after Venetillo (2007), chapter 3.
 //! This facade re-exports [`particula_core`] and the backends enabled by
-//! Cargo features: `cpu` (default), `rayon`, `gpu`.
+//! Cargo features: `cpu` and `rayon` (default), `gpu`; [`backend`] picks
+//! one by name at run time. [`save`] writes and reads a run's full state
+//! (resume is bit-identical), [`render`] draws a state as a picture.
 
 pub use particula_core as core;
 pub use particula_core::*;
@@ -13,6 +15,100 @@ pub use particula_cpu as cpu;
 pub use particula_gpu as gpu;
 #[cfg(feature = "rayon")]
 pub use particula_rayon as rayon;
+
+pub mod render;
+pub mod save;
+
+/// Every backend name [`backend`] knows, with the Cargo feature that
+/// builds it (the same name).
+pub const BACKENDS: [&str; 3] = ["cpu", "rayon", "gpu"];
+
+/// The backends compiled into this build, in [`BACKENDS`] order.
+pub fn compiled_backends() -> Vec<&'static str> {
+    BACKENDS
+        .into_iter()
+        .filter(|b| match *b {
+            "cpu" => cfg!(feature = "cpu"),
+            "rayon" => cfg!(feature = "rayon"),
+            _ => cfg!(feature = "gpu"),
+        })
+        .collect()
+}
+
+/// The default backend of a program: the fastest compiled in on a CPU
+/// machine — `rayon` (every core), else `cpu`, else `gpu`. The GPU backend
+/// is chosen only by name: on a machine without a GPU its adapter is a
+/// software one, slower than the CPU backends.
+pub fn default_backend() -> &'static str {
+    let c = compiled_backends();
+    ["rayon", "cpu", "gpu"]
+        .into_iter()
+        .find(|b| c.contains(b))
+        .unwrap_or("cpu")
+}
+
+/// Why [`backend`] gave no backend.
+#[derive(Debug, thiserror::Error)]
+pub enum ChooseError {
+    /// A backend this build knows but was compiled without.
+    #[error("backend `{name}` is not compiled in (this build has {}): build with `--features {name}` (for the program: `cargo run --release --features {name} -- …`)", compiled.join(", "))]
+    NotCompiled {
+        /// The name asked for.
+        name: String,
+        /// The backends compiled in.
+        compiled: Vec<&'static str>,
+    },
+    /// A name no build knows.
+    #[error("unknown backend `{name}`: the backends are {} (this build has {}; the others are Cargo features of the `particula` package)", BACKENDS.join(", "), compiled.join(", "))]
+    Unknown {
+        /// The name asked for.
+        name: String,
+        /// The backends compiled in.
+        compiled: Vec<&'static str>,
+    },
+    /// The backend refused the plan (an option it lacks, a device limit,
+    /// no device); the message says what it supports.
+    #[error(transparent)]
+    Backend(#[from] BackendError),
+}
+
+/// Creates the backend called `name` (`cpu`, `rayon`, `gpu`) for `plan`:
+/// the run-time choice of a program that takes the backend from its user.
+/// A name not compiled in, or unknown, is an error that lists the compiled
+/// names and the feature that builds the missing one.
+///
+/// ```
+/// let plan = particula::scenes::rope(10, 8).validate().unwrap();
+/// let mut sim = particula::backend("cpu", &plan).unwrap();
+/// sim.step(5).unwrap();
+/// let e = particula::backend("quantum", &plan).err().unwrap().to_string();
+/// assert!(e.contains("cpu"), "{e}");
+/// ```
+pub fn backend(name: &str, plan: &Plan) -> Result<Box<dyn Backend>, ChooseError> {
+    let compiled = compiled_backends();
+    let missing = || {
+        if BACKENDS.contains(&name) {
+            ChooseError::NotCompiled {
+                name: name.to_string(),
+                compiled: compiled.clone(),
+            }
+        } else {
+            ChooseError::Unknown {
+                name: name.to_string(),
+                compiled: compiled.clone(),
+            }
+        }
+    };
+    match name {
+        #[cfg(feature = "cpu")]
+        "cpu" => Ok(Box::new(cpu::CpuBackend::new(plan)?)),
+        #[cfg(feature = "rayon")]
+        "rayon" => Ok(Box::new(rayon::RayonBackend::new(plan)?)),
+        #[cfg(feature = "gpu")]
+        "gpu" => Ok(Box::new(gpu::GpuBackend::new(plan)?)),
+        _ => Err(missing()),
+    }
+}
 
 /// The README's example, compiled and run as a doctest so it stays true.
 #[doc = include_str!("../README.md")]

@@ -21,7 +21,7 @@
 mod sim;
 
 use glam::DVec3;
-use particula_core::backend::{check_kinematic, check_len};
+use particula_core::backend::{check_kinematic, check_len, check_state, check_time};
 use particula_core::state::run_steps;
 use particula_core::{Backend, BackendError, Capabilities, Plan, Precision, StepStats};
 use sim::Sim;
@@ -72,7 +72,7 @@ impl CpuBackend {
 
 impl Backend for CpuBackend {
     fn new(plan: &Plan) -> Result<Self, BackendError> {
-        Self::supported().check(plan)?;
+        let plan = &Self::supported().resolve(plan)?;
         let inner = match plan.scene().solver.precision {
             Precision::F32 => Inner::F32(Sim::new(plan)),
             Precision::F64 => Inner::F64(Sim::new(plan)),
@@ -136,5 +136,21 @@ impl Backend for CpuBackend {
 
     fn time(&self) -> f64 {
         self.time
+    }
+
+    fn write_state(
+        &mut self,
+        positions: &[DVec3],
+        displacements: &[DVec3],
+    ) -> Result<(), BackendError> {
+        check_state(&self.plan, positions, displacements)?;
+        with_sim!(&mut self.inner, s => s.write_state(positions, displacements));
+        Ok(())
+    }
+
+    fn set_time(&mut self, time: f64) -> Result<(), BackendError> {
+        check_time(time)?;
+        self.time = time;
+        Ok(())
     }
 }

@@ -120,6 +120,13 @@ impl<R: Real> Sim<R> {
             .apply_kinematic(targets, slots(self.grid.as_ref()));
     }
 
+    /// Replaces positions and displacements (user order, already checked);
+    /// the grid is rebuilt from them by the next substep.
+    pub fn write_state(&mut self, x: &[glam::DVec3], d: &[glam::DVec3]) {
+        self.state.write(x, d, slots(self.grid.as_ref()));
+        self.fresh = false;
+    }
+
     /// One substep: integrate, grid, `iterations` relaxation sweeps.
     pub fn substep(&mut self, stats: &mut StepStats) {
         run_substep(
@@ -226,6 +233,7 @@ impl<R: Real> Sim<R> {
                 };
                 acc.apply(x, d, |_| post);
             }
+            Order::Auto => unreachable!("Order::Auto is resolved when the backend is created"),
         }
     }
 

@@ -85,7 +85,7 @@ pub mod shaders;
 pub use context::{adapter, limits, AdapterSummary};
 
 use context::{context, device_error, Context, NAME};
-use particula_core::backend::{check_kinematic, check_len};
+use particula_core::backend::{check_kinematic, check_len, check_state, check_time};
 use particula_core::glam::{DVec3, Vec3};
 use particula_core::graph::{bar_adjacency, colour_bars, Csr};
 use particula_core::grid::table_size;
@@ -319,6 +319,9 @@ pub struct GpuBackend {
     iterations: u32,
     dt: f64,
     steps_done: u64,
+    /// The time given to [`Backend::set_time`] (0 until then); `time()` is
+    /// this plus `steps_done · dt`.
+    time_base: f64,
     strategy: Option<GridStrategy>,
     buffers: Vec<BufferInfo>,
     x: [wgpu::Buffer; 2],
@@ -400,7 +403,7 @@ impl GpuBackend {
     /// the device's limits or [`GpuOptions::max_buffer_bytes`] (checked
     /// before anything is allocated).
     pub fn with_options(plan: &Plan, options: &GpuOptions) -> Result<Self, BackendError> {
-        Self::capabilities_static().check(plan)?;
+        let plan = &Self::capabilities_static().resolve(plan)?;
         let ctx = context()?;
         ctx.check_alive()?;
         let limits = ctx.limits.clone();
@@ -1179,6 +1182,7 @@ impl GpuBackend {
             iterations: s.solver.iterations,
             dt: s.solver.dt,
             steps_done: 0,
+            time_base: 0.0,
             strategy,
             buffers,
             x,
@@ -1756,6 +1760,38 @@ impl Backend for GpuBackend {
     }
 
     fn time(&self) -> f64 {
-        self.steps_done as f64 * self.dt
+        self.time_base + self.steps_done as f64 * self.dt
+    }
+
+    fn write_state(
+        &mut self,
+        positions: &[DVec3],
+        displacements: &[DVec3],
+    ) -> Result<(), BackendError> {
+        check_state(&self.plan, positions, displacements)?;
+        if positions.is_empty() {
+            return Ok(());
+        }
+        // The conversion of core's one state constructor and writer, then
+        // the same packing as at creation.
+        let mut state = State::<f32>::new(&self.plan);
+        state.write(positions, displacements, Default::default());
+        let x: Vec<[f32; 4]> = state.x.iter().map(|v| v4(*v)).collect();
+        let d: Vec<[f32; 4]> = state.d.iter().map(|v| v4(*v)).collect();
+        let _ = self.stats();
+        let ctx = self.ctx.clone();
+        let (xb, db) = (&self.x[self.cur], &self.d);
+        ctx.scoped("writing the state", || {
+            ctx.queue.write_buffer(xb, 0, bytemuck::cast_slice(&x));
+            ctx.queue.write_buffer(db, 0, bytemuck::cast_slice(&d));
+            ctx.queue.submit([]);
+        })
+    }
+
+    fn set_time(&mut self, time: f64) -> Result<(), BackendError> {
+        check_time(time)?;
+        self.time_base = time;
+        self.steps_done = 0;
+        Ok(())
     }
 }

@@ -429,7 +429,8 @@ fn f64_and_gauss_seidel_are_unsupported() {
         .expect("f64 must be refused");
     assert!(matches!(e, BackendError::Unsupported { .. }), "{e}");
     assert!(e.to_string().contains("F64"), "{e}");
-    let s = scenes::rope(10, 4); // Gauss–Seidel
+    let mut s = scenes::rope(10, 4);
+    s.solver.order = Order::GaussSeidel;
     let e = GpuBackend::new(&s.validate().unwrap())
         .err()
         .expect("Gauss–Seidel must be refused");

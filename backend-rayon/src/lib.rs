@@ -66,7 +66,7 @@
 
 mod sim;
 
-use particula_core::backend::{check_kinematic, check_len};
+use particula_core::backend::{check_kinematic, check_len, check_state, check_time};
 use particula_core::glam::DVec3;
 use particula_core::scene::GridStrategy;
 use particula_core::state::run_steps;
@@ -145,7 +145,7 @@ fn read<V: Vector>(src: &[V], sl: particula_core::cells::Slots, out: &mut [DVec3
 
 impl Backend for RayonBackend {
     fn new(plan: &Plan) -> Result<Self, BackendError> {
-        Self::supported().check(plan)?;
+        let plan = &Self::supported().resolve(plan)?;
         if plan.stages().has(Stage::Grid)
             && plan.scene().collisions.strategy == GridStrategy::MultiCell
             && plan.len() > particula_core::cells::MULTI_MAX_PARTICLES
@@ -220,5 +220,21 @@ impl Backend for RayonBackend {
 
     fn time(&self) -> f64 {
         self.time
+    }
+
+    fn write_state(
+        &mut self,
+        positions: &[DVec3],
+        displacements: &[DVec3],
+    ) -> Result<(), BackendError> {
+        check_state(&self.plan, positions, displacements)?;
+        with_sim!(&mut self.inner, s => s.write_state(positions, displacements));
+        Ok(())
+    }
+
+    fn set_time(&mut self, time: f64) -> Result<(), BackendError> {
+        check_time(time)?;
+        self.time = time;
+        Ok(())
     }
 }

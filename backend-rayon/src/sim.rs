@@ -250,6 +250,17 @@ impl<R: Real> Sim<R> {
             .apply_kinematic(targets, slots(self.grid.as_ref()));
     }
 
+    /// Replaces positions and displacements (user order, already checked);
+    /// the grid is rebuilt from them by the next substep.
+    pub fn write_state(
+        &mut self,
+        x: &[particula_core::glam::DVec3],
+        d: &[particula_core::glam::DVec3],
+    ) {
+        self.state.write(x, d, slots(self.grid.as_ref()));
+        self.fresh = false;
+    }
+
     /// Integration (docs/MODEL.md §2), every free particle, in parallel.
     fn integrate(&mut self) {
         let State { x, d, inv_mass, .. } = &mut self.state;

@@ -191,7 +191,9 @@ fn bit_identical_for_1_2_and_8_threads_and_run_to_run() {
 
 #[test]
 fn gauss_seidel_is_unsupported_when_anything_relaxes() {
-    let p = plan(&scenes::rope(10, 4)); // Gauss–Seidel by default
+    let mut rope = scenes::rope(10, 4);
+    rope.solver.order = Order::GaussSeidel;
+    let p = plan(&rope);
     match RayonBackend::new(&p) {
         Err(BackendError::Unsupported { backend, option }) => {
             assert_eq!(backend, "rayon");
@@ -206,8 +208,9 @@ fn gauss_seidel_is_unsupported_when_anything_relaxes() {
     let mut b = SceneBuilder::new();
     b.particle(DVec3::ZERO, 0.1, 1.0);
     let p = plan(&b.build());
-    assert_eq!(p.scene().solver.order, Order::GaussSeidel);
+    assert_eq!(p.scene().solver.order, Order::Auto);
     let mut sim = RayonBackend::new(&p).unwrap();
+    assert_eq!(sim.plan().scene().solver.order, Order::Coloured);
     sim.step(60).unwrap();
     let (x, _, _) = read(&mut sim);
     assert!(

@@ -303,11 +303,12 @@ pub fn run_suite<B: Backend + 'static>() -> Vec<ScenarioResult> {
 pub const AGREEMENT_STEPS: u32 = 10;
 
 /// The scene a scenario is compared on across backends: its primary scene
-/// with Gauss–Seidel replaced by Jacobi (the order every backend runs) and
-/// f32 state (the precision every backend has).
+/// with Gauss–Seidel and `Auto` (which each backend resolves to its own
+/// best order) replaced by Jacobi (the order every backend runs) and f32
+/// state (the precision every backend has).
 pub fn agreement_scene(s: &Scenario) -> Scene {
     let mut scene = (s.scene)();
-    if scene.solver.order == Order::GaussSeidel {
+    if matches!(scene.solver.order, Order::GaussSeidel | Order::Auto) {
         scene.solver.order = Order::Jacobi;
     }
     scene.solver.precision = Precision::F32;

@@ -98,6 +98,12 @@ impl<const BUG: u8> Backend for Sabotaged<BUG> {
     fn time(&self) -> f64 {
         self.inner.time()
     }
+    fn write_state(&mut self, x: &[DVec3], d: &[DVec3]) -> Result<(), BackendError> {
+        self.inner.write_state(x, d)
+    }
+    fn set_time(&mut self, time: f64) -> Result<(), BackendError> {
+        self.inner.set_time(time)
+    }
 }
 
 fn failed(report: &Report) -> Vec<&'static str> {

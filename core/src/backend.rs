@@ -33,24 +33,69 @@ impl Capabilities {
         }
     }
 
+    /// The order this backend runs for [`Order::Auto`]: Gauss–Seidel where
+    /// it is supported (it converges fastest per iteration, docs/MODEL.md
+    /// §4), else `Coloured` (bars in place batch by batch, the rest Jacobi),
+    /// else `Jacobi`.
+    pub fn auto_order(&self) -> Order {
+        [Order::GaussSeidel, Order::Coloured, Order::Jacobi]
+            .into_iter()
+            .find(|o| self.orders.contains(o))
+            .unwrap_or(Order::Jacobi)
+    }
+
+    /// The plan this backend runs: `plan` with [`Order::Auto`] replaced by
+    /// [`Capabilities::auto_order`] (any other order unchanged), after
+    /// [`Capabilities::check`]. A backend's [`Backend::plan`] returns this
+    /// plan, so the resolved order is visible.
+    pub fn resolve(&self, plan: &Plan) -> Result<Plan, BackendError> {
+        let plan = if plan.scene().solver.order == Order::Auto {
+            plan.with_order(self.auto_order())
+        } else {
+            plan.clone()
+        };
+        self.check(&plan)?;
+        Ok(plan)
+    }
+
     /// `Ok` when every option the plan uses is supported, else the first
-    /// unsupported one.
+    /// unsupported one, with what this backend supports instead and how to
+    /// choose it. [`Order::Auto`] is supported by every backend.
     pub fn check(&self, plan: &Plan) -> Result<(), BackendError> {
         let s = plan.scene();
         let unsupported = |option: String| BackendError::Unsupported {
             backend: self.backend,
             option,
         };
+        let list = |names: Vec<&str>| names.join(", ");
         if !self.precisions.contains(&s.solver.precision) {
-            return Err(unsupported(format!("precision {:?}", s.solver.precision)));
+            return Err(unsupported(format!(
+                "precision {:?} (backend `{}` runs {}: set `solver.precision` in the scene, `--precision` on the command line, or use backend `cpu`, which runs f32 and f64)",
+                s.solver.precision,
+                self.backend,
+                list(self.precisions.iter().map(|p| p.name()).collect())
+            )));
         }
-        if plan.stages().relaxes() && !self.orders.contains(&s.solver.order) {
-            return Err(unsupported(format!("order {:?}", s.solver.order)));
+        let order = s.solver.order;
+        if plan.stages().relaxes() && order != Order::Auto && !self.orders.contains(&order) {
+            return Err(unsupported(format!(
+                "order {:?} (backend `{}` runs {} and auto, which picks {} here: set `solver.order` in the scene, `--order` on the command line, or use backend `cpu`, which runs every order)",
+                order,
+                self.backend,
+                list(self.orders.iter().map(|o| o.name()).collect()),
+                self.auto_order().name()
+            )));
         }
         if plan.stages().has(Stage::Grid) && !self.strategies.contains(&s.collisions.strategy) {
             return Err(unsupported(format!(
-                "grid strategy {:?}",
-                s.collisions.strategy
+                "grid strategy {:?} (backend `{}` runs {}: set `collisions.strategy` in the scene or `--grid` on the command line)",
+                s.collisions.strategy,
+                self.backend,
+                self.strategies
+                    .iter()
+                    .map(|g| format!("{g:?}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )));
         }
         Ok(())
@@ -65,7 +110,9 @@ pub enum BackendError {
     Unsupported {
         /// The backend.
         backend: &'static str,
-        /// The option, e.g. `precision F64`.
+        /// The option, then in parentheses what the backend supports
+        /// instead and how to choose it, e.g. `order gauss_seidel (it runs
+        /// jacobi, coloured, and auto, …)`.
         option: String,
     },
     /// Invalid input given to the backend (an index out of range, a NaN
@@ -73,7 +120,7 @@ pub enum BackendError {
     #[error(transparent)]
     Input(#[from] SceneError),
     /// The scene exceeds a device limit.
-    #[error("backend `{backend}`: {what} needs {needed}, but the device allows at most {limit}")]
+    #[error("backend `{backend}`: {what} needs {needed}, but the device allows at most {limit} (use a smaller scene, or backend `cpu`, which has no device limit)")]
     Limit {
         /// The backend.
         backend: &'static str,
@@ -179,8 +226,26 @@ pub trait Backend {
     fn set_kinematic(&mut self, targets: &[(u32, DVec3)]) -> Result<(), BackendError>;
     /// Statistics of the last `step` call.
     fn stats(&self) -> &StepStats;
-    /// Simulated time since creation (s).
+    /// Simulated time since creation (s), or since the time given to
+    /// [`Backend::set_time`].
     fn time(&self) -> f64;
+    /// Replaces the state: `positions` and `displacements` (d = x_t −
+    /// x_{t−h}) of every particle in the user's order, as
+    /// [`Backend::read_positions`] and [`Backend::read_displacements`]
+    /// return them, so a state read and written back continues exactly as
+    /// the run it came from (saving and resuming). Checked by
+    /// [`check_state`] (lengths, finite values within the precision's
+    /// range; a pinned particle may hold any such position and displacement,
+    /// as `set_kinematic` leaves it); on error nothing is changed.
+    fn write_state(
+        &mut self,
+        positions: &[DVec3],
+        displacements: &[DVec3],
+    ) -> Result<(), BackendError>;
+    /// Sets the simulated time [`Backend::time`] reports (resuming a saved
+    /// run); later steps add `dt` each. The physics does not depend on it.
+    /// A negative or non-finite time is an error and changes nothing.
+    fn set_time(&mut self, time: f64) -> Result<(), BackendError>;
 }
 
 /// Whether a missing device must fail tests rather than skip them: true
@@ -206,6 +271,33 @@ pub fn check_len(out_len: usize, n: usize, field: &str) -> Result<(), BackendErr
             field,
             out_len,
             format!("buffer length must equal the particle count {n}"),
+        )
+        .into())
+    }
+}
+
+/// Validates a state for [`Backend::write_state`] against a plan
+/// ([`crate::plan::check_state`]). Shared by all backends so they reject
+/// exactly the same input.
+pub fn check_state(
+    plan: &Plan,
+    positions: &[DVec3],
+    displacements: &[DVec3],
+) -> Result<(), BackendError> {
+    crate::plan::check_state(plan, positions, displacements).map_err(BackendError::from)
+}
+
+/// Validates a time for [`Backend::set_time`]: finite and not negative.
+pub fn check_time(time: f64) -> Result<(), BackendError> {
+    if time.is_finite() && time >= 0.0 {
+        Ok(())
+    } else {
+        Err(SceneError::new(
+            crate::plan::Item::Scene,
+            None,
+            "time",
+            time,
+            "simulated time must be finite and not negative",
         )
         .into())
     }

@@ -11,7 +11,7 @@
 //! |---|---|---|
 //! | [`Linked`] | `head[bucket]` + auxiliary `next[N]` (seed figure 4) | the user's |
 //! | [`Multi`] | every cell a particle's box touches (≤ 8), lower-corner rule | the user's |
-//! | [`Sorted`] | stable counting sort by cell; the state itself is permuted into cell order | cell order |
+//! | [`Sorted`] | counting sort by cell, user order within a cell; the state itself is permuted into cell order | cell order |
 //!
 //! Two queries serve the relaxation orders:
 //! [`Grid::for_each_pair`] reports every candidate pair once (Gauss–Seidel
@@ -139,7 +139,7 @@ pub const DENSE_CELLS_PER_PARTICLE: u64 = 4;
 /// state kept in cell order (docs/MODEL.md §5).
 ///
 /// At every build the positions' cells are computed, the slots are
-/// stable-sorted by cell key, and `x`, `d` and per-particle attributes are
+/// sorted by cell key (in user order within a cell), and `x`, `d` and per-particle attributes are
 /// permuted into that order, so the particles of a cell are contiguous and
 /// a particle's 27 neighbour cells are 9 contiguous slot ranges (rows of 3
 /// cells along x) in the dense layout. `user_of[slot]` and `slot_of[user]`
@@ -169,10 +169,18 @@ fn bytes<T>(v: &Vec<T>) -> usize {
     v.capacity() * std::mem::size_of::<T>()
 }
 
-/// Stable counting sort of `0..key.len()` by `key` into `src` (new position
-/// → old position), with `start` (length `keys + 1`) left holding each
-/// key's first position. Ties keep their order, so the result is unique.
-fn counting_sort(key: &[u32], keys: usize, start: &mut Vec<u32>, src: &mut Vec<u32>) {
+/// Counting sort of `0..key.len()` by `key` into `src` (new position →
+/// old position), with `start` (length `keys + 1`) left holding each
+/// key's first position. Positions with the same key keep the order in
+/// which `order` (a permutation of `0..key.len()`) lists them, so the
+/// result is unique.
+fn counting_sort(
+    key: &[u32],
+    order: &[u32],
+    keys: usize,
+    start: &mut Vec<u32>,
+    src: &mut Vec<u32>,
+) {
     start.clear();
     start.resize(keys + 1, 0);
     for &k in key {
@@ -182,10 +190,10 @@ fn counting_sort(key: &[u32], keys: usize, start: &mut Vec<u32>, src: &mut Vec<u
         start[b + 1] += start[b];
     }
     src.resize(key.len(), 0);
-    // Scatter in index order using the starts as cursors, then shift back.
-    for (i, &k) in key.iter().enumerate() {
-        let slot = &mut start[k as usize];
-        src[*slot as usize] = i as u32;
+    // Scatter in `order` using the starts as cursors, then shift back.
+    for &i in order {
+        let slot = &mut start[key[i as usize] as usize];
+        src[*slot as usize] = i;
         *slot += 1;
     }
     for b in (1..=keys).rev() {
@@ -581,7 +589,19 @@ impl<R: Real> Sorted<R> {
                 *k = Self::key_of(layout, c);
             }
         });
-        counting_sort(&self.key, keys, &mut self.start, &mut self.src);
+        // Within a cell, particles are in user order (the scatter visits the
+        // slots by user index): the cell order is then a function of the
+        // positions and the user's indices only, not of the previous
+        // build's order, so a state written back in the user's order
+        // (`Backend::write_state`) sorts exactly as the run it came from and
+        // the gathers sum in the same order (bit-identical resume).
+        counting_sort(
+            &self.key,
+            &self.slot_of,
+            keys,
+            &mut self.start,
+            &mut self.src,
+        );
         if let Layout::Hashed { .. } = layout {
             // Cells that share a bucket would interleave; a stable sort of
             // such buckets by cell makes every cell one contiguous run (so a

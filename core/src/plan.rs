@@ -248,6 +248,26 @@ impl Plan {
     pub fn memory_estimate(&self) -> MemoryEstimate {
         self.0.memory
     }
+    /// This plan with the relaxation order `order` (how a backend resolves
+    /// [`Order::Auto`]): the same scene and derived data, the memory
+    /// estimate recomputed for that order.
+    pub fn with_order(&self, order: Order) -> Plan {
+        if self.0.scene.solver.order == order {
+            return self.clone();
+        }
+        let mut scene = self.0.scene.clone();
+        scene.solver.order = order;
+        let memory = MemoryEstimate::of(&scene);
+        Plan(Arc::new(PlanData {
+            scene,
+            stages: self.0.stages,
+            bar_rest: self.0.bar_rest.clone(),
+            anchor_distance: self.0.anchor_distance.clone(),
+            cell_size: self.0.cell_size,
+            max_radius: self.0.max_radius,
+            memory,
+        }))
+    }
     /// Checks kinematic targets ([`crate::Backend::set_kinematic`]) against
     /// this plan: see [`check_kinematic_targets`].
     pub fn check_kinematic(&self, targets: &[(u32, DVec3)]) -> Result<(), SceneError> {
@@ -1212,6 +1232,35 @@ pub fn check_kinematic_targets(plan: &Plan, targets: &[(u32, DVec3)]) -> Result<
             ));
         }
         v.vec("kinematic position", x)?;
+    }
+    Ok(())
+}
+
+/// Checks a state given to [`crate::Backend::write_state`]: both slices as
+/// long as the particle count, every position and displacement finite and
+/// within the precision's length range (the rule of scene positions and of
+/// [`check_kinematic_targets`]). A pinned particle may take any such
+/// position and displacement: that is what `set_kinematic` leaves behind
+/// (its displacement is its last move), so a saved state writes back as
+/// it was read.
+pub fn check_state(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Result<(), SceneError> {
+    let n = plan.len();
+    let prec = plan.scene().solver.precision;
+    for (field, len) in [("positions", x.len()), ("displacements", d.len())] {
+        if len != n {
+            return Err(SceneError::new(
+                Item::Scene,
+                None,
+                field,
+                len,
+                format!("state length must equal the particle count {n}"),
+            ));
+        }
+    }
+    for (i, (&xi, &di)) in x.iter().zip(d).enumerate() {
+        let v = V::at(Item::Particle, Some(i), prec);
+        v.vec("position", xi)?;
+        v.vec("displacement", di)?;
     }
     Ok(())
 }

@@ -354,11 +354,27 @@ pub enum Order {
     /// Bars in colour batches that share no particle, each batch in place;
     /// the other stages as Jacobi.
     Coloured,
+    /// The default: each backend resolves it when it is created to the best
+    /// order it runs ([`crate::Capabilities::auto_order`]: Gauss–Seidel on
+    /// the serial backend, `Coloured` on the parallel ones). The backend's
+    /// [`crate::Backend::plan`] holds the resolved order, so what ran is
+    /// visible; a scene that names an order gets exactly that order or an
+    /// `Unsupported` error.
+    Auto,
 }
 
 impl Order {
-    /// All orders.
+    /// The concrete orders (every one but [`Order::Auto`]).
     pub const ALL: [Order; 3] = [Order::GaussSeidel, Order::Jacobi, Order::Coloured];
+    /// The name used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Order::GaussSeidel => "gauss_seidel",
+            Order::Jacobi => "jacobi",
+            Order::Coloured => "coloured",
+            Order::Auto => "auto",
+        }
+    }
 }
 
 /// Floating-point precision of the solver state.
@@ -438,7 +454,7 @@ impl Default for Solver {
             dt: 1.0 / 60.0,
             substeps: 1,
             iterations: 8,
-            order: Order::GaussSeidel,
+            order: Order::Auto,
             omega: 1.0,
             averaging: true,
             precision: Precision::F32,

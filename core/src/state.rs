@@ -80,6 +80,18 @@ impl<R: Real> State<R> {
         }
     }
 
+    /// Replaces positions and displacements from the user's order (already
+    /// checked with [`crate::backend::check_state`]), the inverse of
+    /// [`State::read`]: slot `slots.slot(i)` gets particle `i`. Values read
+    /// from a state of the same precision convert back exactly.
+    pub fn write(&mut self, x: &[glam::DVec3], d: &[glam::DVec3], slots: crate::cells::Slots) {
+        for (user, (xi, di)) in x.iter().zip(d).enumerate() {
+            let k = slots.slot(user as u32);
+            self.x[k] = R::V::from_dvec3(*xi);
+            self.d[k] = R::V::from_dvec3(*di);
+        }
+    }
+
     /// Bytes held by the particle state (x, d and the attributes).
     pub fn bytes(&self) -> usize {
         std::mem::size_of_val(self.x.as_slice())

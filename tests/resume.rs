@@ -1,0 +1,132 @@
+//! Save and resume through `Backend::write_state` is bit-identical: 200
+//! steps straight equal 100 steps, a read of the state, a fresh backend
+//! given that state, and 100 more steps — bit for bit, on every CPU backend,
+//! grid strategy and precision. The demo scene runs every stage (bars,
+//! anchors, guides, contacts, colliders), so every order of summation the
+//! pipeline has is exercised.
+
+use particula::glam::DVec3;
+use particula::{scenes, Backend, GridStrategy, Plan, Precision};
+
+fn plan(strategy: GridStrategy, precision: Precision) -> Plan {
+    let mut s = scenes::demo();
+    s.collisions.strategy = strategy;
+    s.solver.precision = precision;
+    s.validate().expect("the demo is valid")
+}
+
+fn state(sim: &mut dyn Backend) -> (Vec<DVec3>, Vec<DVec3>) {
+    let n = sim.plan().len();
+    let (mut x, mut d) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+    sim.read_positions(&mut x).unwrap();
+    sim.read_displacements(&mut d).unwrap();
+    (x, d)
+}
+
+fn bits(v: &[DVec3]) -> Vec<[u64; 3]> {
+    v.iter()
+        .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
+        .collect()
+}
+
+/// Runs 200 steps straight and 100 + resume + 100; returns the number of
+/// particles whose state differs in any bit.
+fn differing<B: Backend>(plan: &Plan) -> usize {
+    let mut straight = B::new(plan).unwrap();
+    straight.step(200).unwrap();
+    let (xs, ds) = state(&mut straight);
+
+    let mut first = B::new(plan).unwrap();
+    first.step(100).unwrap();
+    let (x, d) = state(&mut first);
+    let t = first.time();
+    drop(first);
+    let mut resumed = B::new(plan).unwrap();
+    resumed.write_state(&x, &d).unwrap();
+    resumed.set_time(t).unwrap();
+    resumed.step(100).unwrap();
+    let (xr, dr) = state(&mut resumed);
+    assert_eq!(resumed.time(), straight.time());
+    assert!(xs.iter().all(|p| p.is_finite()));
+    // The run moved: a resume that ignored the written state would differ.
+    assert_ne!(bits(&x), bits(&xs));
+    let (a, b) = (bits(&xs), bits(&xr));
+    let (c, e) = (bits(&ds), bits(&dr));
+    (0..a.len())
+        .filter(|&i| a[i] != b[i] || c[i] != e[i])
+        .count()
+}
+
+fn check_all<B: Backend>(name: &str) {
+    let mut bad = Vec::new();
+    for strategy in GridStrategy::ALL {
+        for precision in [Precision::F32, Precision::F64] {
+            let n = differing::<B>(&plan(strategy, precision));
+            if n > 0 {
+                bad.push(format!(
+                    "{name} {strategy:?} {precision:?}: {n} particles differ"
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+#[test]
+fn cpu_resume_is_bit_identical() {
+    check_all::<particula::cpu::CpuBackend>("cpu");
+}
+
+#[cfg(feature = "rayon")]
+#[test]
+fn rayon_resume_is_bit_identical() {
+    check_all::<particula::rayon::RayonBackend>("rayon");
+}
+
+/// The degraded twin: resuming from a state written back with one bit of
+/// one position flipped does not give the straight run's bits, so the
+/// comparison above can fail.
+#[test]
+fn a_one_bit_change_is_detected() {
+    let plan = plan(GridStrategy::SortedCells, Precision::F64);
+    let mut straight = particula::cpu::CpuBackend::new(&plan).unwrap();
+    straight.step(20).unwrap();
+    let (xs, _) = state(&mut straight);
+    let mut first = particula::cpu::CpuBackend::new(&plan).unwrap();
+    first.step(10).unwrap();
+    let (mut x, d) = state(&mut first);
+    x[0].x = f64::from_bits(x[0].x.to_bits() ^ 1);
+    let mut resumed = particula::cpu::CpuBackend::new(&plan).unwrap();
+    resumed.write_state(&x, &d).unwrap();
+    resumed.step(10).unwrap();
+    let (xr, _) = state(&mut resumed);
+    assert_ne!(bits(&xs), bits(&xr));
+}
+
+/// Bad input to `write_state` is an error naming the particle and field,
+/// and changes nothing.
+#[test]
+fn write_state_rejects_bad_input_and_changes_nothing() {
+    let plan = plan(GridStrategy::LinkedCells, Precision::F32);
+    let mut sim = particula::cpu::CpuBackend::new(&plan).unwrap();
+    sim.step(5).unwrap();
+    let (x, d) = state(&mut sim);
+    let mut bad = x.clone();
+    bad[7].y = f64::NAN;
+    let e = sim.write_state(&bad, &d).unwrap_err().to_string();
+    assert!(e.contains("particle 7") && e.contains("position"), "{e}");
+    let e = sim.write_state(&x[1..], &d).unwrap_err().to_string();
+    assert!(
+        e.contains("positions") && e.contains("particle count"),
+        "{e}"
+    );
+    let mut far = d.clone();
+    far[3].z = 1e30; // beyond f32's length range
+    let e = sim.write_state(&x, &far).unwrap_err().to_string();
+    assert!(
+        e.contains("particle 3") && e.contains("displacement"),
+        "{e}"
+    );
+    assert!(sim.set_time(-1.0).is_err() && sim.set_time(f64::NAN).is_err());
+    assert_eq!(state(&mut sim), (x, d));
+}
