@@ -1,18 +1,76 @@
 //! Save and resume through `Backend::write_state` is bit-identical: 200
 //! steps straight equal 100 steps, a read of the state, a fresh backend
 //! given that state, and 100 more steps — bit for bit, on every CPU backend,
-//! grid strategy and precision. The demo scene runs every stage (bars,
-//! anchors, guides, contacts, colliders), so every order of summation the
-//! pipeline has is exercised.
+//! grid strategy and precision. The scene is a small demo that runs every
+//! stage (bars, anchors, guides, contacts, colliders), so every order of
+//! summation the pipeline has is exercised.
 
-use particula::glam::DVec3;
-use particula::{scenes, Backend, GridStrategy, Plan, Precision};
+use particula::glam::{DVec3, UVec3};
+use particula::{Backend, Collider, GridStrategy, GuideShape, Plan, Precision, SceneBuilder, Side};
 
+/// A pile of 5 × 5 × 5 spheres in a box around a ball, a 10 × 10 cloth
+/// falling on it, a chain on an anchor and a bead on a circle.
 fn plan(strategy: GridStrategy, precision: Precision) -> Plan {
-    let mut s = scenes::demo();
-    s.collisions.strategy = strategy;
+    let mut b = SceneBuilder::new();
+    b.block(
+        DVec3::new(0.6, 0.3, 0.6),
+        UVec3::new(5, 5, 5),
+        0.52,
+        0.25,
+        1.0,
+    );
+    b.cloth(
+        DVec3::new(0.3, 3.5, 0.3),
+        DVec3::new(0.25, 0.0, 0.0),
+        DVec3::new(0.0, 0.0, 0.25),
+        10,
+        10,
+        0.1,
+        4.0,
+        true,
+    );
+    let chain = b.rope(
+        DVec3::new(3.0, 4.0, 3.0),
+        DVec3::new(3.0, 3.0, 3.0),
+        5,
+        0.1,
+        1.0,
+        false,
+    );
+    b.anchor(chain.start, DVec3::new(3.0, 4.2, 3.0));
+    let bead = b.particle(DVec3::new(2.5, 3.0, 1.7), 0.15, 1.0);
+    b.velocity(bead, DVec3::new(0.0, 0.0, 2.0));
+    b.guide(
+        bead,
+        GuideShape::Circle {
+            center: DVec3::new(1.7, 3.0, 1.7),
+            normal: DVec3::Y,
+            radius: 0.8,
+        },
+        0.0,
+    );
+    b.collider(Collider::Box {
+        min: DVec3::ZERO,
+        max: DVec3::new(3.5, 6.0, 3.5),
+        side: Side::Inside,
+    });
+    b.collider(Collider::Sphere {
+        center: DVec3::new(1.7, 1.6, 1.7),
+        radius: 0.5,
+        side: Side::Outside,
+    });
+    b.collider(Collider::Capsule {
+        a: DVec3::new(0.0, 0.5, 3.0),
+        b: DVec3::new(3.5, 0.5, 3.0),
+        radius: 0.2,
+    });
+    b.collisions(strategy);
+    b.solver().substeps = 2;
+    let mut s = b.build();
     s.solver.precision = precision;
-    s.validate().expect("the demo is valid")
+    let p = s.validate().expect("the scene is valid");
+    assert_eq!(p.stages().iter().count(), 7, "every stage runs");
+    p
 }
 
 fn state(sim: &mut dyn Backend) -> (Vec<DVec3>, Vec<DVec3>) {

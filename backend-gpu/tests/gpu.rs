@@ -1170,3 +1170,41 @@ fn averaging_keeps_the_momentum_of_jacobi_bars() {
         "{old_ratio} {old_outside}"
     );
 }
+
+#[test]
+fn write_state_resumes_a_run_and_rejects_bad_input() {
+    if !gpu("write_state_resumes_a_run_and_rejects_bad_input") {
+        return;
+    }
+    // Contacts (SortedCells, a Jacobi gather in particle order) and a box.
+    let mut s = scenes::granular_box(200, GridStrategy::SortedCells);
+    s.solver.order = Order::Jacobi;
+    let plan = s.validate().unwrap();
+    let (xs, ds, _) = run::<GpuBackend>(&plan, 20);
+    let (x, d, _) = run::<GpuBackend>(&plan, 10);
+    let mut g = GpuBackend::new(&plan).unwrap();
+    // Bad input: an error naming the particle, nothing written.
+    let mut bad = x.clone();
+    bad[3].x = f64::NAN;
+    let e = g.write_state(&bad, &d).unwrap_err().to_string();
+    assert!(e.contains("particle 3") && e.contains("position"), "{e}");
+    assert!(g.write_state(&x[1..], &d).is_err());
+    let mut x0 = vec![DVec3::ZERO; plan.len()];
+    g.read_positions(&mut x0).unwrap();
+    assert_eq!(x0, plan.scene().particles.positions);
+    // Written state reads back exactly (it came from f32) ...
+    g.write_state(&x, &d).unwrap();
+    g.set_time(10.0 * plan.scene().solver.dt).unwrap();
+    let (mut xr, mut dr) = (vec![DVec3::ZERO; plan.len()], vec![DVec3::ZERO; plan.len()]);
+    g.read_positions(&mut xr).unwrap();
+    g.read_displacements(&mut dr).unwrap();
+    assert_eq!((&xr, &dr), (&x, &d));
+    // ... and continues as the straight run: every sum on the device is in
+    // a fixed order, so 10 + 10 steps equal 20 bit for bit.
+    g.step(10).unwrap();
+    g.read_positions(&mut xr).unwrap();
+    g.read_displacements(&mut dr).unwrap();
+    assert_eq!(max_err(&xr, &xs), 0.0);
+    assert_eq!(max_err(&dr, &ds), 0.0);
+    assert!((g.time() - 20.0 * plan.scene().solver.dt).abs() < 1e-12);
+}

@@ -539,7 +539,14 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
 }
 
 fn cmd_compare(a: CompareArgs) -> Result<ExitCode, Error> {
-    let scene = a.settings.apply(load_scene(&a.scene)?);
+    let mut scene = a.settings.apply(load_scene(&a.scene)?);
+    // `auto` would resolve differently on each backend (Gauss–Seidel on
+    // cpu, coloured on the parallel ones): compare them in one order that
+    // every backend runs, so the differences are the backends' own.
+    let common = scene.solver.order == Order::Auto;
+    if common {
+        scene.solver.order = Order::Coloured;
+    }
     let plan = validate(scene, &a.scene)?;
     let names: Vec<String> = if a.backend == "all" {
         particula::compiled_backends()
@@ -590,11 +597,13 @@ fn cmd_compare(a: CompareArgs) -> Result<ExitCode, Error> {
             note: None,
         });
     }
-    let table = report::compare(&a.scene, &plan, steps, &rows);
     if a.json {
         println!("{}", report::compare_json(&a.scene, &plan, steps, &rows));
     } else {
-        print!("{table}");
+        if common {
+            println!("order auto → coloured on every backend, so they run the same order (`--order` chooses another; gauss-seidel runs on cpu only)");
+        }
+        print!("{}", report::compare(&a.scene, &plan, steps, &rows));
     }
     Ok(if rows.iter().any(|r| r.note.is_none()) {
         ExitCode::SUCCESS

@@ -1,0 +1,401 @@
+//! Tests that drive the `particula` binary: valid and broken scene files,
+//! run with JSON, save and resume bit for bit, pictures with content,
+//! helpful errors for what a backend or this build does not support.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_particula"))
+}
+
+/// A fresh folder for one test's files.
+fn dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("cli")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("the binary runs")
+}
+
+fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// Runs and parses the one JSON object of `--json`.
+fn json(args: &[&str]) -> serde_json::Value {
+    let o = run(args);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{args:?}: {err}");
+    serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("{args:?}: {e}: {out}"))
+}
+
+#[test]
+fn scenes_lists_and_writes_every_builtin_and_each_file_validates() {
+    let o = run(&["scenes"]);
+    let (out, _) = text(&o);
+    assert!(o.status.success());
+    let names = [
+        "demo",
+        "cloth_sphere",
+        "rope_bridge",
+        "hourglass",
+        "bead_wire",
+        "pendulum_chain",
+        "granular_box",
+    ];
+    for n in names {
+        assert!(out.lines().any(|l| l.starts_with(n)), "{n} missing:\n{out}");
+    }
+    let d = dir("scenes");
+    assert!(run(&["scenes", "--write", d.to_str().unwrap()])
+        .status
+        .success());
+    for n in names {
+        let f = d.join(format!("{n}.json"));
+        let o = run(&["validate", f.to_str().unwrap()]);
+        let (out, err) = text(&o);
+        assert!(o.status.success(), "{n}: {err}");
+        assert!(out.contains("valid"), "{out}");
+    }
+}
+
+#[test]
+fn validate_reports_parse_errors_with_position_and_text() {
+    let d = dir("broken");
+    let f = d.join("broken.json");
+    // Line 3 has a misspelt field.
+    std::fs::write(
+        &f,
+        "{\n  \"particles\": {\"positions\": [[0, 0, 0]], \"radius\": {\"uniform\": 0.1}, \"inv_mass\": {\"uniform\": 1}},\n  \"collisons\": {}\n}\n",
+    )
+    .unwrap();
+    let o = run(&["validate", f.to_str().unwrap()]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success());
+    assert!(err.contains(&format!("{}:3:", f.display())), "{err}");
+    assert!(
+        err.contains("collisons") && err.contains("collisions"),
+        "{err}"
+    );
+    // The offending line is shown.
+    assert!(err.contains("\"collisons\": {}"), "{err}");
+
+    // Not JSON at all.
+    std::fs::write(&f, "particles = 3\n").unwrap();
+    let o = run(&["validate", f.to_str().unwrap()]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success());
+    assert!(err.contains(":1:1:"), "{err}");
+}
+
+#[test]
+fn validate_reports_the_item_index_and_field() {
+    let d = dir("invalid");
+    let f = d.join("negative.json");
+    std::fs::write(
+        &f,
+        r#"{"particles": {"positions": [[0, 0, 0], [1, 0, 0]], "radius": {"per_particle": [0.1, -0.2]}, "inv_mass": {"uniform": 1}}}"#,
+    )
+    .unwrap();
+    let o = run(&["validate", f.to_str().unwrap()]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("particle 1") && err.contains("radius") && err.contains("-0.2"),
+        "{err}"
+    );
+    // The same file with the radius fixed is valid.
+    std::fs::write(
+        &f,
+        r#"{"particles": {"positions": [[0, 0, 0], [1, 0, 0]], "radius": {"per_particle": [0.1, 0.2]}, "inv_mass": {"uniform": 1}}}"#,
+    )
+    .unwrap();
+    assert!(run(&["validate", f.to_str().unwrap()]).status.success());
+    // A missing file or an unknown built-in lists the built-ins.
+    let o = run(&["run", "no_such_scene"]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success() && err.contains("rope_bridge"), "{err}");
+}
+
+#[test]
+fn run_json_summary_has_the_fields_and_a_state_hash() {
+    let v = json(&[
+        "run",
+        "bead_wire",
+        "--steps",
+        "30",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    assert_eq!(v["particles"], 8);
+    assert_eq!(v["steps"], 30);
+    assert_eq!(v["backend"], "cpu");
+    assert_eq!(v["order"], "auto");
+    assert_eq!(v["order_run"], "gauss_seidel");
+    assert!(v["state_hash"].as_str().unwrap().len() == 16);
+    let stages: Vec<&str> = v["stages_run"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    assert!(
+        stages.contains(&"guides") && stages.contains(&"contacts"),
+        "{stages:?}"
+    );
+    // The same run twice: the same bits; a different number of steps: not.
+    let again = json(&[
+        "run",
+        "bead_wire",
+        "--steps",
+        "30",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    assert_eq!(v["state_hash"], again["state_hash"]);
+    let other = json(&[
+        "run",
+        "bead_wire",
+        "--steps",
+        "31",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    assert_ne!(v["state_hash"], other["state_hash"]);
+}
+
+#[test]
+fn save_and_resume_is_bit_identical_on_cpu_and_rayon_f32_and_f64() {
+    let d = dir("resume");
+    let mut backends = vec!["cpu"];
+    if cfg!(feature = "rayon") {
+        backends.push("rayon");
+    }
+    for backend in backends {
+        for precision in ["f32", "f64"] {
+            // Sorted cells: the strategy that reorders the state.
+            let common = [
+                "--backend",
+                backend,
+                "--precision",
+                precision,
+                "--grid",
+                "sorted",
+                "--json",
+            ];
+            let mut straight = vec!["run", "pendulum_chain", "--steps", "200"];
+            straight.extend(common);
+            let a = json(&straight);
+            let f = d.join(format!("{backend}-{precision}.state"));
+            let mut first = vec![
+                "run",
+                "pendulum_chain",
+                "--steps",
+                "100",
+                "--save",
+                f.to_str().unwrap(),
+            ];
+            first.extend(common);
+            let half = json(&first);
+            assert_ne!(half["state_hash"], a["state_hash"]);
+            let b = json(&["resume", f.to_str().unwrap(), "--steps", "100", "--json"]);
+            assert_eq!(b["backend"], backend);
+            assert_eq!(b["total_steps"], 200);
+            assert_eq!(
+                a["state_hash"], b["state_hash"],
+                "{backend} {precision}: 200 straight vs 100 + resume + 100"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_damaged_state_file_is_refused() {
+    let d = dir("damaged");
+    let f = d.join("s.state");
+    let o = run(&[
+        "run",
+        "bead_wire",
+        "--steps",
+        "5",
+        "--backend",
+        "cpu",
+        "--save",
+        f.to_str().unwrap(),
+        "--no-progress",
+    ]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    let mut bytes = std::fs::read(&f).unwrap();
+    let k = bytes.len() / 2;
+    bytes[k] ^= 1;
+    std::fs::write(&f, &bytes).unwrap();
+    let o = run(&["resume", f.to_str().unwrap(), "--steps", "5"]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success());
+    assert!(err.contains("checksum"), "{err}");
+}
+
+/// Fraction of pixels that are not the most common colour (the background
+/// is a gradient, so it is measured against each row's first pixel).
+fn drawn_fraction(png_path: &Path) -> f64 {
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(png_path).unwrap(),
+    ));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let (w, h) = (info.width as usize, info.height as usize);
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    let mut drawn = 0;
+    for y in 0..h {
+        let row = &buf[3 * w * y..3 * w * (y + 1)];
+        let bg = &row[0..3];
+        drawn += row.chunks_exact(3).filter(|c| *c != bg).count();
+    }
+    drawn as f64 / (w * h) as f64
+}
+
+#[test]
+fn frames_and_gif_have_content() {
+    let d = dir("frames");
+    let frames = d.join("f");
+    let gif = d.join("a.gif");
+    let o = run(&[
+        "run",
+        "cloth_sphere",
+        "--steps",
+        "20",
+        "--every",
+        "10",
+        "--backend",
+        "cpu",
+        "--size",
+        "160x120",
+        "--frames",
+        frames.to_str().unwrap(),
+        "--gif",
+        gif.to_str().unwrap(),
+        "--camera",
+        "orthographic",
+        "--no-progress",
+    ]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    // Frames 0, 10 and 20.
+    let mut names: Vec<String> = std::fs::read_dir(&frames)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["frame_00000.png", "frame_00001.png", "frame_00002.png"]
+    );
+    for n in &names {
+        let f = drawn_fraction(&frames.join(n));
+        // A 3.1 m cloth and a 1.2 m ball fill a good part of a view fitted
+        // to them; a blank or fully painted frame fails.
+        assert!(f > 0.05 && f < 0.95, "{n}: {f}");
+    }
+    let bytes = std::fs::read(&gif).unwrap();
+    assert!(bytes.starts_with(b"GIF89a"));
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::Indexed);
+    let mut dec = opts.read_info(std::io::Cursor::new(bytes)).unwrap();
+    let mut count = 0;
+    while dec.read_next_frame().unwrap().is_some() {
+        count += 1;
+    }
+    assert_eq!(count, 3);
+}
+
+#[test]
+fn unsupported_options_say_what_is_supported_and_how_to_change_it() {
+    // Gauss–Seidel asked for explicitly on rayon.
+    if cfg!(feature = "rayon") {
+        let o = run(&[
+            "run",
+            "rope_bridge",
+            "--backend",
+            "rayon",
+            "--order",
+            "gauss-seidel",
+            "--steps",
+            "1",
+        ]);
+        let (_, err) = text(&o);
+        assert!(!o.status.success());
+        for want in ["GaussSeidel", "jacobi", "coloured", "--order", "cpu"] {
+            assert!(err.contains(want), "`{want}` missing: {err}");
+        }
+        // The default order runs there, and says what it resolved to.
+        let v = json(&[
+            "run",
+            "rope_bridge",
+            "--backend",
+            "rayon",
+            "--steps",
+            "2",
+            "--json",
+        ]);
+        assert_eq!(v["order_run"], "coloured");
+    }
+    // A backend that is not compiled in, and one that does not exist.
+    let o = run(&["run", "bead_wire", "--backend", "quantum", "--steps", "1"]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success());
+    assert!(err.contains("cpu") && err.contains("quantum"), "{err}");
+    if !cfg!(feature = "gpu") {
+        let o = run(&["run", "bead_wire", "--backend", "gpu", "--steps", "1"]);
+        let (_, err) = text(&o);
+        assert!(!o.status.success());
+        assert!(err.contains("--features gpu"), "{err}");
+    }
+}
+
+#[test]
+fn compare_runs_every_compiled_backend_side_by_side() {
+    let o = run(&["compare", "bead_wire", "--steps", "20"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.lines().any(|l| l.starts_with("| cpu |")), "{out}");
+    if cfg!(feature = "rayon") {
+        assert!(out.lines().any(|l| l.starts_with("| rayon |")), "{out}");
+    }
+    // One order everywhere (auto becomes coloured for all; or Jacobi): the
+    // CPU backends agree bit for bit (docs/MODEL.md §4.2), so the state
+    // hashes are equal.
+    for order in [None, Some("jacobi")] {
+        let mut args = vec![
+            "compare",
+            "rope_bridge",
+            "--steps",
+            "20",
+            "--backend",
+            "cpu,rayon",
+            "--json",
+        ];
+        if let Some(o) = order {
+            args.extend(["--order", o]);
+        }
+        let o = run(&args);
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let rows = v["backends"].as_array().unwrap();
+        assert_eq!(rows[0]["order_run"], order.unwrap_or("coloured"));
+        if cfg!(feature = "rayon") {
+            assert_eq!(rows[0]["state_hash"], rows[1]["state_hash"], "{v}");
+            assert_eq!(rows[1]["max_position_difference"], 0.0);
+        }
+    }
+}
