@@ -25,13 +25,15 @@ pub const BACKENDS: [&str; 3] = ["cpu", "rayon", "gpu"];
 
 /// The backends compiled into this build, in [`BACKENDS`] order.
 pub fn compiled_backends() -> Vec<&'static str> {
+    let compiled = [
+        cfg!(feature = "cpu"),
+        cfg!(feature = "rayon"),
+        cfg!(feature = "gpu"),
+    ];
     BACKENDS
         .into_iter()
-        .filter(|b| match *b {
-            "cpu" => cfg!(feature = "cpu"),
-            "rayon" => cfg!(feature = "rayon"),
-            _ => cfg!(feature = "gpu"),
-        })
+        .zip(compiled)
+        .filter_map(|(name, on)| on.then_some(name))
         .collect()
 }
 

@@ -1191,7 +1191,14 @@ fn write_state_resumes_a_run_and_rejects_bad_input() {
     assert!(g.write_state(&x[1..], &d).is_err());
     let mut x0 = vec![DVec3::ZERO; plan.len()];
     g.read_positions(&mut x0).unwrap();
-    assert_eq!(x0, plan.scene().particles.positions);
+    let initial: Vec<DVec3> = plan
+        .scene()
+        .particles
+        .positions
+        .iter()
+        .map(|p| p.as_vec3().as_dvec3())
+        .collect();
+    assert_eq!(x0, initial, "the refused writes changed nothing");
     // Written state reads back exactly (it came from f32) ...
     g.write_state(&x, &d).unwrap();
     g.set_time(10.0 * plan.scene().solver.dt).unwrap();

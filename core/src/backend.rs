@@ -120,7 +120,7 @@ pub enum BackendError {
     #[error(transparent)]
     Input(#[from] SceneError),
     /// The scene exceeds a device limit.
-    #[error("backend `{backend}`: {what} needs {needed}, but the device allows at most {limit} (use a smaller scene, or backend `cpu`, which has no device limit)")]
+    #[error("backend `{backend}`: {what} needs {needed}, but the device allows at most {limit} (use a smaller scene, another grid strategy, or another backend: `cpu` has no device limit)")]
     Limit {
         /// The backend.
         backend: &'static str,
@@ -308,4 +308,99 @@ pub fn check_time(time: f64) -> Result<(), BackendError> {
 /// reject exactly the same input.
 pub fn check_kinematic(plan: &Plan, targets: &[(u32, DVec3)]) -> Result<(), BackendError> {
     crate::plan::check_kinematic_targets(plan, targets).map_err(BackendError::from)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenes;
+
+    fn parallel() -> Capabilities {
+        Capabilities {
+            orders: vec![Order::Jacobi, Order::Coloured],
+            ..Capabilities::everything("par", true)
+        }
+    }
+
+    #[test]
+    fn auto_resolves_to_the_best_supported_order_and_nothing_else_changes() {
+        let plan = scenes::rope(10, 8).validate().unwrap();
+        assert_eq!(plan.scene().solver.order, Order::Auto, "the default");
+        let serial = Capabilities::everything("serial", false)
+            .resolve(&plan)
+            .unwrap();
+        assert_eq!(serial.scene().solver.order, Order::GaussSeidel);
+        let par = parallel().resolve(&plan).unwrap();
+        assert_eq!(par.scene().solver.order, Order::Coloured);
+        let jacobi_only = Capabilities {
+            orders: vec![Order::Jacobi],
+            ..parallel()
+        };
+        assert_eq!(jacobi_only.auto_order(), Order::Jacobi);
+        // The rest of the plan is the same; the memory estimate follows the
+        // order (colour batches for Coloured, none for Gauss–Seidel).
+        let mut same = par.scene().clone();
+        same.solver.order = Order::Auto;
+        assert_eq!(&same, plan.scene());
+        assert_eq!(par.bar_rest(), plan.bar_rest());
+        assert_ne!(par.memory_estimate(), serial.memory_estimate());
+        // An order the scene names is kept, or refused.
+        let mut s = scenes::rope(10, 8);
+        s.solver.order = Order::Jacobi;
+        let p = s.validate().unwrap();
+        assert_eq!(
+            Capabilities::everything("serial", false)
+                .resolve(&p)
+                .unwrap()
+                .scene()
+                .solver
+                .order,
+            Order::Jacobi
+        );
+        s.solver.order = Order::GaussSeidel;
+        let e = parallel()
+            .resolve(&s.validate().unwrap())
+            .unwrap_err()
+            .to_string();
+        for want in [
+            "GaussSeidel",
+            "jacobi, coloured",
+            "auto",
+            "solver.order",
+            "--order",
+            "`cpu`",
+        ] {
+            assert!(e.contains(want), "`{want}` missing: {e}");
+        }
+    }
+
+    #[test]
+    fn precision_and_strategy_errors_say_what_is_supported() {
+        let mut s = scenes::granular_box(8, crate::GridStrategy::MultiCell);
+        s.solver.precision = Precision::F64;
+        let caps = Capabilities {
+            precisions: vec![Precision::F32],
+            strategies: vec![crate::GridStrategy::LinkedCells],
+            ..parallel()
+        };
+        let e = caps.check(&s.validate().unwrap()).unwrap_err().to_string();
+        assert!(
+            e.contains("F64") && e.contains("runs f32") && e.contains("--precision"),
+            "{e}"
+        );
+        s.solver.precision = Precision::F32;
+        let e = caps.check(&s.validate().unwrap()).unwrap_err().to_string();
+        assert!(
+            e.contains("MultiCell") && e.contains("runs LinkedCells") && e.contains("--grid"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn set_time_refuses_negative_and_nan() {
+        assert!(check_time(0.0).is_ok() && check_time(12.5).is_ok());
+        for t in [-1e-9, f64::NAN, f64::INFINITY] {
+            assert!(check_time(t).unwrap_err().to_string().contains("time"));
+        }
+    }
 }
