@@ -272,7 +272,7 @@ pub fn rope_bridge(links: u32) -> Scene {
     b.build()
 }
 
-/// A granular hourglass: two cones of pinned wall particles (radius 0.1,
+/// A granular hourglass: two cones of pinned wall particles (radius 0.07,
 /// rings 0.15 apart) meeting at a neck of radius 0.3, closed below by the
 /// floor; `grains` grains of radius 0.06 fill the upper bulb and run
 /// through the neck. Contacts on (SortedCells), 60 Hz, 4 substeps, 4
@@ -285,11 +285,13 @@ pub fn hourglass(grains: u32) -> Scene {
     let wall = |y: f64| neck + slope * (y - half).abs();
     let mut y = 0.0;
     while y <= 2.0 * half + 0.6 + 1e-9 {
-        let r = wall(y) + 0.1;
+        // Wall particles of radius 0.07 at most 0.15 apart: they do not
+        // overlap, and the holes between them (radius < 0.04) hold grains.
+        let r = wall(y) + 0.07;
         let count = ((std::f64::consts::TAU * r) / 0.15).ceil() as u32;
         for k in 0..count {
             let a = std::f64::consts::TAU * (k as f64 + 0.5 * (y / 0.15).round()) / count as f64;
-            b.particle(DVec3::new(r * a.cos(), y, r * a.sin()), 0.1, 0.0);
+            b.particle(DVec3::new(r * a.cos(), y, r * a.sin()), 0.07, 0.0);
         }
         y += 0.15;
     }
@@ -299,7 +301,7 @@ pub fn hourglass(grains: u32) -> Scene {
     let mut n = 0;
     let mut y = half + 0.35;
     'fill: while y < 2.0 * half + 0.5 {
-        let r = wall(y) - 0.1;
+        let r = wall(y) - 0.08;
         let m = (r / spacing).floor() as i32;
         for i in -m..=m {
             for k in -m..=m {
