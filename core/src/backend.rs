@@ -49,7 +49,7 @@ impl Capabilities {
     /// [`Capabilities::check`]. A backend's [`Backend::plan`] returns this
     /// plan, so the resolved order is visible.
     pub fn resolve(&self, plan: &Plan) -> Result<Plan, BackendError> {
-        let plan = if plan.scene().solver.order == Order::Auto {
+        let plan = if plan.order() == Order::Auto {
             plan.with_order(self.auto_order())
         } else {
             plan.clone()
@@ -76,7 +76,7 @@ impl Capabilities {
                 list(self.precisions.iter().map(|p| p.name()).collect())
             )));
         }
-        let order = s.solver.order;
+        let order = plan.order();
         if plan.stages().relaxes() && order != Order::Auto && !self.orders.contains(&order) {
             return Err(unsupported(format!(
                 "order {:?} (backend `{}` runs {} and auto, which picks {} here: set `solver.order` in the scene, `--order` on the command line, or use backend `cpu`, which runs every order)",
@@ -329,19 +329,23 @@ mod tests {
         let serial = Capabilities::everything("serial", false)
             .resolve(&plan)
             .unwrap();
-        assert_eq!(serial.scene().solver.order, Order::GaussSeidel);
+        assert_eq!(serial.order(), Order::GaussSeidel);
+        assert_eq!(
+            serial.scene().solver.order,
+            Order::Auto,
+            "the scene keeps what was asked"
+        );
         let par = parallel().resolve(&plan).unwrap();
-        assert_eq!(par.scene().solver.order, Order::Coloured);
+        assert_eq!(par.order(), Order::Coloured);
         let jacobi_only = Capabilities {
             orders: vec![Order::Jacobi],
             ..parallel()
         };
         assert_eq!(jacobi_only.auto_order(), Order::Jacobi);
-        // The rest of the plan is the same; the memory estimate follows the
-        // order (colour batches for Coloured, none for Gauss–Seidel).
-        let mut same = par.scene().clone();
-        same.solver.order = Order::Auto;
-        assert_eq!(&same, plan.scene());
+        // The rest of the plan is the same — the same scene, not a copy;
+        // the memory estimate follows the order (colour batches for
+        // Coloured, none for Gauss–Seidel).
+        assert!(std::ptr::eq(par.scene(), plan.scene()));
         assert_eq!(par.bar_rest(), plan.bar_rest());
         assert_ne!(par.memory_estimate(), serial.memory_estimate());
         // An order the scene names is kept, or refused.

@@ -182,7 +182,12 @@ impl Stages {
 /// directions and circle normals normalised once in f64 (a backend in f32
 /// then gets unit vectors instead of rounding a long or short one).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Plan(Arc<PlanData>);
+pub struct Plan {
+    data: Arc<PlanData>,
+    /// The relaxation order the backend runs: the scene's, or what a
+    /// backend resolved [`Order::Auto`] to ([`Plan::with_order`]).
+    order: Order,
+}
 
 #[derive(Debug, PartialEq)]
 struct PlanData {
@@ -199,27 +204,27 @@ struct PlanData {
 impl Plan {
     /// The validated scene (normals and directions unit length).
     pub fn scene(&self) -> &Scene {
-        &self.0.scene
+        &self.data.scene
     }
     /// The stages this scene needs.
     pub fn stages(&self) -> Stages {
-        self.0.stages
+        self.data.stages
     }
     /// Rest length of every bar (given, or the initial distance).
     pub fn bar_rest(&self) -> &[f64] {
-        &self.0.bar_rest
+        &self.data.bar_rest
     }
     /// Distance kept by every anchor (given, or the initial distance).
     pub fn anchor_distance(&self) -> &[f64] {
-        &self.0.anchor_distance
+        &self.data.anchor_distance
     }
     /// The grid cell edge, when the plan has a grid.
     pub fn cell_size(&self) -> Option<f64> {
-        self.0.cell_size
+        self.data.cell_size
     }
     /// The largest particle radius (0 for an empty scene).
     pub fn max_radius(&self) -> f64 {
-        self.0.max_radius
+        self.data.max_radius
     }
     /// The solver's origin (docs/MODEL.md §7.1): backends store every
     /// position, point and shape as its offset from this point, and add it
@@ -228,55 +233,55 @@ impl Plan {
     /// centre lies more than [`ORIGIN_SHIFT_EXTENTS`] extents from the
     /// world's origin; see [`scene_origin`].
     pub fn origin(&self) -> DVec3 {
-        self.0.origin
+        self.data.origin
     }
     /// Number of particles.
     pub fn len(&self) -> usize {
-        self.0.scene.len()
+        self.data.scene.len()
     }
     /// True for a scene without particles.
     pub fn is_empty(&self) -> bool {
-        self.0.scene.is_empty()
+        self.data.scene.is_empty()
     }
     /// The integration step h = dt / substeps.
     pub fn h(&self) -> f64 {
-        self.0.scene.solver.h()
+        self.data.scene.solver.h()
     }
     /// The damping factor applied per substep, δ_h = δ^(h/dt) (docs/MODEL.md
     /// §2): the scene's δ is per base step dt, so s substeps of δ_h damp
     /// exactly as one step of δ and the substep count — a speed/accuracy
     /// knob — does not change the model. δ = 0 and δ = 1 are kept exactly.
     pub fn damping_per_substep(&self) -> f64 {
-        self.0
+        self.data
             .scene
             .forces
-            .damping_per_substep(self.0.scene.solver.substeps)
+            .damping_per_substep(self.data.scene.solver.substeps)
     }
     /// Bytes this plan and each backend kind need for it (see
     /// [`MemoryEstimate`]); computed from the scene's counts before
     /// validation allocated anything.
     pub fn memory_estimate(&self) -> MemoryEstimate {
-        self.0.memory
+        if self.order == self.data.scene.solver.order {
+            self.data.memory
+        } else {
+            MemoryEstimate::for_order(&self.data.scene, self.order)
+        }
     }
     /// This plan with the relaxation order `order` (how a backend resolves
-    /// [`Order::Auto`]): the same scene and derived data, the memory
-    /// estimate recomputed for that order.
+    /// [`Order::Auto`]): the same scene and derived data behind the same
+    /// [`Arc`] (nothing is copied), [`Plan::order`] set, the memory estimate
+    /// computed for that order.
     pub fn with_order(&self, order: Order) -> Plan {
-        if self.0.scene.solver.order == order {
-            return self.clone();
+        Plan {
+            data: Arc::clone(&self.data),
+            order,
         }
-        let mut scene = self.0.scene.clone();
-        scene.solver.order = order;
-        let memory = MemoryEstimate::of(&scene);
-        Plan(Arc::new(PlanData {
-            scene,
-            stages: self.0.stages,
-            bar_rest: self.0.bar_rest.clone(),
-            anchor_distance: self.0.anchor_distance.clone(),
-            cell_size: self.0.cell_size,
-            max_radius: self.0.max_radius,
-            memory,
-        }))
+    }
+    /// The relaxation order this plan runs: the scene's `solver.order`, or,
+    /// on a plan a backend resolved, what [`Order::Auto`] became there
+    /// ([`Plan::with_order`]; the scene itself keeps `Auto`).
+    pub fn order(&self) -> Order {
+        self.order
     }
     /// Checks kinematic targets ([`crate::Backend::set_kinematic`]) against
     /// this plan: see [`check_kinematic_targets`].
@@ -416,6 +421,12 @@ impl MemoryEstimate {
     /// The estimate for a scene, from its counts only (nothing is
     /// allocated): every term is a count times the bytes of one entry.
     pub fn of(scene: &Scene) -> Self {
+        Self::for_order(scene, scene.solver.order)
+    }
+
+    /// The estimate for a scene run in relaxation order `order` (what a
+    /// backend resolved [`Order::Auto`] to).
+    pub fn for_order(scene: &Scene, order: Order) -> Self {
         let p = &scene.particles;
         let n = p.len() as u64;
         let pp = |a: &Attribute| u64::from(!a.is_uniform());
@@ -449,8 +460,8 @@ impl MemoryEstimate {
             Precision::F64 => (8, 24),
         };
         let contacts = scene.collisions.enabled && n > 1;
-        let jacobi = scene.solver.order != Order::GaussSeidel;
-        let coloured = scene.solver.order == Order::Coloured;
+        let jacobi = order != Order::GaussSeidel;
+        let coloured = order == Order::Coloured;
         // Bucket table: table_size(n) entries (the next power of two, ≤ 2n).
         let m = crate::grid::table_size(p.len()) as u64;
         // Multi-cell inserts a particle in every cell its box touches: at
@@ -1200,16 +1211,19 @@ impl Plan {
     fn assemble(mut scene: Scene, c: Checked) -> Plan {
         normalise(&mut scene);
         let origin = scene_origin(&scene.particles.positions, c.max_radius);
-        Plan(Arc::new(PlanData {
-            scene,
-            stages: c.stages,
-            bar_rest: c.bar_rest,
-            anchor_distance: c.anchor_distance,
-            cell_size: c.cell_size,
-            max_radius: c.max_radius,
-            origin,
-            memory: c.memory,
-        }))
+        Plan {
+            order: scene.solver.order,
+            data: Arc::new(PlanData {
+                scene,
+                stages: c.stages,
+                bar_rest: c.bar_rest,
+                anchor_distance: c.anchor_distance,
+                cell_size: c.cell_size,
+                max_radius: c.max_radius,
+                origin,
+                memory: c.memory,
+            }),
+        }
     }
 }
 

@@ -98,11 +98,14 @@ impl<R: Real> State<R> {
     /// Replaces positions and displacements from the user's order (already
     /// checked with [`crate::backend::check_state`]), the inverse of
     /// [`State::read`]: slot `slots.slot(i)` gets particle `i`. Values read
-    /// from a state of the same precision convert back exactly.
+    /// from a state of the same precision convert back exactly when the
+    /// solver origin is zero; with a shifted origin (docs/MODEL.md §7.1),
+    /// `(x + o) − o` is exact in f64 unless x is far below o's spacing.
     pub fn write(&mut self, x: &[glam::DVec3], d: &[glam::DVec3], slots: crate::cells::Slots) {
         for (user, (xi, di)) in x.iter().zip(d).enumerate() {
             let k = slots.slot(user as u32);
-            self.x[k] = R::V::from_dvec3(*xi);
+            // Relative to the solver origin, as in `new` (docs/MODEL.md §7.1).
+            self.x[k] = R::V::from_dvec3(*xi - self.origin);
             self.d[k] = R::V::from_dvec3(*di);
         }
     }
@@ -234,7 +237,7 @@ impl<R: Real> Model<R> {
             damping: R::from_f64(plan.damping_per_substep()),
             omega: R::from_f64(s.solver.omega),
             averaging: s.solver.averaging,
-            order: s.solver.order,
+            order: plan.order(),
             iterations: s.solver.iterations,
             substeps: s.solver.substeps,
             cell: plan.cell_size().map(R::from_f64),

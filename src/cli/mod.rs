@@ -588,7 +588,7 @@ fn cmd_compare(a: CompareArgs) -> Result<ExitCode, Error> {
             .fold(0.0, f64::max);
         rows.push(report::CompareRow {
             backend: name.clone(),
-            order: Some(sim.plan().scene().solver.order),
+            order: Some(sim.plan().order()),
             ms_per_step: time.as_secs_f64() * 1e3,
             diff: Some((ref_name.clone(), diff)),
             strain: m.bar_strain_max,

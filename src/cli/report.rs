@@ -19,7 +19,7 @@ pub struct Run<'a> {
 /// The order a scene asked for and the one the backend runs.
 fn order_text(plan: &Plan, sim: &dyn Backend) -> String {
     let asked = plan.scene().solver.order;
-    let ran = sim.plan().scene().solver.order;
+    let ran = sim.plan().order();
     if asked == ran {
         ran.name().to_string()
     } else {
@@ -141,7 +141,7 @@ impl Summary {
             "total_steps": r.total_steps,
             "time": r.sim.time(),
             "order": s.solver.order.name(),
-            "order_run": r.sim.plan().scene().solver.order.name(),
+            "order_run": r.sim.plan().order().name(),
             "precision": s.solver.precision.name(),
             "grid": format!("{:?}", s.collisions.strategy),
             "ms_per_step": secs * 1e3 / steps,
