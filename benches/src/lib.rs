@@ -1,9 +1,12 @@
 //! Shared helpers for particula's benches.
 //!
 //! [`rayon_vs_serial`]: the scenes, timing and table of the
-//! `rayon_vs_serial` criterion bench.
+//! `rayon_vs_serial` criterion bench. [`trade`]: the speed/accuracy sweep
+//! of the `trade` binary.
 
 #![warn(missing_docs)]
+
+pub mod trade;
 
 pub mod rayon_vs_serial {
     //! Serial (`particula-cpu`) against rayon (`particula-rayon`) on the

@@ -33,13 +33,15 @@ pub mod rng;
 pub mod scene;
 pub mod scenes;
 pub mod state;
+pub mod tune;
 
 pub use backend::{Backend, BackendError, Capabilities, StepStats};
 pub use builder::SceneBuilder;
 pub use glam;
-pub use metrics::{measure, Metrics};
+pub use metrics::{measure, run_measured, Metrics, RunOptions, RunResult, Stability, Summary};
 pub use plan::{
     BackendKind, Item, Limits, MemoryEstimate, Plan, SceneError, Stage, Stages, MAX_PARTICLES,
 };
 pub use real::{Real, Vector};
 pub use scene::*;
+pub use tune::{tune, Target, Tuned};

@@ -183,3 +183,408 @@ pub fn measure(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Result<Metrics, SceneEr
     }
     Ok(m)
 }
+
+/// Distance of a state's positions from a reference state's (m): the
+/// trajectory error of a run against a reference run sampled at the same
+/// time, or against an analytic answer.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TrajectoryError {
+    /// Largest |x_i − x_ref,i| over particles.
+    pub max: f64,
+    /// RMS of |x_i − x_ref,i| over particles.
+    pub rms: f64,
+}
+
+/// The trajectory error of `x` against `reference` (same length, else an
+/// error naming the buffer). Non-finite positions give an infinite error.
+pub fn trajectory_error(x: &[DVec3], reference: &[DVec3]) -> Result<TrajectoryError, SceneError> {
+    check_len("reference", reference.len(), x.len())?;
+    let mut e = TrajectoryError::default();
+    let mut sq = 0.0;
+    for (a, b) in x.iter().zip(reference) {
+        let d = a.distance(*b);
+        let d = if d.is_finite() { d } else { f64::INFINITY };
+        e.max = e.max.max(d);
+        sq += d * d;
+    }
+    if !x.is_empty() {
+        e.rms = (sq / x.len() as f64).sqrt();
+    }
+    Ok(e)
+}
+
+/// Whether a run stayed physical. A passive scene with zero restitution
+/// (docs/MODEL.md §3–§6) can only lose energy, so speed far beyond free
+/// fall, or a pile that should be at rest still moving, is an artefact of
+/// the settings — a result to record, never a crash.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Stability {
+    /// Finite, no blow-up, at rest where it should be.
+    Stable,
+    /// A position or displacement became NaN or infinite.
+    NonFinite,
+    /// A particle exceeded [`Tracker::speed_limit`]: energy came from the
+    /// solver, not from gravity.
+    BlowUp,
+    /// A scene that should come to rest still has an RMS speed above
+    /// [`Tracker::boil_speed`] at the end.
+    Boiling,
+}
+
+impl Stability {
+    /// Lower-case name (`stable`, `nan`, `blow-up`, `boiling`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Stability::Stable => "stable",
+            Stability::NonFinite => "nan",
+            Stability::BlowUp => "blow-up",
+            Stability::Boiling => "boiling",
+        }
+    }
+    /// Whether the run is [`Stability::Stable`].
+    pub fn is_stable(self) -> bool {
+        self == Stability::Stable
+    }
+}
+
+/// A run's accuracy, conservation and stability figures: maxima over the
+/// sampled states, drifts at the last sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Summary {
+    /// States measured.
+    pub samples: usize,
+    /// Largest bar strain over samples.
+    pub strain_max: f64,
+    /// Largest RMS bar strain over samples.
+    pub strain_rms: f64,
+    /// Largest anchor or guide error over samples (m).
+    pub anchor_error_max: f64,
+    /// Largest penetration (overlap / smaller radius) over samples.
+    pub penetration_max: f64,
+    /// Mean over samples of the mean penetration of overlapping pairs.
+    pub penetration_mean: f64,
+    /// Largest collider violation over samples (m).
+    pub collider_violation_max: f64,
+    /// Energy change (E − E₀) per unit free mass at the last sample (J/kg);
+    /// negative is dissipation.
+    pub energy_drift: f64,
+    /// Momentum change not due to gravity, |P − P₀ − M g t| / M, at the last
+    /// sample (m/s): the impulse the solver added (pins and colliders add
+    /// some by design).
+    pub momentum_drift: f64,
+    /// RMS speed of free particles at the last sample (m/s): the residual
+    /// speed of a pile that should be at rest.
+    pub residual_speed: f64,
+    /// Largest particle speed over samples (m/s).
+    pub max_speed: f64,
+    /// Trajectory error against the reference, maxima over samples; `None`
+    /// without a reference.
+    pub trajectory: Option<TrajectoryError>,
+    /// Stable or how not.
+    pub stability: Stability,
+}
+
+/// Accumulates [`Summary`] figures over the states of one run.
+#[derive(Clone, Debug)]
+pub struct Tracker {
+    initial: Metrics,
+    mass: f64,
+    gravity: DVec3,
+    speed_limit: f64,
+    boil_speed: f64,
+    at_rest: bool,
+    summary: Summary,
+    penetration_mean_sum: f64,
+    last_rms_speed: f64,
+}
+
+impl Tracker {
+    /// Starts tracking a run of `plan` from its initial state. With
+    /// `at_rest`, the scene should come to rest (a pile) and an RMS speed
+    /// above [`Tracker::boil_speed`] at the end is [`Stability::Boiling`].
+    pub fn new(plan: &Plan, at_rest: bool) -> Result<Self, SceneError> {
+        let s = plan.scene();
+        let p = &s.particles;
+        let h = plan.h();
+        let x0 = &p.positions;
+        let d0: Vec<DVec3> = if p.velocities.is_empty() {
+            vec![DVec3::ZERO; x0.len()]
+        } else {
+            p.velocities.iter().map(|v| *v * h).collect()
+        };
+        let initial = measure(plan, x0, &d0)?;
+        let mass: f64 = (0..p.len())
+            .map(|i| p.inv_mass.get(i))
+            .filter(|w| *w > 0.0)
+            .map(|w| 1.0 / w)
+            .sum();
+        let g = s.forces.gravity.length();
+        // Extent of the scene: the initial bounding box's diagonal.
+        let (lo, hi) = x0.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), x| (lo.min(*x), hi.max(*x)),
+        );
+        let extent = if x0.is_empty() { 0.0 } else { lo.distance(hi) };
+        let v0 = p.velocities.iter().map(|v| v.length()).fold(0.0, f64::max);
+        // A passive scene's fastest particle has at most its initial speed
+        // plus the free-fall speed √(2 g H) over the scene's extent H
+        // (energy conservation, plus one step g·dt of Verlet lag); ten times
+        // that cannot come from gravity.
+        let speed_limit = 10.0 * (v0 + (2.0 * g * extent).sqrt() + g * s.solver.dt) + 1e-9;
+        // A settled particle falls at most g·h² per substep before it is
+        // projected back, a speed of g·h; 0.1 √(2 g r) (lifting by a tenth
+        // of a radius's worth of energy, r the smallest radius) is far above
+        // that at every accepted h and far below a particle hopping
+        // out of its place.
+        let r = (0..p.len())
+            .map(|i| p.radius.get(i))
+            .fold(f64::INFINITY, f64::min);
+        let boil_speed = if r.is_finite() {
+            0.1 * (2.0 * g * r).sqrt()
+        } else {
+            f64::INFINITY
+        };
+        Ok(Tracker {
+            initial,
+            mass,
+            gravity: s.forces.gravity,
+            speed_limit,
+            boil_speed,
+            at_rest,
+            summary: Summary {
+                samples: 0,
+                strain_max: 0.0,
+                strain_rms: 0.0,
+                anchor_error_max: 0.0,
+                penetration_max: 0.0,
+                penetration_mean: 0.0,
+                collider_violation_max: 0.0,
+                energy_drift: 0.0,
+                momentum_drift: 0.0,
+                residual_speed: 0.0,
+                max_speed: 0.0,
+                trajectory: None,
+                stability: Stability::Stable,
+            },
+            penetration_mean_sum: 0.0,
+            last_rms_speed: 0.0,
+        })
+    }
+
+    /// The speed (m/s) above which a run is a [`Stability::BlowUp`].
+    pub fn speed_limit(&self) -> f64 {
+        self.speed_limit
+    }
+
+    /// The final RMS speed (m/s) above which a pile is
+    /// [`Stability::Boiling`].
+    pub fn boil_speed(&self) -> f64 {
+        self.boil_speed
+    }
+
+    /// Whether the run already failed (NaN or blow-up): further samples
+    /// cannot make it stable, so the caller may stop.
+    pub fn failed(&self) -> bool {
+        matches!(
+            self.summary.stability,
+            Stability::NonFinite | Stability::BlowUp
+        )
+    }
+
+    /// Adds the state at simulated time `t` (s). With `reference` (the
+    /// positions of the reference run, or the analytic answer, at `t`) the
+    /// trajectory error is tracked too.
+    pub fn add(
+        &mut self,
+        plan: &Plan,
+        t: f64,
+        x: &[DVec3],
+        d: &[DVec3],
+        reference: Option<&[DVec3]>,
+    ) -> Result<(), SceneError> {
+        let m = measure(plan, x, d)?;
+        let s = &mut self.summary;
+        s.samples += 1;
+        if let Some(r) = reference {
+            let e = trajectory_error(x, r)?;
+            let t = s.trajectory.get_or_insert_with(TrajectoryError::default);
+            t.max = t.max.max(e.max);
+            t.rms = t.rms.max(e.rms);
+        }
+        if !m.finite {
+            s.stability = Stability::NonFinite;
+            return Ok(());
+        }
+        s.strain_max = s.strain_max.max(m.bar_strain_max);
+        s.strain_rms = s.strain_rms.max(m.bar_strain_rms);
+        s.anchor_error_max = s
+            .anchor_error_max
+            .max(m.anchor_error_max)
+            .max(m.guide_error_max);
+        s.penetration_max = s.penetration_max.max(m.penetration_max);
+        self.penetration_mean_sum += m.penetration_mean;
+        s.penetration_mean = self.penetration_mean_sum / s.samples as f64;
+        s.collider_violation_max = s.collider_violation_max.max(m.collider_violation_max);
+        s.max_speed = s.max_speed.max(m.max_speed);
+        if self.mass > 0.0 {
+            s.energy_drift = (m.energy() - self.initial.energy()) / self.mass;
+            let impulse = self.gravity * (self.mass * t);
+            s.momentum_drift = (m.momentum - self.initial.momentum - impulse).length() / self.mass;
+            // Σ m v² = 2 KE, so the mass-weighted RMS speed is √(2 KE / M).
+            self.last_rms_speed = (2.0 * m.kinetic / self.mass).sqrt();
+        }
+        s.residual_speed = self.last_rms_speed;
+        if m.max_speed > self.speed_limit && s.stability == Stability::Stable {
+            s.stability = Stability::BlowUp;
+        }
+        Ok(())
+    }
+
+    /// The summary; a scene that should be at rest and still moves faster
+    /// than [`Tracker::boil_speed`] is [`Stability::Boiling`].
+    pub fn finish(mut self) -> Summary {
+        if self.at_rest
+            && self.summary.stability == Stability::Stable
+            && self.summary.residual_speed > self.boil_speed
+        {
+            self.summary.stability = Stability::Boiling;
+        }
+        self.summary
+    }
+}
+
+/// What a run cost: wall time of the backend's `step` calls and state
+/// read-backs (measurement excluded; a GPU backend finishes its queued
+/// steps in the read-back) and the machine-independent work.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Cost {
+    /// Simulated time (s).
+    pub simulated: f64,
+    /// Compute wall time (ms).
+    pub compute_ms: f64,
+    /// Candidate pair distance tests ([`crate::StepStats::pair_tests`]).
+    pub pair_tests: u64,
+    /// Constraint projections: bars, anchors and guides per iteration,
+    /// contacts resolved, and particle–collider tests per iteration.
+    pub projections: u64,
+    /// Particle integrations (particles × substeps).
+    pub integrations: u64,
+}
+
+impl Cost {
+    /// Adds the work of one `step` call of `plan` (its statistics); wall
+    /// time is added by the caller to [`Cost::compute_ms`].
+    pub fn add(&mut self, plan: &Plan, stats: &crate::StepStats) {
+        use crate::plan::Stage;
+        let s = plan.scene();
+        let runs = |st: Stage| stats.stage_runs[st.index()];
+        let n = plan.len() as u64;
+        self.simulated += stats.steps as f64 * s.solver.dt;
+        self.pair_tests += stats.pair_tests;
+        self.projections += runs(Stage::Bars) * s.bars.len() as u64
+            + runs(Stage::Anchors) * s.anchors.len() as u64
+            + runs(Stage::Guides) * s.guides.len() as u64
+            + runs(Stage::Colliders) * n * s.colliders.len() as u64
+            + stats.contacts;
+        self.integrations += runs(Stage::Integrate) * n;
+    }
+    /// Machine-independent work: pair tests + projections + integrations.
+    pub fn work(&self) -> u64 {
+        self.pair_tests + self.projections + self.integrations
+    }
+    /// Work per simulated second.
+    pub fn work_per_s(&self) -> f64 {
+        self.work() as f64 / self.simulated
+    }
+    /// Compute milliseconds per simulated second.
+    pub fn ms_per_s(&self) -> f64 {
+        self.compute_ms / self.simulated
+    }
+}
+
+/// How [`run_measured`] runs and samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Steps of `dt` to run.
+    pub steps: u32,
+    /// Steps between measured states (the last state is always measured).
+    pub sample_every: u32,
+    /// Whether the scene should come to rest ([`Stability::Boiling`]).
+    pub at_rest: bool,
+    /// Keep the positions of every sample ([`RunResult::trajectory`]), to
+    /// serve as a reference for other runs.
+    pub keep: bool,
+}
+
+impl RunOptions {
+    /// The simulated times (s) of the samples of a run with `dt`.
+    pub fn sample_times(&self, dt: f64) -> Vec<f64> {
+        self.sample_steps()
+            .into_iter()
+            .map(|k| k as f64 * dt)
+            .collect()
+    }
+    /// The step counts after which states are measured.
+    pub fn sample_steps(&self) -> Vec<u32> {
+        let every = self.sample_every.max(1);
+        let mut out: Vec<u32> = (1..=self.steps / every).map(|k| k * every).collect();
+        if out.last() != Some(&self.steps) && self.steps > 0 {
+            out.push(self.steps);
+        }
+        out
+    }
+}
+
+/// A measured run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunResult {
+    /// Accuracy, conservation and stability.
+    pub summary: Summary,
+    /// Compute time and work.
+    pub cost: Cost,
+    /// Positions at each sample (with [`RunOptions::keep`]; else empty).
+    pub trajectory: Vec<Vec<DVec3>>,
+}
+
+/// Runs `backend` from its current state for `options.steps` steps,
+/// measuring the state at every sample against its plan and, with
+/// `reference` (positions at the same samples, e.g. a reference run's
+/// [`RunResult::trajectory`] or an analytic answer), the trajectory error.
+/// A run that becomes non-finite or blows up stops early and is reported
+/// so in [`Summary::stability`]; backend errors are returned.
+pub fn run_measured(
+    backend: &mut dyn crate::Backend,
+    options: &RunOptions,
+    reference: Option<&[Vec<DVec3>]>,
+) -> Result<RunResult, crate::BackendError> {
+    let plan = backend.plan().clone();
+    let n = plan.len();
+    let mut tracker = Tracker::new(&plan, options.at_rest)?;
+    let mut cost = Cost::default();
+    let mut trajectory = Vec::new();
+    let (mut x, mut d) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+    let t0 = backend.time();
+    let mut done = 0;
+    for (k, at) in options.sample_steps().into_iter().enumerate() {
+        let clock = std::time::Instant::now();
+        backend.step(at - done)?;
+        backend.read_positions(&mut x)?;
+        backend.read_displacements(&mut d)?;
+        cost.compute_ms += clock.elapsed().as_secs_f64() * 1e3;
+        cost.add(&plan, backend.stats());
+        done = at;
+        let r = reference.and_then(|r| r.get(k)).map(Vec::as_slice);
+        tracker.add(&plan, backend.time() - t0, &x, &d, r)?;
+        if options.keep {
+            trajectory.push(x.clone());
+        }
+        if tracker.failed() {
+            break;
+        }
+    }
+    Ok(RunResult {
+        summary: tracker.finish(),
+        cost,
+        trajectory,
+    })
+}

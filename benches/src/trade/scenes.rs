@@ -1,0 +1,303 @@
+//! The sweep's scenes, built with the public [`SceneBuilder`] API (and
+//! [`particula_core::scenes`] where a standard scene fits), and their
+//! analytic answers.
+
+use particula_core::glam::{DVec3, UVec3};
+use particula_core::{scenes, Collider, GridStrategy, Order, Scene, SceneBuilder, Side};
+
+/// What a scene's runs are compared with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reference {
+    /// No trajectory error (a pile: chaotic, only penetration, rest and
+    /// stability are meaningful).
+    None,
+    /// A reference run: serial backend, f64, Gauss–Seidel, this many
+    /// substeps × iterations.
+    Run {
+        /// Substeps.
+        substeps: u32,
+        /// Iterations.
+        iterations: u32,
+    },
+    /// The analytic answer ([`analytic`]).
+    Analytic,
+}
+
+/// The scenes of the sweep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum SceneId {
+    /// A 20-link rope pinned at one end, released horizontal.
+    Rope,
+    /// A 64 × 64 cloth hanging from two corners.
+    Cloth64,
+    /// A 256 × 256 cloth hanging from two corners.
+    Cloth256,
+    /// A shallow granular pile (10⁴ particles about 6 layers deep).
+    PileShallow,
+    /// A cube-shaped granular pile (10⁴ particles, as deep as wide).
+    PileDeep,
+    /// A particle on a 1 m anchor released at 60° (a large-amplitude
+    /// pendulum).
+    Pendulum,
+    /// Ten particles thrown in vacuum.
+    Projectile,
+}
+
+impl SceneId {
+    /// Every scene, in sweep order.
+    pub const ALL: [SceneId; 7] = [
+        SceneId::Projectile,
+        SceneId::Pendulum,
+        SceneId::Rope,
+        SceneId::Cloth64,
+        SceneId::PileShallow,
+        SceneId::PileDeep,
+        SceneId::Cloth256,
+    ];
+
+    /// The name used in the CSV, on the command line and in chart files.
+    pub fn name(self) -> &'static str {
+        match self {
+            SceneId::Rope => "rope",
+            SceneId::Cloth64 => "cloth64",
+            SceneId::Cloth256 => "cloth256",
+            SceneId::PileShallow => "pile_shallow",
+            SceneId::PileDeep => "pile_deep",
+            SceneId::Pendulum => "pendulum",
+            SceneId::Projectile => "projectile",
+        }
+    }
+
+    /// The scene named `s`.
+    pub fn parse(s: &str) -> Option<SceneId> {
+        SceneId::ALL.into_iter().find(|id| id.name() == s)
+    }
+
+    /// Whether it is a granular pile (contacts, should come to rest).
+    pub fn is_pile(self) -> bool {
+        matches!(self, SceneId::PileShallow | SceneId::PileDeep)
+    }
+}
+
+/// A scene of the sweep with how long it runs and what it is compared with.
+#[derive(Clone, Debug)]
+pub struct SweepScene {
+    /// Which scene.
+    pub id: SceneId,
+    /// The scene at its base settings (the sweep overrides the knobs).
+    pub scene: Scene,
+    /// Steps of dt = 1/60 s per run.
+    pub steps: u32,
+    /// Steps between measured states.
+    pub sample_every: u32,
+    /// What trajectory error is measured against.
+    pub reference: Reference,
+    /// A length (m) errors are divided by for the relative trajectory error:
+    /// the rope's or pendulum's length, the cloth's side, the throw's range.
+    pub scale: f64,
+}
+
+/// The reference of docs/MODEL.md's speed/accuracy trade: 64 substeps ×
+/// 64 Gauss–Seidel iterations in f64 on the serial backend.
+pub const REFERENCE: Reference = Reference::Run {
+    substeps: 64,
+    iterations: 64,
+};
+
+/// Builds scene `id`; `pile_n` sets the particle count of the piles
+/// (10⁴ by default).
+pub fn build(id: SceneId, pile_n: u32) -> SweepScene {
+    let (scene, steps, sample_every, reference, scale) = match id {
+        SceneId::Rope => (scenes::rope(20, 8), 60, 2, REFERENCE, 2.0),
+        SceneId::Cloth64 => {
+            let mut s = scenes::cloth(64);
+            s.solver.order = Order::GaussSeidel;
+            (s, 20, 2, REFERENCE, 6.3)
+        }
+        // 4·10⁵ bars: a 64 × 64 reference would take an hour; strain,
+        // which needs none, is its measure.
+        SceneId::Cloth256 => (scenes::cloth(256), 20, 5, Reference::None, 25.5),
+        SceneId::PileShallow => (
+            settled(scenes::granular_box(pile_n, GridStrategy::SortedCells)),
+            60,
+            6,
+            Reference::None,
+            1.0,
+        ),
+        SceneId::PileDeep => (settled(deep_pile(pile_n)), 60, 6, Reference::None, 1.0),
+        SceneId::Pendulum => (pendulum(), 120, 2, Reference::Analytic, PENDULUM_LENGTH),
+        SceneId::Projectile => (projectile(), 60, 2, Reference::Analytic, 10.0),
+    };
+    SweepScene {
+        id,
+        scene,
+        steps,
+        sample_every,
+        reference,
+        scale,
+    }
+}
+
+/// A cube-shaped pile: `n` particles of radius 0.5 in a lattice of
+/// spacing 1.02 on a floor ⌈n^(1/3)⌉ particles wide, so the column is as
+/// high as it is wide, with the 0.01 horizontal jitter, box, sorted cells
+/// and solver settings of [`scenes::granular_box`] (4 substeps, 2 Jacobi
+/// iterations with averaging), whose floor is twice as wide.
+pub fn deep_pile(n: u32) -> Scene {
+    let (r, spacing) = (0.5, 1.02);
+    let side = (n as f64).cbrt().ceil().max(1.0) as u32;
+    let layers = n.div_ceil(side * side).max(1);
+    let mut b = SceneBuilder::new();
+    // x fastest, then y; the layers are z here and swapped to y below.
+    b.block(
+        DVec3::splat(r + 0.01),
+        UVec3::new(side, side, layers),
+        spacing,
+        r,
+        1.0,
+    );
+    let width = side as f64 * spacing + 2.0 * r;
+    b.collider(Collider::Box {
+        min: DVec3::ZERO,
+        max: DVec3::new(width, layers as f64 * spacing * 4.0 + 10.0, width),
+        side: Side::Inside,
+    });
+    b.collisions(GridStrategy::SortedCells);
+    let base = scenes::granular_box(1, GridStrategy::SortedCells);
+    *b.solver() = base.solver;
+    let mut s = b.into_scene();
+    let mut rng = particula_core::rng::SplitMix64::new(0x5eed);
+    s.particles.positions.truncate(n as usize);
+    for p in &mut s.particles.positions {
+        let jitter = DVec3::new(rng.range(-0.01, 0.01), 0.0, rng.range(-0.01, 0.01));
+        *p = DVec3::new(p.x, p.z, p.y) + jitter;
+    }
+    s
+}
+
+/// Steps of the settling run of [`settled`] (2 s at 60 Hz).
+pub const SETTLE_STEPS: u32 = 120;
+
+/// `pile` at rest: its lattice, which collapses under gravity for seconds,
+/// is first run for [`SETTLE_STEPS`] on the rayon backend (Jacobi with
+/// averaging, bit-identical to serial, so the same on every machine) at
+/// 4 substeps × 8 iterations with heavy damping δ = 0.5 per step (a
+/// terminal speed of g·dt / ln 2 ≈ 0.24 m/s), then its positions become
+/// the scene's, with zero velocity and the pile's own damping and
+/// settings. The sweep's pile runs therefore start from rest, and any
+/// speed at their end is the solver's (boiling), not the collapse.
+pub fn settled(pile: Scene) -> Scene {
+    let mut s = pile.clone();
+    s.forces.damping = 0.5;
+    s.solver.substeps = 4;
+    s.solver.iterations = 8;
+    s.solver.order = Order::Jacobi;
+    s.solver.averaging = true;
+    s.solver.precision = particula_core::Precision::F64;
+    let run = || -> Result<Vec<DVec3>, particula_core::BackendError> {
+        use particula_core::Backend;
+        let plan = s.validate()?;
+        let mut b = particula_rayon::RayonBackend::new(&plan)?;
+        b.step(SETTLE_STEPS)?;
+        let mut x = vec![DVec3::ZERO; plan.len()];
+        b.read_positions(&mut x)?;
+        Ok(x)
+    };
+    let mut out = pile;
+    match run() {
+        Ok(x) => {
+            out.particles.positions = x;
+            out.particles.velocities.clear();
+        }
+        // The standard scenes validate; a failure here is a backend bug,
+        // reported and the lattice kept.
+        Err(e) => eprintln!("settling failed, the pile starts as a lattice: {e}"),
+    }
+    out
+}
+
+/// The pendulum's length (m).
+pub const PENDULUM_LENGTH: f64 = 1.0;
+/// The pendulum's release angle from the downward vertical (rad), 60°.
+pub const PENDULUM_ANGLE: f64 = std::f64::consts::FRAC_PI_3;
+
+/// A particle on an anchor of [`PENDULUM_LENGTH`] at the origin, released
+/// at rest at [`PENDULUM_ANGLE`] in the x–y plane; no damping.
+pub fn pendulum() -> Scene {
+    let mut b = SceneBuilder::new();
+    let (s, c) = PENDULUM_ANGLE.sin_cos();
+    let i = b.particle(
+        DVec3::new(PENDULUM_LENGTH * s, -PENDULUM_LENGTH * c, 0.0),
+        0.05,
+        1.0,
+    );
+    b.anchor(i, DVec3::ZERO);
+    b.solver().order = Order::GaussSeidel;
+    b.build()
+}
+
+/// Ten particles thrown from the origin at 10 m/s, elevations 15°…60°,
+/// in vacuum (no colliders, no contacts): nothing to relax, so only the
+/// substeps matter.
+pub fn projectile() -> Scene {
+    let mut b = SceneBuilder::new();
+    for k in 0..10 {
+        let a = (15.0 + 5.0 * k as f64).to_radians();
+        let i = b.particle(DVec3::new(0.0, 0.0, 0.1 * k as f64), 0.05, 1.0);
+        b.velocity(i, DVec3::new(a.cos(), a.sin(), 0.0) * 10.0);
+    }
+    b.build()
+}
+
+/// The analytic answer of `id` at each time of `times` (s), for the scenes
+/// that have one ([`Reference::Analytic`]); `None` otherwise.
+///
+/// - projectile: x(t) = x₀ + v₀ t + ½ g t², exact for constant gravity;
+/// - pendulum: θ'' = −(g/L) sin θ, θ(0) = 60°, θ'(0) = 0, integrated by
+///   classical RK4 at 10⁻⁵ s (local error O(Δt⁵), global ~10⁻¹⁵ rad over
+///   2 s: far below every run's error), x = L (sin θ, −cos θ, 0).
+pub fn analytic(id: SceneId, scene: &Scene, times: &[f64]) -> Option<Vec<Vec<DVec3>>> {
+    let g = scene.forces.gravity;
+    match id {
+        SceneId::Projectile => {
+            let p = &scene.particles;
+            Some(
+                times
+                    .iter()
+                    .map(|&t| {
+                        (0..p.len())
+                            .map(|i| p.positions[i] + p.velocities[i] * t + 0.5 * g * t * t)
+                            .collect()
+                    })
+                    .collect(),
+            )
+        }
+        SceneId::Pendulum => {
+            let w2 = g.length() / PENDULUM_LENGTH;
+            let f = |th: f64| -w2 * th.sin();
+            let dt = 1e-5f64;
+            let (mut th, mut om, mut t) = (PENDULUM_ANGLE, 0.0f64, 0.0f64);
+            let mut out = Vec::with_capacity(times.len());
+            for &target in times {
+                while t < target - 1e-12 {
+                    let h = dt.min(target - t);
+                    // Classical RK4 on (θ, ω).
+                    let (k1t, k1o) = (om, f(th));
+                    let (k2t, k2o) = (om + 0.5 * h * k1o, f(th + 0.5 * h * k1t));
+                    let (k3t, k3o) = (om + 0.5 * h * k2o, f(th + 0.5 * h * k2t));
+                    let (k4t, k4o) = (om + h * k3o, f(th + h * k3t));
+                    th += h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
+                    om += h / 6.0 * (k1o + 2.0 * k2o + 2.0 * k3o + k4o);
+                    t += h;
+                }
+                out.push(vec![DVec3::new(
+                    PENDULUM_LENGTH * th.sin(),
+                    -PENDULUM_LENGTH * th.cos(),
+                    0.0,
+                )]);
+            }
+            Some(out)
+        }
+        _ => None,
+    }
+}
