@@ -6,6 +6,8 @@
 
 pub use particula_core as core;
 pub use particula_core::*;
+/// `particula::tune`: the cheapest settings meeting a target (core::tune).
+pub use particula_core::tune::{tune, Target, Tuned};
 
 #[cfg(feature = "cpu")]
 pub use particula_cpu as cpu;

@@ -57,11 +57,9 @@ fn tune_rope_to_one_percent_strain() {
 
 #[test]
 fn tune_granular_box_to_five_percent_penetration() {
-    // A cube of 8³ particles, settled first so the run is about holding a
-    // pile at rest (the lattice itself collapses for seconds).
-    use particula_benches::trade::scenes::{deep_pile, settled};
+    // A deep pile of 500 spheres in close packing: holding it at rest.
     check(
-        &settled(deep_pile(512)),
+        &particula_benches::trade::scenes::deep_pile(500),
         Target {
             max_penetration: 0.05,
             duration: 0.5,

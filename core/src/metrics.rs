@@ -319,8 +319,10 @@ impl Tracker {
             .map(|w| 1.0 / w)
             .sum();
         let g = s.forces.gravity.length();
-        // Extent of the scene: the initial bounding box's diagonal.
-        let (lo, hi) = x0.iter().fold(
+        // Extent of the scene: the diagonal of the initial bounding box of
+        // the particles and the anchor points (a pendulum falls by its
+        // anchor's distance).
+        let (lo, hi) = x0.iter().chain(s.anchors.iter().map(|a| &a.point)).fold(
             (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
             |(lo, hi), x| (lo.min(*x), hi.max(*x)),
         );

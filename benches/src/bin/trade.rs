@@ -13,14 +13,14 @@ use std::time::Instant;
 const HELP: &str = "trade: the speed/accuracy sweep
 
 flags (lists are comma-separated):
-  --scenes LIST        projectile,pendulum,rope,cloth64,pile_shallow,pile_deep,cloth256 (default all)
+  --scenes LIST        projectile,pendulum,rope,cloth64,pile_shallow,pile_deep,granular_box,cloth256 (default all)
   --backends LIST      cpu,rayon,gpu (default all; gpu only on a small subset unless --gpu-all)
   --substeps LIST      main grid substeps (default 1,2,4,8,16)
   --iterations LIST    main grid iterations (default 1,2,4,8,16,32)
   --omegas LIST        over-relaxation factors besides 1 (default 1.5)
   --gpu-all            run the GPU on every Jacobi run the CPUs make
   --cloth-max-sweeps K largest substeps × iterations on the 64² cloth (default 64)
-  --pile-n N           particles of the piles (default 10000)
+  --pile-n N           particles of the piles and the granular box (default 10000)
   --pile-max-sweeps K  largest substeps × iterations on the piles (default 8)
   --duration F         scale every scene's run length (default 1)
   --out DIR            output folder (default docs/trade)

@@ -59,6 +59,7 @@ impl Metric {
             SceneId::PileShallow | SceneId::PileDeep => {
                 &[Metric::Penetration, Metric::ResidualSpeed]
             }
+            SceneId::GranularBox => &[Metric::Penetration],
         }
     }
 }

@@ -182,25 +182,28 @@ pub fn small_steps(rows: &[Row], out: &mut String) {
 pub fn piles(rows: &[Row], out: &mut String) {
     let _ = writeln!(
         out,
-        "### (c) Piles, Jacobi, 4 substeps\n\n| scene | N | iterations | averaging | stability | penetration max | penetration mean | residual speed (m/s) | ms per s |\n|---|---:|---:|---|---|---:|---:|---:|---:|"
+        "### (c) Piles, Jacobi, 4 substeps\n\n| scene | N | iterations | averaging | stability | penetration max | penetration mean | residual speed (m/s) | energy drift (J/kg) | ms per s |\n|---|---:|---:|---|---|---:|---:|---:|---:|---:|"
     );
-    for scene in [SceneId::PileDeep, SceneId::PileShallow] {
+    for scene in [SceneId::PileDeep, SceneId::PileShallow, SceneId::GranularBox] {
         for (i, avg) in [(1, false), (2, false), (1, true), (2, true)] {
             let r = find(rows, scene, Order::Jacobi, 4, i, avg, Precision::F32);
             let res = r.and_then(Row::result);
             let _ = writeln!(
                 out,
-                "| {} | {} | {i} | {avg} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {i} | {avg} | {} | {} | {} | {} | {} | {} |",
                 scene.name(),
                 r.map(|r| r.n.to_string()).unwrap_or_default(),
                 stab(r),
                 e3(res.map(|x| x.summary.penetration_max)),
                 e3(res.map(|x| x.summary.penetration_mean)),
                 e3(res.map(|x| x.summary.residual_speed)),
+                e3(res.map(|x| x.summary.energy_drift)),
                 res.map(|x| format!("{:.0}", x.cost.ms_per_s()))
                     .unwrap_or_default(),
             );
         }
+    }
+    for scene in [SceneId::PileDeep, SceneId::PileShallow, SceneId::GranularBox] {
         let pen = |i, avg| {
             find(rows, scene, Order::Jacobi, 4, i, avg, Precision::F32)
                 .and_then(Row::result)
@@ -210,13 +213,14 @@ pub fn piles(rows: &[Row], out: &mut String) {
         if let (Some(a), Some(p)) = (pen(1, true), pen(2, false)) {
             let _ = writeln!(
                 out,
-                "\n{}: averaging at 1 iteration / plain at 2 iterations: penetration max × {:.2}, mean × {:.2}\n",
+                "\n{}: averaging at 1 iteration / plain at 2 iterations: penetration max × {:.2}, mean × {:.2}",
                 scene.name(),
                 a.0 / p.0,
                 a.1 / p.1
             );
         }
     }
+    let _ = writeln!(out);
 }
 
 /// Finding (d): f32 against f64 at the same settings (Gauss–Seidel): the
@@ -266,7 +270,37 @@ pub fn precision(rows: &[Row], out: &mut String) {
     let _ = writeln!(
         out,
         "\n(the eight most accurate f64 settings of each scene)\n"
-    );
+    );    // Settings stable in f64 and not in f32.
+    let stable = |r: &Row| r.result().is_some_and(|x| x.summary.stability.is_stable());
+    let mut split = Vec::new();
+    for r in rows.iter().filter(|r| r.spec.knobs.precision == Precision::F32) {
+        let k = r.spec.knobs;
+        let f64_twin = super::Knobs {
+            precision: Precision::F64,
+            ..k
+        };
+        let twin = rows
+            .iter()
+            .find(|t| t.spec.scene == r.spec.scene && t.spec.knobs == f64_twin);
+        if twin.is_some_and(stable) && r.result().is_some() && !stable(r) {
+            split.push(format!(
+                "{} {} {} {}×{}: f32 {}, f64 stable",
+                r.spec.scene.name(),
+                k.backend.name(),
+                super::order_name(k.order),
+                k.substeps,
+                k.iterations,
+                stab(Some(r))
+            ));
+        }
+    }
+    if !split.is_empty() {
+        let _ = writeln!(out, "Stable in f64, not in f32:\n");
+        for l in split {
+            let _ = writeln!(out, "- {l}");
+        }
+        let _ = writeln!(out);
+    }
 }
 
 /// Every finding, as Markdown.

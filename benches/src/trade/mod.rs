@@ -169,7 +169,9 @@ impl Config {
     /// The largest substeps × iterations of the main grid on scene `id`.
     pub fn max_sweeps(&self, id: SceneId) -> u32 {
         match id {
-            SceneId::PileShallow | SceneId::PileDeep => self.pile_max_sweeps,
+            SceneId::PileShallow | SceneId::PileDeep | SceneId::GranularBox => {
+                self.pile_max_sweeps
+            }
             SceneId::Cloth64 => self.cloth_max_sweeps,
             _ => u32::MAX,
         }
@@ -320,6 +322,26 @@ pub fn plan_runs(config: &Config) -> Vec<RunSpec> {
                 }
             }
         }
+        // What a backend lacks is a row too, marked not run: Gauss–Seidel
+        // on the parallel backends, f64 on the GPU.
+        if matches!(id, SceneId::Rope | SceneId::Cloth64) {
+            for backend in [BackendId::Rayon, BackendId::Gpu] {
+                push(Knobs {
+                    backend,
+                    substeps: 4,
+                    iterations: 4,
+                    ..base
+                });
+            }
+            push(Knobs {
+                backend: BackendId::Gpu,
+                order: Order::Jacobi,
+                substeps: 4,
+                iterations: 4,
+                precision: Precision::F64,
+                ..base
+            });
+        }
         // Grid strategies on the shallow pile, at the scene's default
         // setting (serial: the strategies differ in the search, not in
         // the contacts found).
@@ -398,7 +420,7 @@ pub fn options(s: &SweepScene, duration: f64, keep: bool) -> RunOptions {
     RunOptions {
         steps: ((s.steps as f64 * duration).round() as u32).max(1),
         sample_every: s.sample_every,
-        at_rest: s.id.is_pile(),
+        at_rest: s.id.at_rest(),
         keep,
     }
 }

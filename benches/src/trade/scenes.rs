@@ -2,7 +2,7 @@
 //! [`particula_core::scenes`] where a standard scene fits), and their
 //! analytic answers.
 
-use particula_core::glam::{DVec3, UVec3};
+use particula_core::glam::DVec3;
 use particula_core::{scenes, Collider, GridStrategy, Order, Scene, SceneBuilder, Side};
 
 /// What a scene's runs are compared with.
@@ -36,6 +36,10 @@ pub enum SceneId {
     PileShallow,
     /// A cube-shaped granular pile (10⁴ particles, as deep as wide).
     PileDeep,
+    /// The standard [`scenes::granular_box`] (10⁴ particles): a loose
+    /// cubic lattice that collapses under gravity, the scene of the
+    /// `contacts` bench; only NaN and blow-up count as unstable.
+    GranularBox,
     /// A particle on a 1 m anchor released at 60° (a large-amplitude
     /// pendulum).
     Pendulum,
@@ -45,13 +49,14 @@ pub enum SceneId {
 
 impl SceneId {
     /// Every scene, in sweep order.
-    pub const ALL: [SceneId; 7] = [
+    pub const ALL: [SceneId; 8] = [
         SceneId::Projectile,
         SceneId::Pendulum,
         SceneId::Rope,
         SceneId::Cloth64,
         SceneId::PileShallow,
         SceneId::PileDeep,
+        SceneId::GranularBox,
         SceneId::Cloth256,
     ];
 
@@ -63,6 +68,7 @@ impl SceneId {
             SceneId::Cloth256 => "cloth256",
             SceneId::PileShallow => "pile_shallow",
             SceneId::PileDeep => "pile_deep",
+            SceneId::GranularBox => "granular_box",
             SceneId::Pendulum => "pendulum",
             SceneId::Projectile => "projectile",
         }
@@ -73,8 +79,17 @@ impl SceneId {
         SceneId::ALL.into_iter().find(|id| id.name() == s)
     }
 
-    /// Whether it is a granular pile (contacts, should come to rest).
+    /// Whether it is a granular pile (contacts).
     pub fn is_pile(self) -> bool {
+        matches!(
+            self,
+            SceneId::PileShallow | SceneId::PileDeep | SceneId::GranularBox
+        )
+    }
+
+    /// Whether it starts at rest and should stay so (a residual speed
+    /// above the boiling speed is unstable).
+    pub fn at_rest(self) -> bool {
         matches!(self, SceneId::PileShallow | SceneId::PileDeep)
     }
 }
@@ -118,13 +133,20 @@ pub fn build(id: SceneId, pile_n: u32) -> SweepScene {
         // which needs none, is its measure.
         SceneId::Cloth256 => (scenes::cloth(256), 20, 5, Reference::None, 25.5),
         SceneId::PileShallow => (
-            settled(scenes::granular_box(pile_n, GridStrategy::SortedCells)),
+            shallow_pile(pile_n),
             60,
             6,
             Reference::None,
             1.0,
         ),
-        SceneId::PileDeep => (settled(deep_pile(pile_n)), 60, 6, Reference::None, 1.0),
+        SceneId::PileDeep => (deep_pile(pile_n), 60, 6, Reference::None, 1.0),
+        SceneId::GranularBox => (
+            scenes::granular_box(pile_n, GridStrategy::SortedCells),
+            60,
+            6,
+            Reference::None,
+            1.0,
+        ),
         SceneId::Pendulum => (pendulum(), 120, 2, Reference::Analytic, PENDULUM_LENGTH),
         SceneId::Projectile => (projectile(), 60, 2, Reference::Analytic, 10.0),
     };
@@ -138,82 +160,66 @@ pub fn build(id: SceneId, pile_n: u32) -> SweepScene {
     }
 }
 
-/// A cube-shaped pile: `n` particles of radius 0.5 in a lattice of
-/// spacing 1.02 on a floor ⌈n^(1/3)⌉ particles wide, so the column is as
-/// high as it is wide, with the 0.01 horizontal jitter, box, sorted cells
-/// and solver settings of [`scenes::granular_box`] (4 substeps, 2 Jacobi
-/// iterations with averaging), whose floor is twice as wide.
-pub fn deep_pile(n: u32) -> Scene {
-    let (r, spacing) = (0.5, 1.02);
-    let side = (n as f64).cbrt().ceil().max(1.0) as u32;
-    let layers = n.div_ceil(side * side).max(1);
+/// A pile of `n` spheres of radius 0.5 at rest in hexagonal close
+/// packing (layers A, B, A, …: each sphere in a hollow of three below, so
+/// the stack is stable as built and any motion is the solver's), spacing
+/// 1.001 diameters, `side` spheres along x and a square footprint, inside
+/// a box; collisions with sorted cells and the solver settings of
+/// [`scenes::granular_box`] (4 substeps, 2 Jacobi iterations with
+/// averaging).
+pub fn hcp_pile(n: u32, side: u32) -> Scene {
+    let r = 0.5;
+    let d = 2.0 * r * 1.001;
+    let (row, layer) = (d * 3f64.sqrt() / 2.0, d * (2.0f64 / 3.0).sqrt());
+    let side = side.max(1);
+    let rows = ((side as f64 * d) / row).floor().max(1.0) as u32;
+    let per_layer = side * rows;
+    let layers = n.div_ceil(per_layer).max(1);
     let mut b = SceneBuilder::new();
-    // x fastest, then y; the layers are z here and swapped to y below.
-    b.block(
-        DVec3::splat(r + 0.01),
-        UVec3::new(side, side, layers),
-        spacing,
-        r,
-        1.0,
-    );
-    let width = side as f64 * spacing + 2.0 * r;
+    let mut k = 0;
+    'fill: for l in 0..layers {
+        let (ox, oz) = if l % 2 == 1 {
+            (d / 2.0, d / (2.0 * 3f64.sqrt()))
+        } else {
+            (0.0, 0.0)
+        };
+        for j in 0..rows {
+            for i in 0..side {
+                if k == n {
+                    break 'fill;
+                }
+                let x = r + i as f64 * d + if j % 2 == 1 { d / 2.0 } else { 0.0 } + ox;
+                let z = r + j as f64 * row + oz;
+                b.particle(DVec3::new(x, r + l as f64 * layer, z), r, 1.0);
+                k += 1;
+            }
+        }
+    }
+    let wx = r + side as f64 * d + r;
+    let wz = r + (rows - 1) as f64 * row + d / (2.0 * 3f64.sqrt()) + r + 1e-3;
     b.collider(Collider::Box {
         min: DVec3::ZERO,
-        max: DVec3::new(width, layers as f64 * spacing * 4.0 + 10.0, width),
+        max: DVec3::new(wx, layers as f64 * layer * 4.0 + 10.0, wz),
         side: Side::Inside,
     });
     b.collisions(GridStrategy::SortedCells);
     let base = scenes::granular_box(1, GridStrategy::SortedCells);
     *b.solver() = base.solver;
-    let mut s = b.into_scene();
-    let mut rng = particula_core::rng::SplitMix64::new(0x5eed);
-    s.particles.positions.truncate(n as usize);
-    for p in &mut s.particles.positions {
-        let jitter = DVec3::new(rng.range(-0.01, 0.01), 0.0, rng.range(-0.01, 0.01));
-        *p = DVec3::new(p.x, p.z, p.y) + jitter;
-    }
-    s
+    b.build()
 }
 
-/// Steps of the settling run of [`settled`] (2 s at 60 Hz).
-pub const SETTLE_STEPS: u32 = 120;
+/// The shallow pile: [`hcp_pile`] on the footprint of
+/// [`scenes::granular_box`] (about 2·n^(1/3) spheres a side; 10⁴ spheres
+/// stand 5 layers high).
+pub fn shallow_pile(n: u32) -> Scene {
+    hcp_pile(n, ((n as f64).cbrt() * 2.0).ceil() as u32)
+}
 
-/// `pile` at rest: its lattice, which collapses under gravity for seconds,
-/// is first run for [`SETTLE_STEPS`] on the rayon backend (Jacobi with
-/// averaging, bit-identical to serial, so the same on every machine) at
-/// 4 substeps × 8 iterations with heavy damping δ = 0.5 per step (a
-/// terminal speed of g·dt / ln 2 ≈ 0.24 m/s), then its positions become
-/// the scene's, with zero velocity and the pile's own damping and
-/// settings. The sweep's pile runs therefore start from rest, and any
-/// speed at their end is the solver's (boiling), not the collapse.
-pub fn settled(pile: Scene) -> Scene {
-    let mut s = pile.clone();
-    s.forces.damping = 0.5;
-    s.solver.substeps = 4;
-    s.solver.iterations = 8;
-    s.solver.order = Order::Jacobi;
-    s.solver.averaging = true;
-    s.solver.precision = particula_core::Precision::F64;
-    let run = || -> Result<Vec<DVec3>, particula_core::BackendError> {
-        use particula_core::Backend;
-        let plan = s.validate()?;
-        let mut b = particula_rayon::RayonBackend::new(&plan)?;
-        b.step(SETTLE_STEPS)?;
-        let mut x = vec![DVec3::ZERO; plan.len()];
-        b.read_positions(&mut x)?;
-        Ok(x)
-    };
-    let mut out = pile;
-    match run() {
-        Ok(x) => {
-            out.particles.positions = x;
-            out.particles.velocities.clear();
-        }
-        // The standard scenes validate; a failure here is a backend bug,
-        // reported and the lattice kept.
-        Err(e) => eprintln!("settling failed, the pile starts as a lattice: {e}"),
-    }
-    out
+/// The deep pile: [`hcp_pile`] as high as it is wide (0.707 n)^(1/3)
+/// spheres a side (10⁴ spheres: 20 × 23 a layer, 22 layers, a 20 m
+/// footprint 18 m high).
+pub fn deep_pile(n: u32) -> Scene {
+    hcp_pile(n, ((n as f64) * 0.5f64.sqrt()).cbrt().ceil() as u32)
 }
 
 /// The pendulum's length (m).
