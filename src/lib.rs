@@ -5,9 +5,9 @@
 //! Cargo features: `cpu` (default), `rayon`, `gpu`.
 
 pub use particula_core as core;
-pub use particula_core::*;
 /// `particula::tune`: the cheapest settings meeting a target (core::tune).
 pub use particula_core::tune::{tune, Target, Tuned};
+pub use particula_core::*;
 
 #[cfg(feature = "cpu")]
 pub use particula_cpu as cpu;

@@ -6,7 +6,7 @@
 //! A backend that ignores the iteration count fails the first check.
 
 use particula_benches::trade::{self, scenes::SceneId, BackendId, Config, Row};
-use particula_core::tune::{Settings, Target};
+use particula_core::tune::{BackendFactory, Settings, Target};
 use particula_core::{Backend, BackendError, Order, Plan, Precision, StepStats};
 use std::path::PathBuf;
 
@@ -174,7 +174,7 @@ impl Backend for OneIteration {
 #[test]
 fn the_iteration_ordering_check_catches_a_solver_ignoring_iterations() {
     let rope = trade::scenes::build(SceneId::Rope, 0).scene;
-    let strain = |factory: &dyn Fn(&Plan) -> Result<Box<dyn Backend>, BackendError>| {
+    let strain = |factory: &BackendFactory| {
         [1, 4, 16]
             .map(|iterations| {
                 let s = Settings {

@@ -31,6 +31,10 @@ use crate::plan::{Plan, SceneError};
 use crate::scene::{Order, Scene};
 use crate::{Backend, BackendError};
 
+/// What [`tune`] and [`Target::run`] create backends with: a function from
+/// a plan to a boxed backend ([`boxed`] makes one from a backend type).
+pub type BackendFactory<'a> = dyn Fn(&Plan) -> Result<Box<dyn Backend>, BackendError> + 'a;
+
 /// The accuracy a user asks for. Every bound defaults to infinity (no
 /// bound); a run that is not [`crate::metrics::Stability::Stable`] never
 /// meets a target.
@@ -84,7 +88,7 @@ impl Target {
         scene: &Scene,
         settings: &Settings,
         duration: f64,
-        backend: &dyn Fn(&Plan) -> Result<Box<dyn Backend>, BackendError>,
+        backend: &BackendFactory,
     ) -> Result<RunResult, BackendError> {
         let plan = settings.apply(scene).validate()?;
         let steps = (duration / plan.scene().solver.dt).ceil().max(1.0) as u32;

@@ -10,15 +10,15 @@ use particula_core::{GridStrategy, Order, Precision};
 use std::fmt::Write as _;
 
 /// The serial, ω = 1, sorted-cells row of `scene` with these knobs.
-pub fn find<'a>(
-    rows: &'a [Row],
+pub fn find(
+    rows: &[Row],
     scene: SceneId,
     order: Order,
     substeps: u32,
     iterations: u32,
     averaging: bool,
     precision: Precision,
-) -> Option<&'a Row> {
+) -> Option<&Row> {
     rows.iter().find(|r| {
         let k = &r.spec.knobs;
         r.spec.scene == scene
@@ -184,7 +184,11 @@ pub fn piles(rows: &[Row], out: &mut String) {
         out,
         "### (c) Piles, Jacobi, 4 substeps\n\n| scene | N | iterations | averaging | stability | penetration max | penetration mean | residual speed (m/s) | energy drift (J/kg) | ms per s |\n|---|---:|---:|---|---|---:|---:|---:|---:|---:|"
     );
-    for scene in [SceneId::PileDeep, SceneId::PileShallow, SceneId::GranularBox] {
+    for scene in [
+        SceneId::PileDeep,
+        SceneId::PileShallow,
+        SceneId::GranularBox,
+    ] {
         for (i, avg) in [(1, false), (2, false), (1, true), (2, true)] {
             let r = find(rows, scene, Order::Jacobi, 4, i, avg, Precision::F32);
             let res = r.and_then(Row::result);
@@ -203,7 +207,11 @@ pub fn piles(rows: &[Row], out: &mut String) {
             );
         }
     }
-    for scene in [SceneId::PileDeep, SceneId::PileShallow, SceneId::GranularBox] {
+    for scene in [
+        SceneId::PileDeep,
+        SceneId::PileShallow,
+        SceneId::GranularBox,
+    ] {
         let pen = |i, avg| {
             find(rows, scene, Order::Jacobi, 4, i, avg, Precision::F32)
                 .and_then(Row::result)
@@ -270,10 +278,13 @@ pub fn precision(rows: &[Row], out: &mut String) {
     let _ = writeln!(
         out,
         "\n(the eight most accurate f64 settings of each scene)\n"
-    );    // Settings stable in f64 and not in f32.
+    ); // Settings stable in f64 and not in f32.
     let stable = |r: &Row| r.result().is_some_and(|x| x.summary.stability.is_stable());
     let mut split = Vec::new();
-    for r in rows.iter().filter(|r| r.spec.knobs.precision == Precision::F32) {
+    for r in rows
+        .iter()
+        .filter(|r| r.spec.knobs.precision == Precision::F32)
+    {
         let k = r.spec.knobs;
         let f64_twin = super::Knobs {
             precision: Precision::F64,

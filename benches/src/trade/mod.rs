@@ -169,9 +169,7 @@ impl Config {
     /// The largest substeps × iterations of the main grid on scene `id`.
     pub fn max_sweeps(&self, id: SceneId) -> u32 {
         match id {
-            SceneId::PileShallow | SceneId::PileDeep | SceneId::GranularBox => {
-                self.pile_max_sweeps
-            }
+            SceneId::PileShallow | SceneId::PileDeep | SceneId::GranularBox => self.pile_max_sweeps,
             SceneId::Cloth64 => self.cloth_max_sweeps,
             _ => u32::MAX,
         }
@@ -506,35 +504,40 @@ pub fn run_one(
 /// `progress(done, total, label)` is called before each run.
 pub fn sweep(config: &Config, mut progress: impl FnMut(usize, usize, &str)) -> Vec<Row> {
     let specs = plan_runs(config);
+    let mut ids: Vec<SceneId> = Vec::new();
+    for spec in &specs {
+        if !ids.contains(&spec.scene) {
+            ids.push(spec.scene);
+        }
+    }
+    let total = specs.len() + ids.len();
     let mut built: BTreeMap<SceneId, SweepScene> = BTreeMap::new();
     let mut refs: References = BTreeMap::new();
-    let total = specs.len() + config.scenes.len();
-    let mut done = 0;
-    let mut rows = Vec::with_capacity(specs.len());
-    for spec in &specs {
-        let s = built.entry(spec.scene).or_insert_with(|| {
-            let s = scenes::build(spec.scene, config.pile_n);
-            progress(done, total, &format!("{} reference", s.id.name()));
-            done += 1;
-            match reference(&s, config.duration) {
-                Ok(Some(r)) => {
-                    refs.insert(s.id, r);
-                }
-                Ok(None) => {}
-                Err(e) => eprintln!("{}: reference failed: {e}", s.id.name()),
+    for (k, &id) in ids.iter().enumerate() {
+        progress(k, total, &format!("{} reference", id.name()));
+        let s = scenes::build(id, config.pile_n);
+        match reference(&s, config.duration) {
+            Ok(Some(r)) => {
+                refs.insert(id, r);
             }
-            s
-        });
-        progress(done, total, &label(spec));
-        done += 1;
-        rows.push(run_one(
-            spec,
-            s,
-            refs.get(&spec.scene).map(Vec::as_slice),
-            config.duration,
-        ));
+            Ok(None) => {}
+            Err(e) => eprintln!("{}: reference failed: {e}", id.name()),
+        }
+        built.insert(id, s);
     }
-    rows
+    specs
+        .iter()
+        .enumerate()
+        .map(|(k, spec)| {
+            progress(ids.len() + k, total, &label(spec));
+            run_one(
+                spec,
+                &built[&spec.scene],
+                refs.get(&spec.scene).map(Vec::as_slice),
+                config.duration,
+            )
+        })
+        .collect()
 }
 
 /// A short label of a run for the progress bar.

@@ -132,13 +132,7 @@ pub fn build(id: SceneId, pile_n: u32) -> SweepScene {
         // 4·10⁵ bars: a 64 × 64 reference would take an hour; strain,
         // which needs none, is its measure.
         SceneId::Cloth256 => (scenes::cloth(256), 20, 5, Reference::None, 25.5),
-        SceneId::PileShallow => (
-            shallow_pile(pile_n),
-            60,
-            6,
-            Reference::None,
-            1.0,
-        ),
+        SceneId::PileShallow => (shallow_pile(pile_n), 60, 6, Reference::None, 1.0),
         SceneId::PileDeep => (deep_pile(pile_n), 60, 6, Reference::None, 1.0),
         SceneId::GranularBox => (
             scenes::granular_box(pile_n, GridStrategy::SortedCells),
