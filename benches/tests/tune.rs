@@ -62,7 +62,7 @@ fn tune_granular_box_to_five_percent_penetration() {
         &particula_benches::trade::scenes::deep_pile(500),
         Target {
             max_penetration: 0.05,
-            duration: 0.5,
+            duration: 1.0,
             ..Target::default()
         },
     );

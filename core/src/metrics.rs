@@ -590,3 +590,96 @@ pub fn run_measured(
         trajectory,
     })
 }
+
+#[cfg(test)]
+mod run_tests {
+    use super::*;
+    use crate::SceneBuilder;
+
+    /// Two free particles 2 m apart, unit mass, no items.
+    fn pair() -> Plan {
+        let mut b = SceneBuilder::new();
+        b.particle(DVec3::ZERO, 0.1, 1.0);
+        b.particle(DVec3::new(2.0, 0.0, 0.0), 0.1, 1.0);
+        b.build().validate().unwrap()
+    }
+
+    #[test]
+    fn trajectory_error_is_the_distance_to_the_reference() {
+        let x = [DVec3::ZERO, DVec3::new(3.0, 4.0, 0.0)];
+        let r = [DVec3::ZERO, DVec3::ZERO];
+        let e = trajectory_error(&x, &r).unwrap();
+        assert_eq!(e.max, 5.0);
+        assert!((e.rms - (25.0f64 / 2.0).sqrt()).abs() < 1e-12);
+        let err = trajectory_error(&x, &r[..1]).unwrap_err();
+        assert_eq!(err.field, "reference");
+        let nan = [DVec3::ZERO, DVec3::splat(f64::NAN)];
+        assert_eq!(trajectory_error(&nan, &r).unwrap().max, f64::INFINITY);
+    }
+
+    #[test]
+    fn energy_drift_is_the_work_of_lifting() {
+        // Lifting both unit masses by 1 m against g = 9.81 adds
+        // 2 · 9.81 J over 2 kg: +9.81 J/kg; at rest, no speed.
+        let plan = pair();
+        let mut t = Tracker::new(&plan, true).unwrap();
+        let up: Vec<DVec3> = plan
+            .scene()
+            .particles
+            .positions
+            .iter()
+            .map(|p| *p + DVec3::Y)
+            .collect();
+        t.add(&plan, 0.0, &up, &[DVec3::ZERO; 2], None).unwrap();
+        let s = t.finish();
+        assert!((s.energy_drift - 9.81).abs() < 1e-12, "{}", s.energy_drift);
+        assert_eq!(s.residual_speed, 0.0);
+        assert_eq!(s.stability, Stability::Stable);
+    }
+
+    #[test]
+    fn stability_is_classified_not_a_crash() {
+        let plan = pair();
+        let x = plan.scene().particles.positions.clone();
+        let h = plan.h();
+        // NaN.
+        let mut t = Tracker::new(&plan, false).unwrap();
+        t.add(
+            &plan,
+            h,
+            &[DVec3::splat(f64::NAN); 2],
+            &[DVec3::ZERO; 2],
+            None,
+        )
+        .unwrap();
+        assert!(t.failed());
+        assert_eq!(t.finish().stability, Stability::NonFinite);
+        // Faster than the speed limit.
+        let mut t = Tracker::new(&plan, false).unwrap();
+        let v = 2.0 * t.speed_limit();
+        t.add(&plan, h, &x, &[DVec3::X * v * h, DVec3::ZERO], None)
+            .unwrap();
+        assert_eq!(t.finish().stability, Stability::BlowUp);
+        // A pile that should be at rest, moving just above the boiling
+        // speed; the same at just below is stable.
+        for (factor, expected) in [(1.01, Stability::Boiling), (0.99, Stability::Stable)] {
+            let mut t = Tracker::new(&plan, true).unwrap();
+            let v = factor * t.boil_speed();
+            let d = [DVec3::X * v * h, DVec3::X * v * h];
+            t.add(&plan, h, &x, &d, None).unwrap();
+            assert_eq!(t.finish().stability, expected, "{factor}");
+        }
+    }
+
+    #[test]
+    fn samples_end_with_the_last_step() {
+        let o = RunOptions {
+            steps: 10,
+            sample_every: 4,
+            at_rest: false,
+            keep: false,
+        };
+        assert_eq!(o.sample_steps(), vec![4, 8, 10]);
+        assert_eq!(o.sample_times(0.5), vec![2.0, 4.0, 5.0]);
+    }
+}

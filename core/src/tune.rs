@@ -51,7 +51,10 @@ pub struct Target {
     /// Largest RMS speed of free particles at the end (m/s): how still a
     /// pile must be.
     pub max_residual_speed: f64,
-    /// Simulated seconds of each calibration run (default 1).
+    /// Simulated seconds of each calibration run (default 1). The maxima
+    /// are over this window only: choose one that contains the scene's
+    /// worst moment (a swing, an impact, a pile still settling), or the
+    /// settings may miss the target later in a longer run.
     pub duration: f64,
 }
 
