@@ -7,6 +7,8 @@
 //! (resume is bit-identical), [`render`] draws a state as a picture.
 
 pub use particula_core as core;
+/// `particula::tune`: the cheapest settings meeting a target (core::tune).
+pub use particula_core::tune::{tune, Target, Tuned};
 pub use particula_core::*;
 
 #[cfg(feature = "cpu")]
