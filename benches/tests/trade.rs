@@ -163,6 +163,16 @@ impl Backend for OneIteration {
     ) -> Result<(), BackendError> {
         self.0.set_kinematic(targets)
     }
+    fn write_state(
+        &mut self,
+        positions: &[particula_core::glam::DVec3],
+        displacements: &[particula_core::glam::DVec3],
+    ) -> Result<(), BackendError> {
+        self.0.write_state(positions, displacements)
+    }
+    fn set_time(&mut self, time: f64) -> Result<(), BackendError> {
+        self.0.set_time(time)
+    }
     fn stats(&self) -> &StepStats {
         self.0.stats()
     }

@@ -34,7 +34,7 @@ pub fn contact_displacement<V: Vector>(d: V, c: V, max_sep: V::S) -> V {
         return d;
     }
     let l2 = c.length_squared();
-    if !(l2 > V::S::ZERO) {
+    if l2 == V::S::ZERO || !l2.is_finite() {
         return d;
     }
     let n = c * (V::S::ONE / l2.sqrt());

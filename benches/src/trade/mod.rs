@@ -95,13 +95,10 @@ impl Knobs {
     }
 }
 
-/// Lower-case name of an order (`gauss_seidel`, `jacobi`, `coloured`).
+/// Lower-case name of an order (`gauss_seidel`, `jacobi`, `coloured`): the
+/// scene files' name, [`Order::name`].
 pub fn order_name(o: Order) -> &'static str {
-    match o {
-        Order::GaussSeidel => "gauss_seidel",
-        Order::Jacobi => "jacobi",
-        Order::Coloured => "coloured",
-    }
+    o.name()
 }
 
 /// Lower-case name of a grid strategy.
