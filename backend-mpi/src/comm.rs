@@ -1,0 +1,166 @@
+//! The few MPI operations the decomposition uses, on byte buffers, with
+//! the traffic counted for [`crate::MpiStats`].
+
+use mpi::datatype::{Partition, PartitionMut};
+use mpi::collective::SystemOperation;
+use mpi::topology::{Communicator, SimpleCommunicator};
+use mpi::traits::*;
+
+/// The world communicator and traffic counters of one backend.
+pub struct Comm {
+    pub world: SimpleCommunicator,
+    pub rank: usize,
+    pub size: usize,
+    /// Bytes sent by this rank (point-to-point and all-to-all payload).
+    pub bytes: u64,
+    /// Of which halo refreshes.
+    pub halo_bytes: u64,
+    /// Point-to-point messages sent by this rank.
+    pub messages: u64,
+    /// Collective calls.
+    pub collectives: u64,
+}
+
+fn displs(counts: &[i32]) -> Vec<i32> {
+    counts
+        .iter()
+        .scan(0i32, |acc, &c| {
+            let d = *acc;
+            *acc += c;
+            Some(d)
+        })
+        .collect()
+}
+
+fn count(n: usize) -> i32 {
+    i32::try_from(n).expect("an MPI message above 2 GiB (i32 counts); use more ranks")
+}
+
+impl Comm {
+    pub fn world() -> Self {
+        let world = SimpleCommunicator::world();
+        Comm {
+            rank: world.rank() as usize,
+            size: world.size() as usize,
+            world,
+            bytes: 0,
+            halo_bytes: 0,
+            messages: 0,
+            collectives: 0,
+        }
+    }
+
+    /// Sends `send[s]` to every rank s and returns what each rank sent
+    /// here, concatenated, with the start of each rank's part (length
+    /// size + 1).
+    pub fn all_to_all(&mut self, send: &[Vec<u8>]) -> (Vec<u8>, Vec<usize>) {
+        let counts: Vec<i32> = send.iter().map(|v| count(v.len())).collect();
+        let mut rcounts = vec![0i32; self.size];
+        self.world.all_to_all_into(&counts[..], &mut rcounts[..]);
+        // One byte of padding after each buffer: two empty buffers would
+        // share Rust's dangling pointer, which MPI rejects as aliased.
+        let mut flat: Vec<u8> = send.concat();
+        flat.push(0);
+        let rdispls = displs(&rcounts);
+        let total: usize = rcounts.iter().map(|&c| c as usize).sum();
+        let mut recv = vec![0u8; total + 1];
+        {
+            let sp = Partition::new(&flat[..], &counts[..], displs(&counts));
+            let mut rp = PartitionMut::new(&mut recv[..], &rcounts[..], &rdispls[..]);
+            self.world.all_to_all_varcount_into(&sp, &mut rp);
+        }
+        self.collectives += 2;
+        self.bytes += (flat.len() - 1 - send[self.rank].len()) as u64;
+        recv.pop();
+        let mut starts: Vec<usize> = rdispls.iter().map(|&d| d as usize).collect();
+        starts.push(total);
+        (recv, starts)
+    }
+
+    /// Every rank's `send`, concatenated in rank order, on every rank, with
+    /// the start of each rank's part (length size + 1).
+    pub fn all_gather_parts(&mut self, send: &[u8]) -> (Vec<u8>, Vec<usize>) {
+        let c = count(send.len());
+        let mut counts = vec![0i32; self.size];
+        self.world.all_gather_into(&c, &mut counts[..]);
+        let total: usize = counts.iter().map(|&c| c as usize).sum();
+        // Padding as in `all_to_all`.
+        let mut recv = vec![0u8; total + 1];
+        let mut padded = send.to_vec();
+        padded.push(0);
+        {
+            let d = displs(&counts);
+            let mut rp = PartitionMut::new(&mut recv[..], &counts[..], &d[..]);
+            self.world.all_gather_varcount_into(&padded[..send.len()], &mut rp);
+        }
+        recv.pop();
+        self.collectives += 2;
+        self.bytes += (send.len() * (self.size - 1)) as u64;
+        let mut starts: Vec<usize> = displs(&counts).iter().map(|&d| d as usize).collect();
+        starts.push(total);
+        (recv, starts)
+    }
+
+    /// Element-wise sum over ranks.
+    pub fn sum(&mut self, v: &mut [i64]) {
+        let mut out = vec![0i64; v.len()];
+        self.world
+            .all_reduce_into(&v[..], &mut out[..], SystemOperation::sum());
+        v.copy_from_slice(&out);
+        self.collectives += 1;
+    }
+
+    /// Element-wise minimum over ranks.
+    pub fn min(&mut self, v: &mut [i64]) {
+        let mut out = vec![0i64; v.len()];
+        self.world
+            .all_reduce_into(&v[..], &mut out[..], SystemOperation::min());
+        v.copy_from_slice(&out);
+        self.collectives += 1;
+    }
+
+    /// Rank 0's bytes on every rank.
+    pub fn broadcast(&mut self, v: &mut Vec<u8>) {
+        let root = self.world.process_at_rank(0);
+        let mut n = v.len() as u64;
+        root.broadcast_into(&mut n);
+        v.resize(n as usize, 0);
+        root.broadcast_into(&mut v[..]);
+        self.collectives += 2;
+    }
+
+    /// Point-to-point exchange with a fixed set of peers: `send[k]` goes to
+    /// `peers_out[k]`, `recv[k]` (already of the right length) is filled
+    /// from `peers_in[k]`. Sends are non-blocking, so no ordering of the
+    /// peers can deadlock.
+    pub fn exchange(
+        &mut self,
+        peers_out: &[usize],
+        send: &[Vec<u8>],
+        peers_in: &[usize],
+        recv: &mut [Vec<u8>],
+    ) {
+        let world = &self.world;
+        mpi::request::scope(|scope| {
+            let reqs: Vec<_> = peers_out
+                .iter()
+                .zip(send)
+                .map(|(&p, buf)| {
+                    world
+                        .process_at_rank(p as i32)
+                        .immediate_send(scope, &buf[..])
+                })
+                .collect();
+            for (&p, buf) in peers_in.iter().zip(recv.iter_mut()) {
+                world.process_at_rank(p as i32).receive_into(&mut buf[..]);
+            }
+            for r in reqs {
+                r.wait();
+            }
+        });
+        let b: u64 = send.iter().map(|v| v.len() as u64).sum();
+        self.bytes += b;
+        self.halo_bytes += b;
+        self.messages += send.len() as u64;
+    }
+}

@@ -1,0 +1,370 @@
+//! # particula-mpi
+//!
+//! The MPI backend: the pipeline of docs/MODEL.md §2–§6 on many processes
+//! by spatial domain decomposition with ghost (halo) particles, as
+//! LAMMPS, LIGGGHTS and HOOMD-blue run on clusters, over the `mpi` crate
+//! (rsmpi) and the system's MPI library (Debian: OpenMPI).
+//!
+//! Every rank constructs the same [`Plan`] (an MPI program is one binary
+//! started `-np` times: each rank reads the same scene); [`MpiBackend::new`]
+//! checks that rank 0's plan is the one every rank holds. The scene's
+//! domain is cut into slabs of whole cells along the axis of its largest
+//! extent; each rank owns the particles whose cell lies in its slab.
+//!
+//! ## A substep on one rank
+//!
+//! 1. *Integrate* its own particles (per particle, docs/MODEL.md §2).
+//! 2. *Decompose*: particles whose cell left the slab migrate to their new
+//!    owner; when the largest slab holds more than 10 % above the mean
+//!    count, the slab boundaries are moved to the particle-count quantiles
+//!    (rebalancing); the ghosts are exchanged: every particle within
+//!    [`halo_cells`] cells of a neighbour's slab (two cells under
+//!    averaging, so that the contact counts `c_j` of the first ghost layer,
+//!    which the divisor ω / max(c_i, c_j) of docs/MODEL.md §4.3 reads, are
+//!    computed from complete neighbourhoods), and the far end of every bar
+//!    with one end here.
+//! 3. *Grid*: core's grid ([`particula_core::cells::Grid`]) is built over
+//!    the own and ghost particles, in the global order described below.
+//! 4. *Relaxation*: the Jacobi iterations of core's code ([`ContactPass`],
+//!    the bar, anchor and guide corrections) on the own particles; before
+//!    every stage that reads neighbours (bars, contacts) the ghosts'
+//!    positions are refreshed from their owners when they changed.
+//!
+//! ## Same bits as the serial backend
+//!
+//! With Jacobi, particle i's correction is a sum over its candidates in the
+//! order the serial grid visits them (docs/MODEL.md §4.2): the 27
+//! neighbour cells in z-major order, and inside a cell the order of the
+//! serial state. With `SortedCells` that state is permuted into cell order
+//! by a *stable* sort at every substep, so the order inside a cell is the
+//! order of the previous substep, recursively. Each particle carries that
+//! global order as a key (its cell's position in the serial state's cell
+//! order — lexicographic for the dense layout, by hash bucket for the
+//! hashed one, decided from the global cell bounding box exactly as the
+//! serial grid decides — and its rank inside the cell); each rank sorts its
+//! own and ghost particles by the key before core's grid sorts them by cell,
+//! so every cell's particles are in the serial order. With `LinkedCells`
+//! the serial state is in user order and each rank keeps user order. Bars,
+//! anchors and guides sum per particle in the scene's order, which each rank
+//! keeps. The agreement test (`tests/ranks.rs`) checks the bits against
+//! particula-cpu at 1, 2 and 3 ranks.
+//!
+//! Supported: Jacobi (with ω and averaging), `SortedCells` and
+//! `LinkedCells`, f32 and f64. Gauss–Seidel and the coloured order are
+//! serial sweeps and `MultiCell` re-inserts particles by their moving boxes
+//! during the iterations: those return [`BackendError::Unsupported`].
+//!
+//! ## Building without MPI
+//!
+//! rsmpi's build script needs the MPI library and headers, so the `mpi`
+//! dependency is only built with the configuration flag `particula_mpi`:
+//!
+//! ```text
+//! apt-get install libopenmpi-dev openmpi-bin libclang-dev
+//! RUSTFLAGS="--cfg particula_mpi" cargo test --workspace
+//! ```
+//!
+//! `.ci/run` installs OpenMPI and sets the flag. Without it the crate still
+//! compiles, [`MpiBackend::new`] returns [`BackendError::NoDevice`] saying
+//! what to install and how to enable it, and the crate's tests report
+//! *not run* (ignored, with that reason) — unless
+//! [`particula_core::backend::device_required`] holds (CI), where they fail.
+//!
+//! ## Running
+//!
+//! The program initialises MPI once with [`init`] (and keeps the returned
+//! [`Mpi`] alive until it is done), then creates backends as usual:
+//!
+//! ```no_run
+//! use particula_core::{scenes, Backend, GridStrategy};
+//! let _mpi = particula_mpi::init().unwrap();
+//! let plan = scenes::granular_box(1000, GridStrategy::SortedCells).validate().unwrap();
+//! let mut sim = particula_mpi::MpiBackend::new(&plan).unwrap();
+//! sim.step(10).unwrap();
+//! ```
+//!
+//! started as `mpirun -np 4 ./program` (example `mpi_box`).
+//!
+//! [`Plan`]: particula_core::Plan
+//! [`ContactPass`]: particula_core::contact::ContactPass
+
+#![warn(missing_docs)]
+
+use glam::DVec3;
+use particula_core::{Backend, BackendError, Capabilities, Plan, StepStats};
+
+#[cfg(particula_mpi)]
+mod comm;
+#[cfg(particula_mpi)]
+mod domain;
+#[cfg(particula_mpi)]
+mod imp;
+#[cfg(not(particula_mpi))]
+mod imp {
+    //! Built without MPI: nothing can be created.
+    use super::*;
+
+    /// Never constructed.
+    pub enum Inner {}
+
+    pub fn init() -> Result<Mpi, BackendError> {
+        Err(super::not_built())
+    }
+
+    pub fn new(_plan: &Plan) -> Result<Inner, BackendError> {
+        Err(super::not_built())
+    }
+
+    /// Never constructed.
+    pub enum Session {}
+
+    pub fn plan(i: &Inner) -> &Plan {
+        match *i {}
+    }
+    pub fn step(i: &mut Inner, _: u32) -> Result<(), BackendError> {
+        match *i {}
+    }
+    pub fn read(i: &mut Inner, _: bool, _: &mut [DVec3]) -> Result<(), BackendError> {
+        match *i {}
+    }
+    pub fn set_kinematic(i: &mut Inner, _: &[(u32, DVec3)]) {
+        match *i {}
+    }
+    pub fn write_state(i: &mut Inner, _: &[DVec3], _: &[DVec3]) -> Result<(), BackendError> {
+        match *i {}
+    }
+    pub fn stats(i: &Inner) -> &StepStats {
+        match *i {}
+    }
+    pub fn mpi_stats(i: &Inner) -> &super::MpiStats {
+        match *i {}
+    }
+    pub fn time(i: &Inner) -> f64 {
+        match *i {}
+    }
+}
+
+/// The backend's name.
+pub const NAME: &str = "mpi";
+
+/// What a build without the `particula_mpi` configuration says.
+#[cfg_attr(particula_mpi, allow(dead_code))]
+fn not_built() -> BackendError {
+    BackendError::NoDevice {
+        backend: NAME,
+        message: "particula-mpi was built without MPI: install OpenMPI \
+                  (`apt-get install libopenmpi-dev openmpi-bin libclang-dev`) and build with \
+                  RUSTFLAGS=\"--cfg particula_mpi\""
+            .into(),
+    }
+}
+
+/// Whether this build has MPI (`--cfg particula_mpi`).
+pub const BUILT_WITH_MPI: bool = cfg!(particula_mpi);
+
+/// The initialised MPI environment; MPI is finalised when it is dropped.
+/// One per process ([`init`]).
+pub struct Mpi {
+    #[allow(dead_code)]
+    session: imp::Session,
+}
+
+impl std::fmt::Debug for Mpi {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Mpi")
+            .field("rank", &rank())
+            .field("size", &size())
+            .finish()
+    }
+}
+
+/// Initialises MPI for this process (once; a second call is an error).
+/// Without MPI in the build: [`BackendError::NoDevice`].
+pub fn init() -> Result<Mpi, BackendError> {
+    imp::init()
+}
+
+/// This process's rank (0 without MPI or before [`init`]).
+pub fn rank() -> usize {
+    #[cfg(particula_mpi)]
+    {
+        imp::rank_size().0
+    }
+    #[cfg(not(particula_mpi))]
+    0
+}
+
+/// The number of ranks (1 without MPI or before [`init`]).
+pub fn size() -> usize {
+    #[cfg(particula_mpi)]
+    {
+        imp::rank_size().1
+    }
+    #[cfg(not(particula_mpi))]
+    1
+}
+
+/// The decomposition's own statistics of the last [`Backend::step`] call,
+/// summed over ranks (counts of the whole run, not per rank).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct MpiStats {
+    /// Ranks.
+    pub ranks: usize,
+    /// Bytes sent between ranks (halo refreshes, ghost and migration
+    /// exchanges, reductions' payload not counted), all ranks.
+    pub bytes: u64,
+    /// Of which halo refreshes (positions of ghosts) per iteration.
+    pub halo_bytes: u64,
+    /// Point-to-point messages sent (halo refreshes), all ranks.
+    pub messages: u64,
+    /// Collective calls (all-to-all exchanges, reductions) per rank.
+    pub collectives: u64,
+    /// Particles that changed owner.
+    pub migrated: u64,
+    /// Times the slab boundaries were moved.
+    pub rebalances: u64,
+    /// Ghost particles held, summed over ranks and substeps.
+    pub ghosts: u64,
+    /// Largest particle count owned by one rank at the last substep.
+    pub max_owned: u64,
+    /// Smallest particle count owned by one rank at the last substep.
+    pub min_owned: u64,
+}
+
+impl MpiStats {
+    /// Load imbalance at the last substep: largest owned count over the
+    /// mean (1 = balanced).
+    pub fn imbalance(&self, particles: usize) -> f64 {
+        if particles == 0 || self.ranks == 0 {
+            1.0
+        } else {
+            self.max_owned as f64 * self.ranks as f64 / particles as f64
+        }
+    }
+}
+
+/// The MPI backend (see the crate documentation).
+pub struct MpiBackend {
+    inner: imp::Inner,
+}
+
+impl std::fmt::Debug for MpiBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MpiBackend")
+            .field("rank", &rank())
+            .field("size", &size())
+            .finish()
+    }
+}
+
+impl MpiBackend {
+    /// The capabilities: Jacobi; `SortedCells` and `LinkedCells`; f32 and f64.
+    pub fn supported() -> Capabilities {
+        use particula_core::{GridStrategy, Order, Precision};
+        Capabilities {
+            backend: NAME,
+            precisions: vec![Precision::F32, Precision::F64],
+            orders: vec![Order::Jacobi],
+            strategies: vec![GridStrategy::SortedCells, GridStrategy::LinkedCells],
+            parallel: true,
+        }
+    }
+
+    /// The decomposition's statistics of the last `step` call (every rank
+    /// returns the same totals).
+    pub fn mpi_stats(&self) -> &MpiStats {
+        imp::mpi_stats(&self.inner)
+    }
+
+    /// Overwrites the state of every particle: positions and displacements
+    /// in the user's order (length = particle count, finite). Every rank
+    /// passes the same arrays; each keeps its own particles. A wrong length
+    /// or a non-finite value is an error naming it, and nothing is changed.
+    pub fn write_state(
+        &mut self,
+        positions: &[DVec3],
+        displacements: &[DVec3],
+    ) -> Result<(), BackendError> {
+        let n = self.plan().len();
+        particula_core::backend::check_len(positions.len(), n, "positions")?;
+        particula_core::backend::check_len(displacements.len(), n, "displacements")?;
+        for (field, v) in [("positions", positions), ("displacements", displacements)] {
+            if let Some(i) = v.iter().position(|p| !p.is_finite()) {
+                return Err(particula_core::SceneError::new(
+                    particula_core::Item::Particle,
+                    Some(i),
+                    field,
+                    v[i],
+                    "must be finite",
+                )
+                .into());
+            }
+        }
+        imp::write_state(&mut self.inner, positions, displacements)
+    }
+}
+
+impl Backend for MpiBackend {
+    /// Creates the backend on every rank (a collective call: every rank
+    /// passes the same plan). Errors: `Unsupported` for Gauss–Seidel, the
+    /// coloured order and `MultiCell`; `NoDevice` without MPI in the build
+    /// or before [`init`]; `Device` when the ranks' plans differ.
+    fn new(plan: &Plan) -> Result<Self, BackendError> {
+        Self::supported().check(plan)?;
+        Ok(MpiBackend {
+            inner: imp::new(plan)?,
+        })
+    }
+
+    fn name(&self) -> &'static str {
+        NAME
+    }
+
+    fn capabilities(&self) -> Capabilities {
+        Self::supported()
+    }
+
+    fn plan(&self) -> &Plan {
+        imp::plan(&self.inner)
+    }
+
+    fn step(&mut self, steps: u32) -> Result<(), BackendError> {
+        imp::step(&mut self.inner, steps)
+    }
+
+    /// Gathers every rank's particles into `out` on every rank (user order),
+    /// so that code run on all ranks takes the same branches.
+    fn read_positions(&mut self, out: &mut [DVec3]) -> Result<(), BackendError> {
+        particula_core::backend::check_len(out.len(), self.plan().len(), "positions")?;
+        imp::read(&mut self.inner, false, out)
+    }
+
+    fn read_displacements(&mut self, out: &mut [DVec3]) -> Result<(), BackendError> {
+        particula_core::backend::check_len(out.len(), self.plan().len(), "displacements")?;
+        imp::read(&mut self.inner, true, out)
+    }
+
+    fn set_kinematic(&mut self, targets: &[(u32, DVec3)]) -> Result<(), BackendError> {
+        particula_core::backend::check_kinematic(self.plan(), targets)?;
+        imp::set_kinematic(&mut self.inner, targets);
+        Ok(())
+    }
+
+    fn stats(&self) -> &StepStats {
+        imp::stats(&self.inner)
+    }
+
+    fn time(&self) -> f64 {
+        imp::time(&self.inner)
+    }
+}
+
+/// Ghost layers (in cells) a plan needs: 2 under averaging (the first
+/// layer's contact counts need their own neighbours), else 1.
+pub fn halo_cells(plan: &Plan) -> i64 {
+    if plan.scene().solver.averaging {
+        2
+    } else {
+        1
+    }
+}

@@ -1,0 +1,304 @@
+//! The MPI backend against the serial backend, under
+//! `mpirun --oversubscribe -np 1|2|3`, run by `cargo test` with a custom
+//! harness (`libtest-mimic`): each `ranksN::CASE` starts this same test
+//! binary under mpirun with `PARTICULA_MPI_CASE=CASE`; every rank runs the
+//! case on particula-mpi and rank 0 compares the result with particula-cpu
+//! bit for bit (Jacobi: docs/MODEL.md §4.2 makes each particle's sum
+//! independent of how the particles are split, so the tolerance is zero).
+//!
+//! Built without `--cfg particula_mpi`, or without `mpirun` on the PATH,
+//! the cases are reported *ignored* with the reason — and fail instead
+//! where `particula_core::backend::device_required()` holds (CI).
+
+use glam::DVec3;
+use libtest_mimic::{Arguments, Completion, Failed, Trial};
+use particula_core::backend::device_required;
+use particula_core::{scenes, Backend, BackendError, GridStrategy, Order, Plan, Precision, Scene};
+use particula_cpu::CpuBackend;
+use particula_mpi::MpiBackend;
+use std::process::Command;
+
+/// A case: its scene, steps, and what the decomposition must have done at
+/// more than one rank (particles migrated, boundaries rebalanced).
+struct Case {
+    name: &'static str,
+    scene: fn() -> Scene,
+    steps: u32,
+    migrates: bool,
+    rebalances: bool,
+}
+
+fn jacobi(mut s: Scene) -> Scene {
+    s.solver.order = Order::Jacobi;
+    s
+}
+
+fn cases() -> Vec<Case> {
+    vec![
+        Case {
+            name: "box_sorted",
+            scene: || scenes::granular_box(400, GridStrategy::SortedCells),
+            steps: 40,
+            migrates: false,
+            rebalances: false,
+        },
+        Case {
+            name: "box_sorted_averaging",
+            scene: || {
+                let mut s = scenes::granular_box(400, GridStrategy::SortedCells);
+                s.solver.averaging = !s.solver.averaging;
+                s
+            },
+            steps: 40,
+            migrates: false,
+            rebalances: false,
+        },
+        Case {
+            name: "box_linked",
+            scene: || scenes::granular_box(400, GridStrategy::LinkedCells),
+            steps: 40,
+            migrates: false,
+            rebalances: false,
+        },
+        Case {
+            name: "box_f32",
+            scene: || {
+                let mut s = scenes::granular_box(400, GridStrategy::SortedCells);
+                s.solver.precision = Precision::F32;
+                s
+            },
+            steps: 40,
+            migrates: false,
+            rebalances: false,
+        },
+        // Gravity along the slab axis: the pile slides across the slab
+        // boundaries (migration) and into one end (rebalancing).
+        Case {
+            name: "box_sideways",
+            scene: || {
+                let mut s = scenes::granular_box(400, GridStrategy::SortedCells);
+                s.forces.gravity = DVec3::new(-9.81, 0.0, -4.0);
+                s
+            },
+            steps: 90,
+            migrates: true,
+            rebalances: true,
+        },
+        // Bars (cloth, chain), anchors, a guide, colliders and contacts,
+        // with bars and contacts across slab boundaries.
+        Case {
+            name: "demo_linked",
+            scene: || jacobi(scenes::demo()),
+            steps: 30,
+            migrates: false,
+            rebalances: false,
+        },
+        Case {
+            name: "demo_sorted_averaging",
+            scene: || {
+                let mut s = jacobi(scenes::demo());
+                s.collisions.strategy = GridStrategy::SortedCells;
+                s.solver.averaging = true;
+                s
+            },
+            steps: 30,
+            migrates: false,
+            rebalances: false,
+        },
+        Case {
+            name: "cloth",
+            scene: || scenes::cloth(12),
+            steps: 30,
+            migrates: false,
+            rebalances: false,
+        },
+    ]
+}
+
+fn plan(c: &Case) -> Plan {
+    (c.scene)().validate().expect("case scenes validate")
+}
+
+fn read(b: &mut dyn Backend, n: usize) -> (Vec<DVec3>, Vec<DVec3>) {
+    let (mut x, mut d) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+    b.read_positions(&mut x).expect("read");
+    b.read_displacements(&mut d).expect("read");
+    (x, d)
+}
+
+/// The first particle whose bits differ, as a message.
+fn first_difference(what: &str, a: &[DVec3], b: &[DVec3]) -> Option<String> {
+    let bits = |v: DVec3| v.to_array().map(f64::to_bits);
+    a.iter()
+        .zip(b)
+        .position(|(p, q)| bits(*p) != bits(*q))
+        .map(|i| {
+            let differing = a.iter().zip(b).filter(|(p, q)| bits(**p) != bits(**q));
+            format!(
+                "{what}: {} of {} particles differ; first {i}: mpi {:?} cpu {:?}",
+                differing.count(),
+                a.len(),
+                a[i],
+                b[i]
+            )
+        })
+}
+
+/// One rank of a case under mpirun; returns rank 0's verdict.
+fn worker(name: &str) -> Result<String, String> {
+    let _mpi = particula_mpi::init().map_err(|e| e.to_string())?;
+    let rank = particula_mpi::rank();
+    let case = cases()
+        .into_iter()
+        .find(|c| c.name == name)
+        .ok_or_else(|| format!("no case {name}"))?;
+    let plan = plan(&case);
+    let n = plan.len();
+    let mut sim = MpiBackend::new(&plan).map_err(|e| e.to_string())?;
+    // Two calls, with a write-back of the state in between (must change
+    // nothing), so state survives between calls.
+    sim.step(case.steps / 2).map_err(|e| e.to_string())?;
+    let (x, d) = read(&mut sim, n);
+    sim.write_state(&x, &d).map_err(|e| e.to_string())?;
+    let mut migrated = sim.mpi_stats().migrated;
+    let mut rebalances = sim.mpi_stats().rebalances;
+    sim.step(case.steps - case.steps / 2)
+        .map_err(|e| e.to_string())?;
+    migrated += sim.mpi_stats().migrated;
+    rebalances += sim.mpi_stats().rebalances;
+    let (x, d) = read(&mut sim, n);
+    let ms = sim.mpi_stats().clone();
+    if rank != 0 {
+        return Ok(String::new());
+    }
+    let mut cpu = CpuBackend::new(&plan).map_err(|e| e.to_string())?;
+    cpu.step(case.steps / 2).map_err(|e| e.to_string())?;
+    cpu.step(case.steps - case.steps / 2)
+        .map_err(|e| e.to_string())?;
+    let (cx, cd) = read(&mut cpu, n);
+    let mut errors: Vec<String> = [
+        first_difference("positions", &x, &cx),
+        first_difference("displacements", &d, &cd),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    // The run must have been non-trivial: particles moved.
+    if x == plan.scene().particles.positions {
+        errors.push("nothing moved".into());
+    }
+    if ms.ranks > 1 {
+        if case.migrates && migrated == 0 {
+            errors.push("no particle migrated".into());
+        }
+        if case.rebalances && rebalances == 0 {
+            errors.push("the slabs were never rebalanced".into());
+        }
+        if ms.halo_bytes == 0 || ms.messages == 0 {
+            errors.push("no halo exchanged".into());
+        }
+    }
+    let summary = format!(
+        "{} ranks, {n} particles, {} steps: migrated {migrated}, rebalances {rebalances}, \
+         halo {} B and {} messages in the last call",
+        ms.ranks, case.steps, ms.halo_bytes, ms.messages
+    );
+    if errors.is_empty() {
+        Ok(summary)
+    } else {
+        Err(format!("{summary}\n{}", errors.join("\n")))
+    }
+}
+
+/// Why MPI cases cannot run here, if they cannot.
+fn missing_mpi() -> Option<String> {
+    if !particula_mpi::BUILT_WITH_MPI {
+        return MpiBackend::new(&plan(&cases()[0]))
+            .err()
+            .map(|e| e.to_string());
+    }
+    match Command::new("mpirun").arg("--version").output() {
+        Ok(o) if o.status.success() => None,
+        _ => Some("`mpirun` is not on the PATH (apt-get install openmpi-bin)".into()),
+    }
+}
+
+fn run_under_mpirun(np: usize, case: &str) -> Result<Completion, Failed> {
+    if let Some(why) = missing_mpi() {
+        return if device_required() {
+            Err(format!("MPI is required here (CI) but {why}").into())
+        } else {
+            Ok(Completion::ignored_with(why))
+        };
+    }
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let out = Command::new("mpirun")
+        .args(["--oversubscribe", "-np", &np.to_string()])
+        .arg(exe)
+        .env("PARTICULA_MPI_CASE", case)
+        // Containers and CI run as root; OpenMPI refuses without these.
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .output()
+        .map_err(|e| format!("cannot start mpirun: {e}"))?;
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    if out.status.success() && text.contains("PASS") {
+        Ok(Completion::Completed)
+    } else {
+        Err(format!("mpirun -np {np} ({}):\n{text}", out.status).into())
+    }
+}
+
+fn main() {
+    if let Ok(case) = std::env::var("PARTICULA_MPI_CASE") {
+        let code = match worker(&case) {
+            Ok(s) if s.is_empty() => 0,
+            Ok(s) => {
+                println!("PASS {s}");
+                0
+            }
+            Err(e) => {
+                println!("FAIL {e}");
+                1
+            }
+        };
+        std::process::exit(code);
+    }
+    let args = Arguments::from_args();
+    let mut trials = Vec::new();
+    for np in [1usize, 2, 3] {
+        for c in cases() {
+            let name = c.name;
+            trials.push(Trial::ignorable_test(
+                format!("ranks{np}::{name}"),
+                move || run_under_mpirun(np, name),
+            ));
+        }
+    }
+    // No MPI needed: options the backend lacks are refused before MPI is
+    // touched, naming the option.
+    trials.push(Trial::test("unsupported_options_are_refused", || {
+        let mut refused = Vec::new();
+        let box_ = || scenes::granular_box(50, GridStrategy::SortedCells);
+        let mut gs = box_();
+        gs.solver.order = Order::GaussSeidel;
+        let mut col = jacobi(scenes::cloth(4));
+        col.solver.order = Order::Coloured;
+        let multi = scenes::granular_box(50, GridStrategy::MultiCell);
+        for (s, option) in [(gs, "order"), (col, "order"), (multi, "MultiCell")] {
+            match MpiBackend::new(&s.validate().map_err(|e| e.to_string())?) {
+                Err(BackendError::Unsupported { option: o, .. }) if o.contains(option) => {
+                    refused.push(o)
+                }
+                other => return Err(format!("expected Unsupported {option}, got {other:?}").into()),
+            }
+        }
+        assert_eq!(refused.len(), 3);
+        Ok(())
+    }));
+    libtest_mimic::run(&args, trials).exit();
+}
