@@ -11,6 +11,8 @@ pub use particula_core::*;
 pub use particula_cpu as cpu;
 #[cfg(feature = "gpu")]
 pub use particula_gpu as gpu;
+#[cfg(feature = "mpi")]
+pub use particula_mpi as mpi;
 #[cfg(feature = "rayon")]
 pub use particula_rayon as rayon;
 

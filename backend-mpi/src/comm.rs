@@ -1,8 +1,8 @@
 //! The few MPI operations the decomposition uses, on byte buffers, with
 //! the traffic counted for [`crate::MpiStats`].
 
-use mpi::datatype::{Partition, PartitionMut};
 use mpi::collective::SystemOperation;
+use mpi::datatype::{Partition, PartitionMut};
 use mpi::topology::{Communicator, SimpleCommunicator};
 use mpi::traits::*;
 
@@ -91,7 +91,8 @@ impl Comm {
         {
             let d = displs(&counts);
             let mut rp = PartitionMut::new(&mut recv[..], &counts[..], &d[..]);
-            self.world.all_gather_varcount_into(&padded[..send.len()], &mut rp);
+            self.world
+                .all_gather_varcount_into(&padded[..send.len()], &mut rp);
         }
         recv.pop();
         self.collectives += 2;

@@ -274,7 +274,9 @@ impl<R: Wire> Dom<R> {
         let mine: Vec<usize> = (0..n).filter(|&i| owner(layers[i]) == comm.rank).collect();
         let local_attr = |a: &Attribute<R>, ids: &[usize]| match a {
             Attribute::Uniform(v) => Attribute::Uniform(*v),
-            Attribute::PerParticle(v) => Attribute::PerParticle(ids.iter().map(|&i| v[i]).collect()),
+            Attribute::PerParticle(v) => {
+                Attribute::PerParticle(ids.iter().map(|&i| v[i]).collect())
+            }
         };
         let st = State {
             x: mine.iter().map(|&i| full.x[i]).collect(),
@@ -439,7 +441,12 @@ impl<R: Wire> Dom<R> {
         let State { x, d, inv_mass, .. } = &mut self.st;
         for i in 0..x.len() {
             if inv_mass.get(i) > R::ZERO {
-                integrate(&mut x[i], &mut d[i], self.model.accel_h2, self.model.damping);
+                integrate(
+                    &mut x[i],
+                    &mut d[i],
+                    self.model.accel_h2,
+                    self.model.damping,
+                );
             }
         }
     }
@@ -518,7 +525,9 @@ impl<R: Wire> Dom<R> {
             self.gid.push(take_u32(r));
             self.seq.push(Seq::take(&r[4..]));
             self.st.x.push(take_v::<R>(&r[4 + SEQ_BYTES..]));
-            self.st.d.push(take_v::<R>(&r[4 + SEQ_BYTES + 3 * R::BYTES..]));
+            self.st
+                .d
+                .push(take_v::<R>(&r[4 + SEQ_BYTES + 3 * R::BYTES..]));
             self.own.push(true);
         }
         let own_n = self.gid.len();
@@ -668,8 +677,16 @@ impl<R: Wire> Dom<R> {
             }
         }
         let vb = 3 * R::BYTES;
-        self.sendbuf = self.send_slots.iter().map(|l| Vec::with_capacity(l.len() * vb)).collect();
-        self.recvbuf = self.recv_slots.iter().map(|l| vec![0u8; l.len() * vb]).collect();
+        self.sendbuf = self
+            .send_slots
+            .iter()
+            .map(|l| Vec::with_capacity(l.len() * vb))
+            .collect();
+        self.recvbuf = self
+            .recv_slots
+            .iter()
+            .map(|l| vec![0u8; l.len() * vb])
+            .collect();
         self.dirty = false;
 
         // This substep's bars, anchors and guides with an own particle, in
@@ -754,8 +771,12 @@ impl<R: Wire> Dom<R> {
                 put_v::<R>(self.st.x[s as usize], b);
             }
         }
-        self.comm
-            .exchange(&self.peers_out, &self.sendbuf, &self.peers_in, &mut self.recvbuf);
+        self.comm.exchange(
+            &self.peers_out,
+            &self.sendbuf,
+            &self.peers_in,
+            &mut self.recvbuf,
+        );
         let vb = 3 * R::BYTES;
         for (b, slots) in self.recvbuf.iter().zip(&self.recv_slots) {
             for (k, &s) in slots.iter().enumerate() {
