@@ -19,6 +19,8 @@ pub struct Comm {
     pub messages: u64,
     /// Collective calls.
     pub collectives: u64,
+    /// Time spent in communication calls (waiting included).
+    pub wait: std::time::Duration,
 }
 
 fn displs(counts: &[i32]) -> Vec<i32> {
@@ -47,6 +49,7 @@ impl Comm {
             halo_bytes: 0,
             messages: 0,
             collectives: 0,
+            wait: std::time::Duration::ZERO,
         }
     }
 
@@ -54,6 +57,7 @@ impl Comm {
     /// here, concatenated, with the start of each rank's part (length
     /// size + 1).
     pub fn all_to_all(&mut self, send: &[Vec<u8>]) -> (Vec<u8>, Vec<usize>) {
+        let t = std::time::Instant::now();
         let counts: Vec<i32> = send.iter().map(|v| count(v.len())).collect();
         let mut rcounts = vec![0i32; self.size];
         self.world.all_to_all_into(&counts[..], &mut rcounts[..]);
@@ -70,6 +74,7 @@ impl Comm {
             self.world.all_to_all_varcount_into(&sp, &mut rp);
         }
         self.collectives += 2;
+        self.wait += t.elapsed();
         self.bytes += (flat.len() - 1 - send[self.rank].len()) as u64;
         recv.pop();
         let mut starts: Vec<usize> = rdispls.iter().map(|&d| d as usize).collect();
@@ -80,6 +85,7 @@ impl Comm {
     /// Every rank's `send`, concatenated in rank order, on every rank, with
     /// the start of each rank's part (length size + 1).
     pub fn all_gather_parts(&mut self, send: &[u8]) -> (Vec<u8>, Vec<usize>) {
+        let t = std::time::Instant::now();
         let c = count(send.len());
         let mut counts = vec![0i32; self.size];
         self.world.all_gather_into(&c, &mut counts[..]);
@@ -96,6 +102,7 @@ impl Comm {
         }
         recv.pop();
         self.collectives += 2;
+        self.wait += t.elapsed();
         self.bytes += (send.len() * (self.size - 1)) as u64;
         let mut starts: Vec<usize> = displs(&counts).iter().map(|&d| d as usize).collect();
         starts.push(total);
@@ -104,20 +111,24 @@ impl Comm {
 
     /// Element-wise sum over ranks.
     pub fn sum(&mut self, v: &mut [i64]) {
+        let t = std::time::Instant::now();
         let mut out = vec![0i64; v.len()];
         self.world
             .all_reduce_into(&v[..], &mut out[..], SystemOperation::sum());
         v.copy_from_slice(&out);
         self.collectives += 1;
+        self.wait += t.elapsed();
     }
 
     /// Element-wise minimum over ranks.
     pub fn min(&mut self, v: &mut [i64]) {
+        let t = std::time::Instant::now();
         let mut out = vec![0i64; v.len()];
         self.world
             .all_reduce_into(&v[..], &mut out[..], SystemOperation::min());
         v.copy_from_slice(&out);
         self.collectives += 1;
+        self.wait += t.elapsed();
     }
 
     /// Rank 0's bytes on every rank.
@@ -141,6 +152,7 @@ impl Comm {
         peers_in: &[usize],
         recv: &mut [Vec<u8>],
     ) {
+        let t = std::time::Instant::now();
         let world = &self.world;
         mpi::request::scope(|scope| {
             let reqs: Vec<_> = peers_out
@@ -159,6 +171,7 @@ impl Comm {
                 r.wait();
             }
         });
+        self.wait += t.elapsed();
         let b: u64 = send.iter().map(|v| v.len() as u64).sum();
         self.bytes += b;
         self.halo_bytes += b;

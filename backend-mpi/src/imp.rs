@@ -111,6 +111,7 @@ pub fn step(i: &mut Inner, steps: u32) -> Result<(), BackendError> {
         d.counters = Counters::default();
         let c = &mut d.comm;
         (c.bytes, c.halo_bytes, c.messages, c.collectives) = (0, 0, 0, 0);
+        c.wait = std::time::Duration::ZERO;
         let mut stats = run_steps(plan, steps, |st| d.substep(st));
         let c = &d.comm;
         let k = d.counters;
@@ -123,6 +124,7 @@ pub fn step(i: &mut Inner, steps: u32) -> Result<(), BackendError> {
             k.migrated as i64,
             k.rebalances as i64,
             k.ghosts as i64,
+            c.wait.as_nanos() as i64,
         ];
         let collectives = c.collectives;
         d.comm.sum(&mut sums);
@@ -141,6 +143,7 @@ pub fn step(i: &mut Inner, steps: u32) -> Result<(), BackendError> {
             ghosts: sums[7] as u64,
             max_owned: k.max_owned,
             min_owned: k.min_owned,
+            comm_nanos: sums[8] as u64,
         })
     });
     i.stats = stats;

@@ -229,6 +229,9 @@ pub struct MpiStats {
     pub max_owned: u64,
     /// Smallest particle count owned by one rank at the last substep.
     pub min_owned: u64,
+    /// Time in communication calls (waiting for peers included), summed
+    /// over ranks, in nanoseconds.
+    pub comm_nanos: u64,
 }
 
 impl MpiStats {

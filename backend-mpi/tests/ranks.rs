@@ -6,17 +6,98 @@
 //! bit for bit (Jacobi: docs/MODEL.md §4.2 makes each particle's sum
 //! independent of how the particles are split, so the tolerance is zero).
 //!
+//! `conformance1::SCENARIO` (and `conformance1::agreement::SCENARIO`)
+//! run the conformance suite (particula-conformance) on the MPI backend
+//! (one rank: the suite runs thousands of substeps per scenario, and every
+//! substep synchronises the ranks several times, which two oversubscribed
+//! ranks on a shared 2-core machine make too slow for CI), in one
+//! mpirun for the whole suite: the scenario's checks, and agreement with
+//! particula-cpu over the scenario's first steps demanded bit for bit.
+//! Scenarios whose options the backend lacks are reported *ignored*.
+//!
 //! Built without `--cfg particula_mpi`, or without `mpirun` on the PATH,
 //! the cases are reported *ignored* with the reason — and fail instead
 //! where `particula_core::backend::device_required()` holds (CI).
 
 use glam::DVec3;
 use libtest_mimic::{Arguments, Completion, Failed, Trial};
+use particula_conformance::harness::{agreement, run_scenario, verdict, Verdict};
 use particula_core::backend::device_required;
 use particula_core::{scenes, Backend, BackendError, GridStrategy, Order, Plan, Precision, Scene};
 use particula_cpu::CpuBackend;
 use particula_mpi::MpiBackend;
+use std::collections::HashMap;
 use std::process::Command;
+use std::sync::OnceLock;
+
+/// Ranks the conformance suite runs on.
+const CONFORMANCE_RANKS: usize = 1;
+
+/// Every conformance scenario and its agreement on this rank; rank 0
+/// prints one `VERDICT name KIND message` line per test.
+fn conformance_worker() -> Result<String, String> {
+    let _mpi = particula_mpi::init().map_err(|e| e.to_string())?;
+    let mut lines = Vec::new();
+    for s in particula_conformance::scenarios::all() {
+        let run = verdict(&run_scenario::<MpiBackend>(s), false);
+        let agree = verdict(&agreement::<MpiBackend>(s, Some(0.0)), false);
+        for (name, v) in [
+            (s.name.to_string(), run),
+            (format!("agreement::{}", s.name), agree),
+        ] {
+            let (kind, msg) = match v {
+                Verdict::Pass(m) => ("PASS", m),
+                Verdict::NotRun(m) => ("NOTRUN", m),
+                Verdict::Fail(m) => ("FAIL", m),
+            };
+            lines.push(format!(
+                "VERDICT {name} {kind} {}",
+                msg.replace('\n', " / ")
+            ));
+        }
+    }
+    Ok(if particula_mpi::rank() == 0 {
+        format!("the conformance suite\n{}", lines.join("\n"))
+    } else {
+        String::new()
+    })
+}
+
+/// The suite's verdicts from one mpirun, shared by its tests.
+fn conformance_verdicts() -> &'static Result<HashMap<String, (String, String)>, String> {
+    static V: OnceLock<Result<HashMap<String, (String, String)>, String>> = OnceLock::new();
+    V.get_or_init(|| {
+        let (ok, text) = mpirun(CONFORMANCE_RANKS, "conformance")?;
+        let map: HashMap<_, _> = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("VERDICT "))
+            .filter_map(|l| {
+                let mut it = l.splitn(3, ' ');
+                Some((
+                    it.next()?.to_string(),
+                    (it.next()?.to_string(), it.next().unwrap_or("").to_string()),
+                ))
+            })
+            .collect();
+        if !ok || map.is_empty() {
+            return Err(format!("mpirun -np {CONFORMANCE_RANKS} failed:\n{text}"));
+        }
+        Ok(map)
+    })
+}
+
+fn conformance_trial(name: &str) -> Result<Completion, Failed> {
+    if let Some(c) = not_here() {
+        return c;
+    }
+    let map = conformance_verdicts().as_ref().map_err(|e| e.clone())?;
+    match map.get(name) {
+        Some((k, _)) if k == "PASS" => Ok(Completion::Completed),
+        Some((k, m)) if k == "NOTRUN" => Ok(Completion::ignored_with(m.clone())),
+        Some((_, m)) => Err(m.clone().into()),
+        None => Err(format!("no verdict for {name}").into()),
+    }
+}
 
 /// A case: its scene, steps, and what the decomposition must have done at
 /// more than one rank (particles migrated, boundaries rebalanced).
@@ -223,14 +304,20 @@ fn missing_mpi() -> Option<String> {
     }
 }
 
-fn run_under_mpirun(np: usize, case: &str) -> Result<Completion, Failed> {
-    if let Some(why) = missing_mpi() {
-        return if device_required() {
+/// `Some` verdict when MPI cannot run here: ignored, or failed where MPI
+/// is required (CI).
+fn not_here() -> Option<Result<Completion, Failed>> {
+    missing_mpi().map(|why| {
+        if device_required() {
             Err(format!("MPI is required here (CI) but {why}").into())
         } else {
             Ok(Completion::ignored_with(why))
-        };
-    }
+        }
+    })
+}
+
+/// Runs this binary's `case` under `mpirun -np np`: (success, output).
+fn mpirun(np: usize, case: &str) -> Result<(bool, String), String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let out = Command::new("mpirun")
         .args(["--oversubscribe", "-np", &np.to_string()])
@@ -246,16 +333,29 @@ fn run_under_mpirun(np: usize, case: &str) -> Result<Completion, Failed> {
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)
     );
-    if out.status.success() && text.contains("PASS") {
+    Ok((out.status.success(), text))
+}
+
+fn run_under_mpirun(np: usize, case: &str) -> Result<Completion, Failed> {
+    if let Some(c) = not_here() {
+        return c;
+    }
+    let (ok, text) = mpirun(np, case)?;
+    if ok && text.contains("PASS") {
         Ok(Completion::Completed)
     } else {
-        Err(format!("mpirun -np {np} ({}):\n{text}", out.status).into())
+        Err(format!("mpirun -np {np}:\n{text}").into())
     }
 }
 
 fn main() {
     if let Ok(case) = std::env::var("PARTICULA_MPI_CASE") {
-        let code = match worker(&case) {
+        let r = if case == "conformance" {
+            conformance_worker()
+        } else {
+            worker(&case)
+        };
+        let code = match r {
             Ok(s) if s.is_empty() => 0,
             Ok(s) => {
                 println!("PASS {s}");
@@ -276,6 +376,14 @@ fn main() {
             trials.push(Trial::ignorable_test(
                 format!("ranks{np}::{name}"),
                 move || run_under_mpirun(np, name),
+            ));
+        }
+    }
+    for s in particula_conformance::scenarios::all() {
+        for name in [s.name.to_string(), format!("agreement::{}", s.name)] {
+            trials.push(Trial::ignorable_test(
+                format!("conformance{CONFORMANCE_RANKS}::{name}"),
+                move || conformance_trial(&name),
             ));
         }
     }
