@@ -63,9 +63,12 @@ fn conformance_worker() -> Result<String, String> {
     })
 }
 
+/// Test name → (PASS | NOTRUN | FAIL, message), or why mpirun failed.
+type Verdicts = Result<HashMap<String, (String, String)>, String>;
+
 /// The suite's verdicts from one mpirun, shared by its tests.
-fn conformance_verdicts() -> &'static Result<HashMap<String, (String, String)>, String> {
-    static V: OnceLock<Result<HashMap<String, (String, String)>, String>> = OnceLock::new();
+fn conformance_verdicts() -> &'static Verdicts {
+    static V: OnceLock<Verdicts> = OnceLock::new();
     V.get_or_init(|| {
         let (ok, text) = mpirun(CONFORMANCE_RANKS, "conformance")?;
         let map: HashMap<_, _> = text
