@@ -474,7 +474,12 @@ impl<R: Wire> Dom<R> {
             lo = lo.min(c);
             hi = hi.max(c);
         }
-        let mut mins = [lo.x, lo.y, lo.z, -hi.x, -hi.y, -hi.z].map(|v| v as i64);
+        // (i64: a rank without particles has hi = i32::MIN, whose negation
+        // overflows i32)
+        let mut mins = [lo.x, lo.y, lo.z, hi.x, hi.y, hi.z].map(|v| v as i64);
+        for m in &mut mins[3..] {
+            *m = -*m;
+        }
         self.comm.min(&mut mins);
         let (glo, ghi) = (
             IVec3::new(mins[0] as i32, mins[1] as i32, mins[2] as i32),
@@ -491,11 +496,17 @@ impl<R: Wire> Dom<R> {
             let bins = (l1 - l0 + 1).clamp(1, HISTOGRAM_BINS) as usize;
             let mut h = histogram(cells.iter().map(|c| c[axis] as i64), l0, bins);
             self.comm.sum(&mut h);
-            self.bounds = quantile_bounds(&h, l0, size);
-            self.counters.rebalances += 1;
-            counts.fill(0);
-            for b in 0..bins {
-                counts[self.owner(l0 + b as i64)] += h[b];
+            let bounds = quantile_bounds(&h, l0, size);
+            let mut balanced = vec![0i64; size];
+            for (b, &c) in h.iter().enumerate() {
+                balanced[bounds.partition_point(|&x| x <= l0 + b as i64) - 1] += c;
+            }
+            // Only when it helps: particles in too few layers cannot be
+            // split further (every rank decides alike from the same sums).
+            if balanced.iter().copied().max().unwrap_or(0) < max {
+                self.bounds = bounds;
+                self.counters.rebalances += 1;
+                counts = balanced;
             }
         }
         self.counters.max_owned = counts.iter().copied().max().unwrap_or(0) as u64;

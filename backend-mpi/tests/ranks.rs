@@ -19,11 +19,14 @@
 //! the cases are reported *ignored* with the reason — and fail instead
 //! where `particula_core::backend::device_required()` holds (CI).
 
-use glam::DVec3;
+use glam::{DVec3, UVec3};
 use libtest_mimic::{Arguments, Completion, Failed, Trial};
 use particula_conformance::harness::{agreement, run_scenario, verdict, Verdict};
 use particula_core::backend::device_required;
-use particula_core::{scenes, Backend, BackendError, GridStrategy, Order, Plan, Precision, Scene};
+use particula_core::{
+    scenes, Backend, BackendError, CellSize, Collider, GridStrategy, Order, Plan, Precision, Scene,
+    SceneBuilder, Side,
+};
 use particula_cpu::CpuBackend;
 use particula_mpi::MpiBackend;
 use std::collections::HashMap;
@@ -189,6 +192,50 @@ fn cases() -> Vec<Case> {
             migrates: false,
             rebalances: false,
         },
+        // Two overlapping blocks 5 000 m apart in one box: the serial grid's cell box
+        // is far above 4 cells per particle, so it hashes the cells and its
+        // cell order is by bucket (the order key's hashed form).
+        Case {
+            name: "sparse_hashed",
+            scene: || {
+                let mut b = SceneBuilder::new();
+                // In shuffled user order, so the serial state's order inside
+                // a cell soon differs from the user's.
+                let mut rng = particula_core::rng::SplitMix64::new(7);
+                let mut ps: Vec<DVec3> = Vec::new();
+                for x in [0.0, 5000.0] {
+                    for k in 0..512u32 {
+                        let c = UVec3::new(k % 8, (k / 8) % 8, k / 64).as_dvec3();
+                        ps.push(DVec3::new(x, 2.0, 0.0) + c * 0.42);
+                    }
+                }
+                b.collider(Collider::Box {
+                    min: DVec3::new(-1.0, 0.0, -1.0),
+                    max: DVec3::new(5005.0, 20.0, 4.0),
+                    side: Side::Inside,
+                });
+                for i in (1..ps.len()).rev() {
+                    ps.swap(i, (rng.next_f64() * (i + 1) as f64) as usize);
+                }
+                for p in ps {
+                    b.particle(p, 0.25, 1.0);
+                }
+                b.collisions(GridStrategy::SortedCells);
+                b.gravity(DVec3::new(0.0, -9.81, 3.0));
+                let s = b.solver();
+                s.order = Order::Jacobi;
+                s.averaging = true;
+                s.iterations = 4;
+                let mut scene = b.build();
+                // Cells of 3 diameters hold a dozen particles each, so the
+                // order inside a cell decides the gathers' sums.
+                scene.collisions.cell_size = CellSize::Fixed(1.5);
+                scene
+            },
+            steps: 60,
+            migrates: false,
+            rebalances: false,
+        },
         Case {
             name: "cloth",
             scene: || scenes::cloth(12),
@@ -323,7 +370,14 @@ fn not_here() -> Option<Result<Completion, Failed>> {
 fn mpirun(np: usize, case: &str) -> Result<(bool, String), String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let out = Command::new("mpirun")
-        .args(["--oversubscribe", "-np", &np.to_string()])
+        // --timeout: a hung job fails the test instead of hanging cargo.
+        .args([
+            "--oversubscribe",
+            "--timeout",
+            "600",
+            "-np",
+            &np.to_string(),
+        ])
         .arg(exe)
         .env("PARTICULA_MPI_CASE", case)
         // Containers and CI run as root; OpenMPI refuses without these.
@@ -353,6 +407,13 @@ fn run_under_mpirun(np: usize, case: &str) -> Result<Completion, Failed> {
 
 fn main() {
     if let Ok(case) = std::env::var("PARTICULA_MPI_CASE") {
+        // A panicking rank must end the job (mpirun then stops the others)
+        // rather than wait in MPI_Finalize for ranks that wait for it.
+        let report = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            report(info);
+            std::process::abort();
+        }));
         let r = if case == "conformance" {
             conformance_worker()
         } else {
