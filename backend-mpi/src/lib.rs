@@ -17,7 +17,8 @@
 //! 2. *Decompose*: particles whose cell left the slab migrate to their new
 //!    owner; when the largest slab holds more than 10 % above the mean
 //!    count, the slab boundaries are moved to the particle-count quantiles
-//!    (rebalancing); the ghosts are exchanged: every particle within
+//!    of a global layer histogram (rebalancing; skipped when the quantiles
+//!    would not lower the largest count); the ghosts are exchanged: every particle within
 //!    [`halo_cells`] cells of a neighbour's slab (two cells under
 //!    averaging, so that the contact counts `c_j` of the first ghost layer,
 //!    which the divisor ω / max(c_i, c_j) of docs/MODEL.md §4.3 reads, are
