@@ -58,7 +58,7 @@ fn main() {
         );
         return;
     }
-    let mpi = match particula_mpi::init() {
+    let _mpi = match particula_mpi::init() {
         Ok(m) => m,
         Err(e) => {
             eprintln!("{e}");
@@ -91,6 +91,6 @@ fn main() {
             m.imbalance(n),
         );
     }
-    drop(sim);
-    drop(mpi);
+    // `sim` is dropped before `_mpi` (reverse declaration order): MPI is
+    // finalised last.
 }
