@@ -1,0 +1,476 @@
+//! The MPI backend against the serial backend, under
+//! `mpirun --oversubscribe -np 1|2|3`, run by `cargo test` with a custom
+//! harness (`libtest-mimic`): each `ranksN::CASE` starts this same test
+//! binary under mpirun with `PARTICULA_MPI_CASE=CASE`; every rank runs the
+//! case on particula-mpi and rank 0 compares the result with particula-cpu
+//! bit for bit (Jacobi: docs/MODEL.md §4.2 makes each particle's sum
+//! independent of how the particles are split, so the tolerance is zero).
+//!
+//! `conformance1::SCENARIO` (and `conformance1::agreement::SCENARIO`)
+//! run the conformance suite (particula-conformance) on the MPI backend
+//! (one rank: the suite runs thousands of substeps per scenario, and every
+//! substep synchronises the ranks several times, which two oversubscribed
+//! ranks on a shared 2-core machine make too slow for CI), in one
+//! mpirun for the whole suite: the scenario's checks, and agreement with
+//! particula-cpu over the scenario's first steps demanded bit for bit.
+//! Scenarios whose options the backend lacks are reported *ignored*.
+//!
+//! Built without `--cfg particula_mpi`, or without `mpirun` on the PATH,
+//! the cases are reported *ignored* with the reason — and fail instead
+//! where `particula_core::backend::device_required()` holds (CI).
+
+use glam::{DVec3, UVec3};
+use libtest_mimic::{Arguments, Completion, Failed, Trial};
+use particula_conformance::harness::{agreement, run_scenario, verdict, Verdict};
+use particula_core::backend::device_required;
+use particula_core::{
+    scenes, Backend, BackendError, CellSize, Collider, GridStrategy, Order, Plan, Precision, Scene,
+    SceneBuilder, Side,
+};
+use particula_cpu::CpuBackend;
+use particula_mpi::MpiBackend;
+use std::collections::HashMap;
+use std::process::Command;
+use std::sync::OnceLock;
+
+/// Ranks the conformance suite runs on.
+const CONFORMANCE_RANKS: usize = 1;
+
+/// Every conformance scenario and its agreement on this rank; rank 0
+/// prints one `VERDICT name KIND message` line per test.
+fn conformance_worker() -> Result<String, String> {
+    let _mpi = particula_mpi::init().map_err(|e| e.to_string())?;
+    let mut lines = Vec::new();
+    for s in particula_conformance::scenarios::all() {
+        let run = verdict(&run_scenario::<MpiBackend>(s), false);
+        let agree = verdict(&agreement::<MpiBackend>(s, Some(0.0)), false);
+        for (name, v) in [
+            (s.name.to_string(), run),
+            (format!("agreement::{}", s.name), agree),
+        ] {
+            let (kind, msg) = match v {
+                Verdict::Pass(m) => ("PASS", m),
+                Verdict::NotRun(m) => ("NOTRUN", m),
+                Verdict::Fail(m) => ("FAIL", m),
+            };
+            lines.push(format!(
+                "VERDICT {name} {kind} {}",
+                msg.replace('\n', " / ")
+            ));
+        }
+    }
+    Ok(if particula_mpi::rank() == 0 {
+        format!("the conformance suite\n{}", lines.join("\n"))
+    } else {
+        String::new()
+    })
+}
+
+/// Test name → (PASS | NOTRUN | FAIL, message), or why mpirun failed.
+type Verdicts = Result<HashMap<String, (String, String)>, String>;
+
+/// The suite's verdicts from one mpirun, shared by its tests.
+fn conformance_verdicts() -> &'static Verdicts {
+    static V: OnceLock<Verdicts> = OnceLock::new();
+    V.get_or_init(|| {
+        let (ok, text) = mpirun(CONFORMANCE_RANKS, "conformance")?;
+        let map: HashMap<_, _> = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("VERDICT "))
+            .filter_map(|l| {
+                let mut it = l.splitn(3, ' ');
+                Some((
+                    it.next()?.to_string(),
+                    (it.next()?.to_string(), it.next().unwrap_or("").to_string()),
+                ))
+            })
+            .collect();
+        if !ok || map.is_empty() {
+            return Err(format!("mpirun -np {CONFORMANCE_RANKS} failed:\n{text}"));
+        }
+        Ok(map)
+    })
+}
+
+fn conformance_trial(name: &str) -> Result<Completion, Failed> {
+    if let Some(c) = not_here() {
+        return c;
+    }
+    let map = conformance_verdicts().as_ref().map_err(|e| e.clone())?;
+    match map.get(name) {
+        Some((k, _)) if k == "PASS" => Ok(Completion::Completed),
+        Some((k, m)) if k == "NOTRUN" => Ok(Completion::ignored_with(m.clone())),
+        Some((_, m)) => Err(m.clone().into()),
+        None => Err(format!("no verdict for {name}").into()),
+    }
+}
+
+/// A case: its scene, steps, and what the decomposition must have done at
+/// more than one rank (particles migrated, boundaries rebalanced).
+struct Case {
+    name: &'static str,
+    scene: fn() -> Scene,
+    steps: u32,
+    migrates: bool,
+    rebalances: bool,
+}
+
+fn jacobi(mut s: Scene) -> Scene {
+    s.solver.order = Order::Jacobi;
+    s
+}
+
+fn cases() -> Vec<Case> {
+    vec![
+        Case {
+            name: "box_sorted",
+            scene: || scenes::granular_box(400, GridStrategy::SortedCells),
+            steps: 40,
+            migrates: false,
+            rebalances: false,
+        },
+        Case {
+            name: "box_sorted_averaging",
+            scene: || {
+                let mut s = scenes::granular_box(400, GridStrategy::SortedCells);
+                s.solver.averaging = !s.solver.averaging;
+                s
+            },
+            steps: 40,
+            migrates: false,
+            rebalances: false,
+        },
+        Case {
+            name: "box_linked",
+            scene: || scenes::granular_box(400, GridStrategy::LinkedCells),
+            steps: 40,
+            migrates: false,
+            rebalances: false,
+        },
+        Case {
+            name: "box_f32",
+            scene: || {
+                let mut s = scenes::granular_box(400, GridStrategy::SortedCells);
+                s.solver.precision = Precision::F32;
+                s
+            },
+            steps: 40,
+            migrates: false,
+            rebalances: false,
+        },
+        // Gravity along the slab axis: the pile slides across the slab
+        // boundaries (migration) and into one end (rebalancing).
+        Case {
+            name: "box_sideways",
+            scene: || {
+                let mut s = scenes::granular_box(400, GridStrategy::SortedCells);
+                s.forces.gravity = DVec3::new(-9.81, 0.0, -4.0);
+                s
+            },
+            steps: 90,
+            migrates: true,
+            rebalances: true,
+        },
+        // Bars (cloth, chain), anchors, a guide, colliders and contacts,
+        // with bars and contacts across slab boundaries.
+        Case {
+            name: "demo_linked",
+            scene: || jacobi(scenes::demo()),
+            steps: 30,
+            migrates: false,
+            rebalances: false,
+        },
+        Case {
+            name: "demo_sorted_averaging",
+            scene: || {
+                let mut s = jacobi(scenes::demo());
+                s.collisions.strategy = GridStrategy::SortedCells;
+                s.solver.averaging = true;
+                s
+            },
+            steps: 30,
+            migrates: false,
+            rebalances: false,
+        },
+        // Two overlapping blocks 5 000 m apart in one box: the serial grid's cell box
+        // is far above 4 cells per particle, so it hashes the cells and its
+        // cell order is by bucket (the order key's hashed form).
+        Case {
+            name: "sparse_hashed",
+            scene: || {
+                let mut b = SceneBuilder::new();
+                // In shuffled user order, so the serial state's order inside
+                // a cell soon differs from the user's.
+                let mut rng = particula_core::rng::SplitMix64::new(7);
+                let mut ps: Vec<DVec3> = Vec::new();
+                for x in [0.0, 5000.0] {
+                    for k in 0..512u32 {
+                        let c = UVec3::new(k % 8, (k / 8) % 8, k / 64).as_dvec3();
+                        ps.push(DVec3::new(x, 2.0, 0.0) + c * 0.42);
+                    }
+                }
+                b.collider(Collider::Box {
+                    min: DVec3::new(-1.0, 0.0, -1.0),
+                    max: DVec3::new(5005.0, 20.0, 4.0),
+                    side: Side::Inside,
+                });
+                for i in (1..ps.len()).rev() {
+                    ps.swap(i, (rng.next_f64() * (i + 1) as f64) as usize);
+                }
+                for p in ps {
+                    b.particle(p, 0.25, 1.0);
+                }
+                b.collisions(GridStrategy::SortedCells);
+                b.gravity(DVec3::new(0.0, -9.81, 3.0));
+                let s = b.solver();
+                s.order = Order::Jacobi;
+                s.averaging = true;
+                s.iterations = 4;
+                let mut scene = b.build();
+                // Cells of 3 diameters hold a dozen particles each, so the
+                // order inside a cell decides the gathers' sums.
+                scene.collisions.cell_size = CellSize::Fixed(1.5);
+                scene
+            },
+            steps: 60,
+            migrates: false,
+            rebalances: false,
+        },
+        Case {
+            name: "cloth",
+            scene: || scenes::cloth(12),
+            steps: 30,
+            migrates: false,
+            rebalances: false,
+        },
+    ]
+}
+
+fn plan(c: &Case) -> Plan {
+    (c.scene)().validate().expect("case scenes validate")
+}
+
+fn read(b: &mut dyn Backend, n: usize) -> (Vec<DVec3>, Vec<DVec3>) {
+    let (mut x, mut d) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+    b.read_positions(&mut x).expect("read");
+    b.read_displacements(&mut d).expect("read");
+    (x, d)
+}
+
+/// The first particle whose bits differ, as a message.
+fn first_difference(what: &str, a: &[DVec3], b: &[DVec3]) -> Option<String> {
+    let bits = |v: DVec3| v.to_array().map(f64::to_bits);
+    a.iter()
+        .zip(b)
+        .position(|(p, q)| bits(*p) != bits(*q))
+        .map(|i| {
+            let differing = a.iter().zip(b).filter(|(p, q)| bits(**p) != bits(**q));
+            format!(
+                "{what}: {} of {} particles differ; first {i}: mpi {:?} cpu {:?}",
+                differing.count(),
+                a.len(),
+                a[i],
+                b[i]
+            )
+        })
+}
+
+/// One rank of a case under mpirun; returns rank 0's verdict.
+fn worker(name: &str) -> Result<String, String> {
+    let _mpi = particula_mpi::init().map_err(|e| e.to_string())?;
+    let rank = particula_mpi::rank();
+    let case = cases()
+        .into_iter()
+        .find(|c| c.name == name)
+        .ok_or_else(|| format!("no case {name}"))?;
+    let plan = plan(&case);
+    let n = plan.len();
+    let mut sim = MpiBackend::new(&plan).map_err(|e| e.to_string())?;
+    // Two calls, with a write-back of the state in between (must change
+    // nothing), so state survives between calls.
+    sim.step(case.steps / 2).map_err(|e| e.to_string())?;
+    let (x, d) = read(&mut sim, n);
+    sim.write_state(&x, &d).map_err(|e| e.to_string())?;
+    let mut migrated = sim.mpi_stats().migrated;
+    let mut rebalances = sim.mpi_stats().rebalances;
+    sim.step(case.steps - case.steps / 2)
+        .map_err(|e| e.to_string())?;
+    migrated += sim.mpi_stats().migrated;
+    rebalances += sim.mpi_stats().rebalances;
+    let (x, d) = read(&mut sim, n);
+    let ms = sim.mpi_stats().clone();
+    if rank != 0 {
+        return Ok(String::new());
+    }
+    let mut cpu = CpuBackend::new(&plan).map_err(|e| e.to_string())?;
+    cpu.step(case.steps / 2).map_err(|e| e.to_string())?;
+    cpu.step(case.steps - case.steps / 2)
+        .map_err(|e| e.to_string())?;
+    let (cx, cd) = read(&mut cpu, n);
+    let mut errors: Vec<String> = [
+        first_difference("positions", &x, &cx),
+        first_difference("displacements", &d, &cd),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    // The run must have been non-trivial: particles moved.
+    if x == plan.scene().particles.positions {
+        errors.push("nothing moved".into());
+    }
+    if ms.ranks > 1 {
+        if case.migrates && migrated == 0 {
+            errors.push("no particle migrated".into());
+        }
+        if case.rebalances && rebalances == 0 {
+            errors.push("the slabs were never rebalanced".into());
+        }
+        if ms.halo_bytes == 0 || ms.messages == 0 {
+            errors.push("no halo exchanged".into());
+        }
+    }
+    let summary = format!(
+        "{} ranks, {n} particles, {} steps: migrated {migrated}, rebalances {rebalances}, \
+         halo {} B and {} messages in the last call",
+        ms.ranks, case.steps, ms.halo_bytes, ms.messages
+    );
+    if errors.is_empty() {
+        Ok(summary)
+    } else {
+        Err(format!("{summary}\n{}", errors.join("\n")))
+    }
+}
+
+/// Why MPI cases cannot run here, if they cannot.
+fn missing_mpi() -> Option<String> {
+    if !particula_mpi::BUILT_WITH_MPI {
+        return MpiBackend::new(&plan(&cases()[0]))
+            .err()
+            .map(|e| e.to_string());
+    }
+    match Command::new("mpirun").arg("--version").output() {
+        Ok(o) if o.status.success() => None,
+        _ => Some("`mpirun` is not on the PATH (apt-get install openmpi-bin)".into()),
+    }
+}
+
+/// `Some` verdict when MPI cannot run here: ignored, or failed where MPI
+/// is required (CI).
+fn not_here() -> Option<Result<Completion, Failed>> {
+    missing_mpi().map(|why| {
+        if device_required() {
+            Err(format!("MPI is required here (CI) but {why}").into())
+        } else {
+            Ok(Completion::ignored_with(why))
+        }
+    })
+}
+
+/// Runs this binary's `case` under `mpirun -np np`: (success, output).
+fn mpirun(np: usize, case: &str) -> Result<(bool, String), String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let out = Command::new("mpirun")
+        // --timeout: a hung job fails the test instead of hanging cargo.
+        .args([
+            "--oversubscribe",
+            "--timeout",
+            "600",
+            "-np",
+            &np.to_string(),
+        ])
+        .arg(exe)
+        .env("PARTICULA_MPI_CASE", case)
+        // Containers and CI run as root; OpenMPI refuses without these.
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .output()
+        .map_err(|e| format!("cannot start mpirun: {e}"))?;
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Ok((out.status.success(), text))
+}
+
+fn run_under_mpirun(np: usize, case: &str) -> Result<Completion, Failed> {
+    if let Some(c) = not_here() {
+        return c;
+    }
+    let (ok, text) = mpirun(np, case)?;
+    if ok && text.contains("PASS") {
+        Ok(Completion::Completed)
+    } else {
+        Err(format!("mpirun -np {np}:\n{text}").into())
+    }
+}
+
+fn main() {
+    if let Ok(case) = std::env::var("PARTICULA_MPI_CASE") {
+        // A panicking rank must end the job (mpirun then stops the others)
+        // rather than wait in MPI_Finalize for ranks that wait for it.
+        let report = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            report(info);
+            std::process::abort();
+        }));
+        let r = if case == "conformance" {
+            conformance_worker()
+        } else {
+            worker(&case)
+        };
+        let code = match r {
+            Ok(s) if s.is_empty() => 0,
+            Ok(s) => {
+                println!("PASS {s}");
+                0
+            }
+            Err(e) => {
+                println!("FAIL {e}");
+                1
+            }
+        };
+        std::process::exit(code);
+    }
+    let args = Arguments::from_args();
+    let mut trials = Vec::new();
+    for np in [1usize, 2, 3] {
+        for c in cases() {
+            let name = c.name;
+            trials.push(Trial::ignorable_test(
+                format!("ranks{np}::{name}"),
+                move || run_under_mpirun(np, name),
+            ));
+        }
+    }
+    for s in particula_conformance::scenarios::all() {
+        for name in [s.name.to_string(), format!("agreement::{}", s.name)] {
+            trials.push(Trial::ignorable_test(
+                format!("conformance{CONFORMANCE_RANKS}::{name}"),
+                move || conformance_trial(&name),
+            ));
+        }
+    }
+    // No MPI needed: options the backend lacks are refused before MPI is
+    // touched, naming the option.
+    trials.push(Trial::test("unsupported_options_are_refused", || {
+        let mut refused = Vec::new();
+        let box_ = || scenes::granular_box(50, GridStrategy::SortedCells);
+        let mut gs = box_();
+        gs.solver.order = Order::GaussSeidel;
+        let mut col = jacobi(scenes::cloth(4));
+        col.solver.order = Order::Coloured;
+        let multi = scenes::granular_box(50, GridStrategy::MultiCell);
+        for (s, option) in [(gs, "order"), (col, "order"), (multi, "MultiCell")] {
+            match MpiBackend::new(&s.validate().map_err(|e| e.to_string())?) {
+                Err(BackendError::Unsupported { option: o, .. }) if o.contains(option) => {
+                    refused.push(o)
+                }
+                other => return Err(format!("expected Unsupported {option}, got {other:?}").into()),
+            }
+        }
+        assert_eq!(refused.len(), 3);
+        Ok(())
+    }));
+    libtest_mimic::run(&args, trials).exit();
+}
