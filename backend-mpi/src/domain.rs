@@ -5,11 +5,10 @@
 
 use crate::comm::Comm;
 use glam::{DVec3, IVec3};
-use particula_core::cells::{Grid, DENSE_CELLS_PER_PARTICLE};
+use particula_core::cells::Grid;
 use particula_core::contact::{
     apply, bar_counts, bar_scale, ContactPass, JacobiBuffers, NeighbourList, LIST_CAPACITY,
 };
-use particula_core::grid::{cell_hash, table_size};
 use particula_core::math::{guide_correction, integrate, point_correction};
 use particula_core::state::{collide_particle, run_substep, Model, State};
 use particula_core::{Attribute, GridStrategy, Plan, Real, Stage, Stages, StepStats, Vector};
@@ -67,37 +66,6 @@ fn take_v<R: Wire>(b: &[u8]) -> R::V {
 
 fn take_u32(b: &[u8]) -> u32 {
     u32::from_le_bytes(b[..4].try_into().expect("4 bytes"))
-}
-
-/// A particle's place in the serial state's order: its cell's position
-/// in the serial grid's cell order and its rank inside the cell (before
-/// the first substep: key 0 and the user index).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
-struct Seq {
-    key: u128,
-    rank: u32,
-}
-
-const SEQ_BYTES: usize = 20;
-
-impl Seq {
-    fn put(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.key.to_le_bytes());
-        out.extend_from_slice(&self.rank.to_le_bytes());
-    }
-    fn take(b: &[u8]) -> Self {
-        Seq {
-            key: u128::from_le_bytes(b[..16].try_into().expect("16 bytes")),
-            rank: take_u32(&b[16..]),
-        }
-    }
-}
-
-/// Cells in lexicographic (z, y, x) order: the dense layout's linear index
-/// order for any box, and the order of `NEIGHBOURS`.
-fn lexi(c: IVec3) -> u128 {
-    let u = |v: i32| (v as i64 + (1i64 << 31)) as u128;
-    (u(c.z) << 64) | (u(c.y) << 32) | u(c.x)
 }
 
 /// Slab boundaries at the particle-count quantiles of a layer histogram
@@ -201,7 +169,6 @@ pub struct Dom<R: Wire> {
     /// Local state in slot order: own particles and ghosts.
     st: State<R>,
     gid: Vec<u32>,
-    seq: Vec<Seq>,
     own: Vec<bool>,
     /// User index → local slot (own and ghost), NONE elsewhere.
     slot_of: Vec<u32>,
@@ -283,6 +250,7 @@ impl<R: Wire> Dom<R> {
             d: mine.iter().map(|&i| full.d[i]).collect(),
             radius: local_attr(&full.radius, &mine),
             inv_mass: local_attr(&full.inv_mass, &mine),
+            origin: full.origin,
         };
         let has_bars = stages.has(Stage::Bars);
         let pairs = model.bar_pairs();
@@ -328,13 +296,6 @@ impl<R: Wire> Dom<R> {
             bounds,
             st,
             gid: mine.iter().map(|&i| i as u32).collect(),
-            seq: mine
-                .iter()
-                .map(|&i| Seq {
-                    key: 0,
-                    rank: i as u32,
-                })
-                .collect(),
             own: vec![true; own_n],
             slot_of,
             grid: None,
@@ -431,7 +392,6 @@ impl<R: Wire> Dom<R> {
         self.st.x = pick(&self.st.x, order);
         self.st.d = pick(&self.st.d, order);
         self.gid = pick(&self.gid, order);
-        self.seq = pick(&self.seq, order);
         self.own = pick(&self.own, order);
         self.st.radius = Self::global_attr(&self.radius, &self.gid);
         self.st.inv_mass = Self::global_attr(&self.inv_mass, &self.gid);
@@ -512,8 +472,8 @@ impl<R: Wire> Dom<R> {
         self.counters.max_owned = counts.iter().copied().max().unwrap_or(0) as u64;
         self.counters.min_owned = counts.iter().copied().min().unwrap_or(0) as u64;
 
-        // Migration: (user index, order key, x, d) to the new owner.
-        let rec = 4 + SEQ_BYTES + 6 * R::BYTES;
+        // Migration: (user index, x, d) to the new owner.
+        let rec = 4 + 6 * R::BYTES;
         let mut out = vec![Vec::new(); size];
         let mut keep = Vec::with_capacity(own_n);
         for (s, c) in cells.iter().enumerate() {
@@ -523,7 +483,6 @@ impl<R: Wire> Dom<R> {
             } else {
                 let b = &mut out[o];
                 b.extend_from_slice(&self.gid[s].to_le_bytes());
-                self.seq[s].put(b);
                 put_v::<R>(self.st.x[s], b);
                 put_v::<R>(self.st.d[s], b);
                 self.slot_of[self.gid[s] as usize] = NONE;
@@ -534,11 +493,8 @@ impl<R: Wire> Dom<R> {
         self.reorder(&keep);
         for r in inbox.chunks_exact(rec) {
             self.gid.push(take_u32(r));
-            self.seq.push(Seq::take(&r[4..]));
-            self.st.x.push(take_v::<R>(&r[4 + SEQ_BYTES..]));
-            self.st
-                .d
-                .push(take_v::<R>(&r[4 + SEQ_BYTES + 3 * R::BYTES..]));
+            self.st.x.push(take_v::<R>(&r[4..]));
+            self.st.d.push(take_v::<R>(&r[4 + 3 * R::BYTES..]));
             self.own.push(true);
         }
         let own_n = self.gid.len();
@@ -587,7 +543,7 @@ impl<R: Wire> Dom<R> {
                 }
             }
         }
-        let grec = 4 + SEQ_BYTES + 3 * R::BYTES;
+        let grec = 4 + 3 * R::BYTES;
         let mut out = vec![Vec::new(); size];
         for (r, list) in send.iter_mut().enumerate() {
             list.sort_unstable();
@@ -596,7 +552,6 @@ impl<R: Wire> Dom<R> {
                 let s = s as usize;
                 let b = &mut out[r];
                 b.extend_from_slice(&self.gid[s].to_le_bytes());
-                self.seq[s].put(b);
                 put_v::<R>(self.st.x[s], b);
             }
         }
@@ -606,8 +561,7 @@ impl<R: Wire> Dom<R> {
             for g in inbox[starts[r]..starts[r + 1]].chunks_exact(grec) {
                 recv[r].push(self.gid.len() as u32);
                 self.gid.push(take_u32(g));
-                self.seq.push(Seq::take(&g[4..]));
-                let x = take_v::<R>(&g[4 + SEQ_BYTES..]);
+                let x = take_v::<R>(&g[4..]);
                 self.st.x.push(x);
                 self.st.d.push(R::V::ZERO);
                 self.own.push(false);
@@ -616,14 +570,10 @@ impl<R: Wire> Dom<R> {
         let total = self.gid.len();
         self.counters.ghosts += (total - own_n) as u64;
 
-        // The serial state's order: by order key (cell-ordered state) or by
-        // user index, then core's grid.
+        // The serial state's order: by user index (the serial grids keep a
+        // cell's particles in user order), then core's grid.
         let mut order: Vec<usize> = (0..total).collect();
-        if self.strategy == Some(GridStrategy::SortedCells) {
-            order.sort_unstable_by_key(|&k| self.seq[k]);
-        } else {
-            order.sort_unstable_by_key(|&k| self.gid[k]);
-        }
+        order.sort_unstable_by_key(|&k| self.gid[k]);
         self.reorder(&order);
         // arrival index → slot
         let mut slot = vec![0u32; total];
@@ -636,7 +586,6 @@ impl<R: Wire> Dom<R> {
             if let Some((user_of, _)) = grid.permutation() {
                 let idx: Vec<usize> = user_of.iter().map(|&u| u as usize).collect();
                 self.gid = idx.iter().map(|&k| self.gid[k]).collect();
-                self.seq = idx.iter().map(|&k| self.seq[k]).collect();
                 self.own = idx.iter().map(|&k| self.own[k]).collect();
                 let mut inv = vec![0u32; total];
                 for (s, &k) in idx.iter().enumerate() {
@@ -652,9 +601,6 @@ impl<R: Wire> Dom<R> {
                 JacobiBuffers::new(total, self.model.averaging, sorted.then_some(self.cell))
             });
             self.grid = Some(grid);
-            if sorted {
-                self.renumber(glo, ghi);
-            }
         }
         for &g in &self.gid {
             self.slot_of[g as usize] = NONE;
@@ -732,41 +678,6 @@ impl<R: Wire> Dom<R> {
             .filter_map(|(k, g)| own_slot(g.particle).map(|s| (k as u32, s)))
             .collect();
         self.acc = Acc::new(total);
-    }
-
-    /// New order keys of the own particles after a build of the
-    /// cell-ordered grid: the serial grid's cell order (dense: lexicographic;
-    /// hashed: by bucket, then lexicographic, docs/MODEL.md §5), decided
-    /// from the global cell box `glo..=ghi` exactly as `Sorted` decides,
-    /// and the rank inside the cell.
-    fn renumber(&mut self, glo: IVec3, ghi: IVec3) {
-        let n = self.n as u64;
-        let extent = |a: i32, b: i32| (b as i64 - a as i64 + 1).max(1) as u64;
-        let dense_cells = extent(glo.x, ghi.x)
-            .saturating_mul(extent(glo.y, ghi.y))
-            .saturating_mul(extent(glo.z, ghi.z));
-        let dense = n > 0 && dense_cells <= DENSE_CELLS_PER_PARTICLE * n + 64;
-        let mask = (table_size(self.n) - 1) as u32;
-        let mut prev: Option<IVec3> = None;
-        let mut r = 0u32;
-        for s in 0..self.gid.len() {
-            if !self.own[s] {
-                continue;
-            }
-            let c = self.st.x[s].cell(self.inv_cell);
-            if prev == Some(c) {
-                r += 1;
-            } else {
-                r = 0;
-                prev = Some(c);
-            }
-            let key = if dense {
-                lexi(c)
-            } else {
-                ((cell_hash(c, mask) as u128) << 96) | lexi(c)
-            };
-            self.seq[s] = Seq { key, rank: r };
-        }
     }
 
     /// Refreshes the ghosts' positions from their owners when any stage
@@ -867,6 +778,7 @@ impl<R: Wire> Dom<R> {
             d,
             radius,
             inv_mass,
+            ..
         } = &mut self.st;
         let n = x.len();
         let mut pass = ContactPass {
@@ -917,7 +829,7 @@ impl<R: Wire> Dom<R> {
                 stats.contacts += pc.contacts;
             }
         }
-        apply(x, d, &buf.dx);
+        apply(x, d, &buf.dx, self.model.max_separation);
     }
 
     fn colliders(&mut self) {
@@ -926,6 +838,7 @@ impl<R: Wire> Dom<R> {
             d,
             radius,
             inv_mass,
+            ..
         } = &mut self.st;
         for i in 0..x.len() {
             if self.own[i] && inv_mass.get(i) > R::ZERO {
@@ -947,13 +860,15 @@ impl<R: Wire> Dom<R> {
         for s in 0..self.gid.len() {
             if self.own[s] {
                 b.extend_from_slice(&self.gid[s].to_le_bytes());
+                // Positions are held relative to the plan's origin
+                // (docs/MODEL.md §7.1).
                 let v = if displacements {
-                    self.st.d[s]
+                    self.st.d[s].to_dvec3()
                 } else {
-                    self.st.x[s]
+                    self.st.x[s].to_dvec3() + self.st.origin
                 };
                 for a in 0..3 {
-                    b.extend_from_slice(&v.to_dvec3()[a].to_le_bytes());
+                    b.extend_from_slice(&v[a].to_le_bytes());
                 }
             }
         }
@@ -971,7 +886,7 @@ impl<R: Wire> Dom<R> {
             let s = self.slot_of[i as usize];
             if s != NONE && self.own[s as usize] {
                 let s = s as usize;
-                let new = R::V::from_dvec3(p);
+                let new = R::V::from_dvec3(p - self.st.origin);
                 self.st.d[s] = new - self.st.x[s];
                 self.st.x[s] = new;
             }
@@ -984,7 +899,7 @@ impl<R: Wire> Dom<R> {
         for s in 0..self.gid.len() {
             if self.own[s] {
                 let g = self.gid[s] as usize;
-                self.st.x[s] = R::V::from_dvec3(positions[g]);
+                self.st.x[s] = R::V::from_dvec3(positions[g] - self.st.origin);
                 self.st.d[s] = R::V::from_dvec3(displacements[g]);
             }
         }

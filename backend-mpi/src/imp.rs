@@ -177,3 +177,7 @@ pub fn mpi_stats(i: &Inner) -> &MpiStats {
 pub fn time(i: &Inner) -> f64 {
     i.time
 }
+
+pub fn set_time(i: &mut Inner, time: f64) {
+    i.time = time;
+}

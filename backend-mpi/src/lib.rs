@@ -37,15 +37,12 @@
 //! order the serial grid visits them (docs/MODEL.md §4.2): the 27
 //! neighbour cells in z-major order, and inside a cell the order of the
 //! serial state. With `SortedCells` that state is permuted into cell order
-//! by a *stable* sort at every substep, so the order inside a cell is the
-//! order of the previous substep, recursively. Each particle carries that
-//! global order as a key (its cell's position in the serial state's cell
-//! order — lexicographic for the dense layout, by hash bucket for the
-//! hashed one, decided from the global cell bounding box exactly as the
-//! serial grid decides — and its rank inside the cell); each rank sorts its
-//! own and ghost particles by the key before core's grid sorts them by cell,
-//! so every cell's particles are in the serial order. With `LinkedCells`
-//! the serial state is in user order and each rank keeps user order. Bars,
+//! at every substep with the particles of a cell in user order
+//! (`core::cells`), and with `LinkedCells` the state is in user order. So
+//! each rank sorts its own and ghost particles by user index before core's
+//! grid sorts them by cell, and every cell's particles are in the serial
+//! order — whatever the layout (dense or hashed) of the rank's grid: a
+//! gather visits the 27 cells in the same order in both. Bars,
 //! anchors and guides sum per particle in the scene's order, which each rank
 //! keeps. The agreement test (`tests/ranks.rs`) checks the bits against
 //! particula-cpu at 1, 2 and 3 ranks.
@@ -141,6 +138,9 @@ mod imp {
         match *i {}
     }
     pub fn time(i: &Inner) -> f64 {
+        match *i {}
+    }
+    pub fn set_time(i: &mut Inner, _: f64) {
         match *i {}
     }
 }
@@ -279,33 +279,6 @@ impl MpiBackend {
     pub fn mpi_stats(&self) -> &MpiStats {
         imp::mpi_stats(&self.inner)
     }
-
-    /// Overwrites the state of every particle: positions and displacements
-    /// in the user's order (length = particle count, finite). Every rank
-    /// passes the same arrays; each keeps its own particles. A wrong length
-    /// or a non-finite value is an error naming it, and nothing is changed.
-    pub fn write_state(
-        &mut self,
-        positions: &[DVec3],
-        displacements: &[DVec3],
-    ) -> Result<(), BackendError> {
-        let n = self.plan().len();
-        particula_core::backend::check_len(positions.len(), n, "positions")?;
-        particula_core::backend::check_len(displacements.len(), n, "displacements")?;
-        for (field, v) in [("positions", positions), ("displacements", displacements)] {
-            if let Some(i) = v.iter().position(|p| !p.is_finite()) {
-                return Err(particula_core::SceneError::new(
-                    particula_core::Item::Particle,
-                    Some(i),
-                    field,
-                    v[i],
-                    "must be finite",
-                )
-                .into());
-            }
-        }
-        imp::write_state(&mut self.inner, positions, displacements)
-    }
 }
 
 impl Backend for MpiBackend {
@@ -351,6 +324,23 @@ impl Backend for MpiBackend {
     fn set_kinematic(&mut self, targets: &[(u32, DVec3)]) -> Result<(), BackendError> {
         particula_core::backend::check_kinematic(self.plan(), targets)?;
         imp::set_kinematic(&mut self.inner, targets);
+        Ok(())
+    }
+
+    /// Every rank passes the same arrays; each keeps its own particles
+    /// (a collective call only in that every rank must make it).
+    fn write_state(
+        &mut self,
+        positions: &[DVec3],
+        displacements: &[DVec3],
+    ) -> Result<(), BackendError> {
+        particula_core::backend::check_state(self.plan(), positions, displacements)?;
+        imp::write_state(&mut self.inner, positions, displacements)
+    }
+
+    fn set_time(&mut self, time: f64) -> Result<(), BackendError> {
+        particula_core::backend::check_time(time)?;
+        imp::set_time(&mut self.inner, time);
         Ok(())
     }
 

@@ -194,7 +194,7 @@ fn cases() -> Vec<Case> {
         },
         // Two overlapping blocks 5 000 m apart in one box: the serial grid's cell box
         // is far above 4 cells per particle, so it hashes the cells and its
-        // cell order is by bucket (the order key's hashed form).
+        // cell order is by bucket, while a rank's own grid may be dense.
         Case {
             name: "sparse_hashed",
             scene: || {
