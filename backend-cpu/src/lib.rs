@@ -22,7 +22,7 @@ mod sim;
 
 use glam::DVec3;
 use particula_core::backend::{check_kinematic, check_len, check_state, check_time};
-use particula_core::state::run_steps;
+use particula_core::pipeline::run_steps;
 use particula_core::{Backend, BackendError, Capabilities, Plan, Precision, StepStats};
 use sim::Sim;
 

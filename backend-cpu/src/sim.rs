@@ -8,7 +8,8 @@ use particula_core::graph::{colour_bars, Csr};
 use particula_core::math::{
     contact_displacement, guide_correction, pair_corrections, point_correction,
 };
-use particula_core::state::{collide_particle, integrate_all, run_substep, Model, State};
+use particula_core::pipeline::run_substep;
+use particula_core::state::{collide_particle, integrate_all, Model, State};
 use particula_core::{Order, Plan, Real, Stage, StepStats, Vector};
 
 /// Per-particle Jacobi accumulator for the stages that are not gathers

@@ -405,7 +405,7 @@ impl GpuBackend {
     /// the device's limits or [`GpuOptions::max_buffer_bytes`] (checked
     /// before anything is allocated).
     pub fn with_options(plan: &Plan, options: &GpuOptions) -> Result<Self, BackendError> {
-        let plan = &Self::capabilities_static().resolve(plan)?;
+        let plan = &Self::supported().resolve(plan)?;
         let ctx = context()?;
         ctx.check_alive()?;
         let limits = ctx.limits.clone();
@@ -1213,7 +1213,9 @@ impl GpuBackend {
         })
     }
 
-    fn capabilities_static() -> Capabilities {
+    /// The capabilities (the same constructor name as the CPU backends'):
+    /// f32, the Jacobi and coloured orders, every grid strategy.
+    pub fn supported() -> Capabilities {
         Capabilities {
             backend: NAME,
             precisions: vec![Precision::F32],
@@ -1608,7 +1610,7 @@ impl Backend for GpuBackend {
     }
 
     fn capabilities(&self) -> Capabilities {
-        Self::capabilities_static()
+        Self::supported()
     }
 
     fn plan(&self) -> &Plan {

@@ -10,7 +10,8 @@ use particula_core::contact::{
     apply, bar_counts, bar_scale, ContactPass, JacobiBuffers, NeighbourList, LIST_CAPACITY,
 };
 use particula_core::math::{guide_correction, integrate, point_correction};
-use particula_core::state::{collide_particle, run_substep, Model, State};
+use particula_core::pipeline::run_substep;
+use particula_core::state::{collide_particle, Model, State};
 use particula_core::{Attribute, GridStrategy, Plan, Real, Stage, Stages, StepStats, Vector};
 
 const NONE: u32 = u32::MAX;

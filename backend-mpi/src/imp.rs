@@ -5,7 +5,7 @@ use crate::domain::{Counters, Dom};
 use crate::{Mpi, MpiStats, NAME};
 use glam::DVec3;
 use mpi::topology::Communicator;
-use particula_core::state::run_steps;
+use particula_core::pipeline::run_steps;
 use particula_core::{BackendError, Plan, Precision, StepStats};
 
 /// The MPI environment (finalised on drop).

@@ -68,8 +68,8 @@ mod sim;
 
 use particula_core::backend::{check_kinematic, check_len, check_state, check_time};
 use particula_core::glam::DVec3;
+use particula_core::pipeline::run_steps;
 use particula_core::scene::GridStrategy;
-use particula_core::state::run_steps;
 use particula_core::{
     Backend, BackendError, Capabilities, Order, Plan, Precision, Stage, StepStats, Vector,
 };

@@ -6,7 +6,8 @@ use particula_core::contact::{
 };
 use particula_core::graph::{colour_bars, Csr};
 use particula_core::math::{guide_correction, integrate, point_correction};
-use particula_core::state::{collide_particle, run_substep, Model, State};
+use particula_core::pipeline::run_substep;
+use particula_core::state::{collide_particle, Model, State};
 use particula_core::{GridStrategy, Order, Plan, Real, Stage, Stages, StepStats, Vector};
 use rayon::prelude::*;
 use std::marker::PhantomData;

@@ -160,10 +160,10 @@ pub struct StepStats {
     pub substeps: u64,
     /// Times each stage ran (indexed by [`Stage::index`]); relaxation stages
     /// count once per iteration.
-    pub stage_runs: [u64; 7],
+    pub stage_runs: [u64; Stage::COUNT],
     /// Wall time per stage (indexed by [`Stage::index`]); zero where a
     /// backend cannot time stages separately (documented by the backend).
-    pub stage_time: [Duration; 7],
+    pub stage_time: [Duration; Stage::COUNT],
     /// Wall time of the whole call.
     pub total_time: Duration,
     /// Candidate pairs whose distance was tested.

@@ -28,6 +28,7 @@ pub mod graph;
 pub mod grid;
 pub mod math;
 pub mod metrics;
+pub mod pipeline;
 pub mod plan;
 pub mod real;
 pub mod rng;

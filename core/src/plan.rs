@@ -113,8 +113,11 @@ pub enum Stage {
 }
 
 impl Stage {
+    /// How many stages there are: the length of per-stage arrays
+    /// ([`crate::StepStats::stage_runs`]).
+    pub const COUNT: usize = 7;
     /// All stages in pipeline order.
-    pub const ALL: [Stage; 7] = [
+    pub const ALL: [Stage; Stage::COUNT] = [
         Stage::Integrate,
         Stage::Grid,
         Stage::Bars,
@@ -123,7 +126,7 @@ impl Stage {
         Stage::Contacts,
         Stage::Colliders,
     ];
-    /// Dense index (0..7) for per-stage arrays.
+    /// Dense index (0..[`Stage::COUNT`]) for per-stage arrays.
     pub fn index(self) -> usize {
         self as usize
     }
