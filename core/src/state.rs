@@ -121,7 +121,7 @@ impl<R: Real> State<R> {
 
 /// A bar resolved to the solver precision.
 #[derive(Clone, Copy, Debug)]
-pub struct BarR<R: Real> {
+pub struct SolverBar<R: Real> {
     /// First particle.
     pub a: u32,
     /// Second particle.
@@ -130,7 +130,7 @@ pub struct BarR<R: Real> {
     pub rest: R,
 }
 
-impl<R: Real> BarR<R> {
+impl<R: Real> SolverBar<R> {
     /// The bar's corrections `(Δx_a, Δx_b)` for end positions `xa`, `xb`
     /// and inverse masses `wa`, `wb`: the equality pair projection of
     /// docs/MODEL.md §3 ([`crate::math::pair_corrections`]); `None` when
@@ -167,7 +167,7 @@ pub struct GuideR<R: Real> {
 #[derive(Clone, Debug)]
 pub struct Model<R: Real> {
     /// Bars.
-    pub bars: Vec<BarR<R>>,
+    pub bars: Vec<SolverBar<R>>,
     /// Anchors.
     pub anchors: Vec<AnchorR<R>>,
     /// Guides.
@@ -207,7 +207,7 @@ impl<R: Real> Model<R> {
                 .bars
                 .iter()
                 .zip(plan.bar_rest())
-                .map(|(b, &rest)| BarR {
+                .map(|(b, &rest)| SolverBar {
                     a: b.a,
                     b: b.b,
                     rest: R::from_f64(rest),
