@@ -143,7 +143,7 @@ impl<R: Real> SolverBar<R> {
 
 /// An anchor resolved to the solver precision.
 #[derive(Clone, Copy, Debug)]
-pub struct AnchorR<R: Real> {
+pub struct SolverAnchor<R: Real> {
     /// The particle.
     pub particle: u32,
     /// The fixed point.
@@ -169,7 +169,7 @@ pub struct Model<R: Real> {
     /// Bars.
     pub bars: Vec<SolverBar<R>>,
     /// Anchors.
-    pub anchors: Vec<AnchorR<R>>,
+    pub anchors: Vec<SolverAnchor<R>>,
     /// Guides.
     pub guides: Vec<GuideR<R>>,
     /// Colliders.
@@ -217,7 +217,7 @@ impl<R: Real> Model<R> {
                 .anchors
                 .iter()
                 .zip(plan.anchor_distance())
-                .map(|(a, &d)| AnchorR {
+                .map(|(a, &d)| SolverAnchor {
                     particle: a.particle,
                     point: R::V::from_dvec3(a.point - origin),
                     distance: R::from_f64(d),
