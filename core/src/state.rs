@@ -154,7 +154,7 @@ pub struct SolverAnchor<R: Real> {
 
 /// A guide resolved to the solver precision.
 #[derive(Clone, Debug)]
-pub struct GuideR<R: Real> {
+pub struct SolverGuide<R: Real> {
     /// The particle.
     pub particle: u32,
     /// The shape.
@@ -171,7 +171,7 @@ pub struct Model<R: Real> {
     /// Anchors.
     pub anchors: Vec<SolverAnchor<R>>,
     /// Guides.
-    pub guides: Vec<GuideR<R>>,
+    pub guides: Vec<SolverGuide<R>>,
     /// Colliders.
     pub colliders: Vec<Collider<R::V>>,
     /// a·h² per substep (seed eq. 7).
@@ -226,7 +226,7 @@ impl<R: Real> Model<R> {
             guides: s
                 .guides
                 .iter()
-                .map(|g| GuideR {
+                .map(|g| SolverGuide {
                     particle: g.particle,
                     shape: g.shape.convert_from(origin),
                     distance: R::from_f64(g.distance),
