@@ -151,7 +151,7 @@ struct Params {
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
-struct GBar {
+struct GpuBar {
     a: u32,
     b: u32,
     rest: f32,
@@ -531,10 +531,10 @@ impl GpuBackend {
             spec("grid.counts", 4 * n64, Use::Storage, true, None);
         }
 
-        let bar_data: Vec<GBar> = model
+        let bar_data: Vec<GpuBar> = model
             .bars
             .iter()
-            .map(|b| GBar {
+            .map(|b| GpuBar {
                 a: b.a,
                 b: b.b,
                 rest: b.rest,
@@ -547,7 +547,7 @@ impl GpuBackend {
             let pairs = model.bar_pairs();
             if model.order == Order::Coloured {
                 let colours = colour_bars(plan.len(), &pairs);
-                let sorted: Vec<GBar> = colours
+                let sorted: Vec<GpuBar> = colours
                     .items
                     .iter()
                     .map(|&k| bar_data[k as usize])
