@@ -160,7 +160,7 @@ struct GpuBar {
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
-struct GGuide {
+struct GpuGuide {
     a: [f32; 4],
     b: [f32; 4],
     kind: u32,
@@ -638,11 +638,11 @@ impl GpuBackend {
         let mut guide_rows = 0;
         if stages.has(Stage::Guides) {
             let mut points: Vec<[f32; 4]> = Vec::new();
-            let data: Vec<GGuide> = model
+            let data: Vec<GpuGuide> = model
                 .guides
                 .iter()
                 .map(|g| {
-                    let mut out = GGuide {
+                    let mut out = GpuGuide {
                         a: [0.0; 4],
                         b: [0.0; 4],
                         kind: 0,
