@@ -175,7 +175,7 @@ struct GpuGuide {
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
-struct GCollider {
+struct GpuCollider {
     a: [f32; 4],
     b: [f32; 4],
     kind: u32,
@@ -715,11 +715,11 @@ impl GpuBackend {
             );
         }
         if stages.has(Stage::Colliders) {
-            let data: Vec<GCollider> = model
+            let data: Vec<GpuCollider> = model
                 .colliders
                 .iter()
                 .map(|c| {
-                    let mut out = GCollider {
+                    let mut out = GpuCollider {
                         a: [0.0; 4],
                         b: [0.0; 4],
                         kind: 0,
