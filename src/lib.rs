@@ -2,7 +2,7 @@
 //!
 //! A particle-system physics library after Venetillo (2007), chapter 3.
 //! This facade re-exports [`particula_core`] and the backends enabled by
-//! Cargo features: `cpu` and `rayon` (default), `gpu`; [`backend`] picks
+//! Cargo features: `cpu` and `rayon` (default), `gpu`; [`backend()`] picks
 //! one by name at run time. [`save`] writes and reads a run's full state
 //! (resume is bit-identical), [`render`] draws a state as a picture.
 
@@ -23,7 +23,7 @@ pub use particula_rayon as rayon;
 pub mod render;
 pub mod save;
 
-/// Every backend name [`backend`] knows, with the Cargo feature that
+/// Every backend name [`backend()`] knows, with the Cargo feature that
 /// builds it (the same name).
 pub const BACKENDS: [&str; 3] = ["cpu", "rayon", "gpu"];
 
@@ -53,7 +53,7 @@ pub fn default_backend() -> &'static str {
         .unwrap_or("cpu")
 }
 
-/// Why [`backend`] gave no backend.
+/// Why [`backend()`] gave no backend.
 #[derive(Debug, thiserror::Error)]
 pub enum ChooseError {
     /// A backend this build knows but was compiled without.
