@@ -1,6 +1,7 @@
 //! The serial pipeline at one precision (docs/MODEL.md §2–§6).
 
 use particula_core::cells::{slots, Grid, Slots};
+use particula_core::contact::Accum;
 use particula_core::contact::{
     apply, bar_counts, bar_scale, ContactPass, JacobiBuffers, NeighbourList,
 };
@@ -10,50 +11,7 @@ use particula_core::math::{
 };
 use particula_core::pipeline::run_substep;
 use particula_core::state::{collide_particle, integrate_all, Model, State};
-use particula_core::{Order, Plan, Real, Stage, StepStats, Vector};
-
-/// Per-particle Jacobi accumulator for the stages that are not gathers
-/// (bars, anchors, guides): summed correction, constraint count, and the
-/// list of particles touched (so a stage that touches few particles costs
-/// little in a large scene). Indexed by state slot.
-#[derive(Debug, Default)]
-struct Accum<V> {
-    sum: Vec<V>,
-    count: Vec<u32>,
-    touched: Vec<u32>,
-}
-
-impl<V: Vector> Accum<V> {
-    fn new(n: usize) -> Self {
-        Accum {
-            sum: vec![V::ZERO; n],
-            count: vec![0; n],
-            touched: Vec::new(),
-        }
-    }
-    #[inline]
-    fn add(&mut self, k: usize, dx: V) {
-        if self.count[k] == 0 {
-            self.touched.push(k as u32);
-        }
-        self.sum[k] += dx;
-        self.count[k] += 1;
-    }
-
-    /// Applies `sum · scale(count)` to x and d of every touched slot, then
-    /// clears.
-    fn apply(&mut self, x: &mut [V], d: &mut [V], scale: impl Fn(u32) -> V::S) {
-        for &k in &self.touched {
-            let k = k as usize;
-            let dx = self.sum[k] * scale(self.count[k]);
-            x[k] += dx;
-            d[k] += dx;
-            self.sum[k] = V::ZERO;
-            self.count[k] = 0;
-        }
-        self.touched.clear();
-    }
-}
+use particula_core::{Order, Plan, Real, Stage, StepStats};
 
 /// Serial simulation state at precision `R`.
 #[derive(Debug)]

@@ -7,7 +7,7 @@ use crate::comm::Comm;
 use glam::{DVec3, IVec3};
 use particula_core::cells::Grid;
 use particula_core::contact::{
-    apply, bar_counts, bar_scale, ContactPass, JacobiBuffers, NeighbourList, LIST_CAPACITY,
+    apply, bar_counts, bar_scale, Accum, ContactPass, JacobiBuffers, NeighbourList, LIST_CAPACITY,
 };
 use particula_core::math::{guide_correction, integrate, point_correction};
 use particula_core::pipeline::run_substep;
@@ -96,47 +96,6 @@ fn histogram(layers: impl Iterator<Item = i64>, lo: i64, bins: usize) -> Vec<i64
     h
 }
 
-/// Per-particle Jacobi accumulator of the stages that are not gathers
-/// (bars, anchors, guides): summed correction, constraint count and the
-/// slots touched, applied as `sum · scale(count)` (docs/MODEL.md §4.3).
-#[derive(Debug, Default)]
-struct Acc<V> {
-    sum: Vec<V>,
-    count: Vec<u32>,
-    touched: Vec<u32>,
-}
-
-impl<V: Vector> Acc<V> {
-    fn new(n: usize) -> Self {
-        Acc {
-            sum: vec![V::ZERO; n],
-            count: vec![0; n],
-            touched: Vec::new(),
-        }
-    }
-
-    #[inline]
-    fn add(&mut self, k: usize, dx: V) {
-        if self.count[k] == 0 {
-            self.touched.push(k as u32);
-        }
-        self.sum[k] += dx;
-        self.count[k] += 1;
-    }
-
-    fn apply(&mut self, x: &mut [V], d: &mut [V], scale: impl Fn(u32) -> V::S) {
-        for &k in &self.touched {
-            let k = k as usize;
-            let dx = self.sum[k] * scale(self.count[k]);
-            x[k] += dx;
-            d[k] += dx;
-            self.sum[k] = V::ZERO;
-            self.count[k] = 0;
-        }
-        self.touched.clear();
-    }
-}
-
 /// Per-step counters of one rank (summed over ranks when reported).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Counters {
@@ -187,7 +146,7 @@ pub struct Dom<R: Wire> {
     local_bars: Vec<(u32, u32, u32)>,
     local_anchors: Vec<(u32, u32)>,
     local_guides: Vec<(u32, u32)>,
-    acc: Acc<R::V>,
+    acc: Accum<R::V>,
     pub counters: Counters,
 }
 
@@ -312,7 +271,7 @@ impl<R: Wire> Dom<R> {
             local_bars: Vec::new(),
             local_anchors: Vec::new(),
             local_guides: Vec::new(),
-            acc: Acc::default(),
+            acc: Accum::default(),
             counters: Counters::default(),
             model,
         }
@@ -678,7 +637,7 @@ impl<R: Wire> Dom<R> {
         self.local_guides = (self.model.guides.iter().enumerate())
             .filter_map(|(k, g)| own_slot(g.particle).map(|s| (k as u32, s)))
             .collect();
-        self.acc = Acc::new(total);
+        self.acc = Accum::new(total);
     }
 
     /// Refreshes the ghosts' positions from their owners when any stage

@@ -454,6 +454,53 @@ pub fn apply<V: Vector>(x: &mut [V], d: &mut [V], dx: &[V], max_sep: V::S) {
     }
 }
 
+/// Per-particle Jacobi accumulator for the stages that are not gathers
+/// (bars, anchors, guides): summed correction, constraint count, and the
+/// list of particles touched (so a stage that touches few particles costs
+/// little in a large scene). Indexed by state slot; applied as
+/// `sum · scale(count)` (docs/MODEL.md §4.3). Used by the serial and MPI
+/// backends.
+#[derive(Debug, Default)]
+pub struct Accum<V> {
+    sum: Vec<V>,
+    count: Vec<u32>,
+    touched: Vec<u32>,
+}
+
+impl<V: Vector> Accum<V> {
+    /// Empty, for `n` slots.
+    pub fn new(n: usize) -> Self {
+        Accum {
+            sum: vec![V::ZERO; n],
+            count: vec![0; n],
+            touched: Vec::new(),
+        }
+    }
+    /// Adds correction `dx` to slot `k`.
+    #[inline]
+    pub fn add(&mut self, k: usize, dx: V) {
+        if self.count[k] == 0 {
+            self.touched.push(k as u32);
+        }
+        self.sum[k] += dx;
+        self.count[k] += 1;
+    }
+
+    /// Applies `sum · scale(count)` to x and d of every touched slot, then
+    /// clears.
+    pub fn apply(&mut self, x: &mut [V], d: &mut [V], scale: impl Fn(u32) -> V::S) {
+        for &k in &self.touched {
+            let k = k as usize;
+            let dx = self.sum[k] * scale(self.count[k]);
+            x[k] += dx;
+            d[k] += dx;
+            self.sum[k] = V::ZERO;
+            self.count[k] = 0;
+        }
+        self.touched.clear();
+    }
+}
+
 /// Buffers of a backend's Jacobi contact stage, kept between passes (no
 /// allocation once warm): one correction per particle, the counts c_i
 /// under averaging, and the candidate list with `SortedCells`. O(N), no
