@@ -18,6 +18,7 @@
 
 #![warn(missing_docs)]
 
+pub mod degrade;
 mod sim;
 
 use particula_core::host::{Engine, Host};

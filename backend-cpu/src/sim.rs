@@ -12,6 +12,8 @@ use particula_core::pipeline::run_substep;
 use particula_core::state::{collide_all, integrate_all, Model, State};
 use particula_core::{BackendError, Order, Plan, Real, Stage, StepStats};
 
+use crate::degrade::{per_particle_contacts, Knobs};
+
 /// The serial stages and their state at precision `R`: the
 /// [`host::Sim`] of [`crate::Serial`].
 #[derive(Debug)]
@@ -27,6 +29,8 @@ pub struct Sim<R: Real> {
     stages: particula_core::Stages,
     /// Whether the grid was built from the current positions.
     fresh: bool,
+    /// The test-only regression it runs with (`crate::degrade`).
+    dg: Knobs,
 }
 
 impl<R: Real> host::Sim for Sim<R> {
@@ -34,7 +38,9 @@ impl<R: Real> host::Sim for Sim<R> {
 
     fn new(plan: &Plan) -> Result<Self, BackendError> {
         let state = State::<R>::new(plan);
-        let model = Model::<R>::new(plan);
+        let mut model = Model::<R>::new(plan);
+        let dg = Knobs::read();
+        dg.model(&mut model);
         let stages = plan.stages();
         let n = state.len();
         let strategy = plan.scene().collisions.strategy;
@@ -64,6 +70,7 @@ impl<R: Real> host::Sim for Sim<R> {
             bar_counts,
             stages,
             fresh: false,
+            dg,
         })
     }
 
@@ -71,7 +78,7 @@ impl<R: Real> host::Sim for Sim<R> {
     fn substep(&mut self, stats: &mut StepStats) {
         run_substep(
             self.stages,
-            self.model.iterations,
+            self.dg.passes(self.model.iterations),
             stats,
             |stage, stats| match stage {
                 Stage::Integrate => integrate_all(&mut self.state, &self.model),
@@ -87,7 +94,11 @@ impl<R: Real> host::Sim for Sim<R> {
                 Stage::Bars => self.bars(),
                 Stage::Anchors => self.anchors(),
                 Stage::Guides => self.guides(),
-                Stage::Contacts => self.contacts(stats),
+                Stage::Contacts => {
+                    let saved = self.dg.save_disp(&self.state);
+                    self.contacts(stats);
+                    self.dg.restore_disp(saved, &mut self.state);
+                }
                 Stage::Colliders => self.colliders(),
             },
         );
@@ -141,10 +152,12 @@ impl<R: Real> Sim<R> {
             ..
         } = &mut self.state;
         let bars = &self.model.bars;
+        let kb = self.dg.bar::<R>();
         let apply_bar = |x: &mut [R::V], d: &mut [R::V], k: usize| {
             let b = &bars[k];
             let (a, bb) = (sl.slot(b.a), sl.slot(b.b));
             if let Some((da, db)) = b.corrections(x[a], x[bb], inv_mass.get(a), inv_mass.get(bb)) {
+                let (da, db) = (da * kb, db * kb);
                 x[a] += da;
                 d[a] += da;
                 x[bb] += db;
@@ -175,12 +188,19 @@ impl<R: Real> Sim<R> {
                     let (a, bb) = (sl.slot(b.a), sl.slot(b.b));
                     let (wa, wb) = (inv_mass.get(a), inv_mass.get(bb));
                     if let Some((da, db)) = b.corrections(x[a], x[bb], wa, wb) {
-                        let s = bar_scale(self.bar_counts.as_deref(), omega, b.a, b.b);
+                        let s = bar_scale(self.bar_counts.as_deref(), omega, b.a, b.b) * kb;
+                        let (sa, sb) = match (&self.bar_counts, self.dg.per_particle()) {
+                            (Some(c), true) => (
+                                bar_scale(Some(c), omega, b.a, b.a) * kb,
+                                bar_scale(Some(c), omega, b.b, b.b) * kb,
+                            ),
+                            _ => (s, s),
+                        };
                         if wa > R::ZERO {
-                            acc.add(a, da * s);
+                            acc.add(a, da * sa);
                         }
                         if wb > R::ZERO {
-                            acc.add(bb, db * s);
+                            acc.add(bb, db * sb);
                         }
                     }
                 }
@@ -242,8 +262,14 @@ impl<R: Real> Sim<R> {
         let grid = &*grid;
         let sl = grid.slots();
         let max_sep = self.model.max_separation;
+        let k = self.dg.contact::<R>();
+        if self.gather.is_some() && self.dg.per_particle() {
+            let (omega, avg) = (self.model.omega * k, self.model.averaging);
+            let st = &mut self.state;
+            return per_particle_contacts(grid, st, |i| sl.user(i), omega, avg, max_sep, stats);
+        }
         if let Some(buf) = self.gather.as_mut() {
-            let omega = self.model.omega;
+            let omega = self.model.omega * k;
             buf.pass(
                 &Whole,
                 grid,
@@ -271,6 +297,7 @@ impl<R: Real> Sim<R> {
                 PairEnd::new(x[b], inv_mass.get(b), sl.user(b)),
                 rest,
             ) {
+                let (da, db) = (da * k, db * k);
                 x[a] += da;
                 d[a] = contact_displacement(d[a], da, max_sep);
                 x[b] += db;
