@@ -32,6 +32,7 @@
 #![warn(missing_docs)]
 
 pub mod backends;
+pub mod degradations;
 pub mod harness;
 pub mod reference;
 pub mod report;

@@ -12,6 +12,7 @@
 //! why), 2 on bad arguments.
 
 use particula_conformance::backends::{self, Entry, KNOWN};
+use particula_conformance::degradations::{self, Degradation};
 use particula_conformance::report::Report;
 use particula_conformance::scenarios;
 use particula_conformance::Outcome;
@@ -19,17 +20,21 @@ use std::process::ExitCode;
 
 const USAGE: &str =
     "usage: particula-conformance [--backend all|cpu|rayon|gpu[,...]] [--scenario NAME[,...]]
-                             [--agreement] [--twins] [--markdown PATH] [--csv PATH] [--list] [--help]
+                             [--agreement] [--twins] [--degradations] [--markdown PATH] [--csv PATH]
+                             [--list] [--help]
 
   --backend B     backends to run (default: all compiled in); comma-separated list allowed
   --scenario S    run only these scenarios (default: all; see --list)
   --agreement     also compare each non-cpu backend with cpu over 10 steps per scenario
   --twins         also run each scenario's degraded twin on cpu (each must FAIL)
+  --degradations  only the degradation matrix: each scenario on cpu under each
+                  standard solver regression -> caught / missed (needs a build
+                  with --features degradations); fails if a must-catch cell is missed
   --markdown PATH write the table as Markdown
   --csv PATH      write the table as CSV
   --list          list the scenarios and the compiled-in backends, then exit
-exit status: 0 if nothing failed, 1 if anything failed or a requested backend
-ran no scenario at all, 2 on bad arguments";
+exit status: 0 if nothing failed, 1 if anything failed, a requested backend
+ran no scenario at all or a must-catch degradation was missed, 2 on bad arguments";
 
 #[derive(Debug)]
 struct Args {
@@ -37,6 +42,7 @@ struct Args {
     scenarios: Option<Vec<String>>,
     agreement: bool,
     twins: bool,
+    degradations: bool,
     markdown: Option<String>,
     csv: Option<String>,
     list: bool,
@@ -49,6 +55,7 @@ fn parse(mut it: impl Iterator<Item = String>) -> Result<Option<Args>, String> {
         scenarios: None,
         agreement: false,
         twins: false,
+        degradations: false,
         markdown: None,
         csv: None,
         list: false,
@@ -80,6 +87,12 @@ fn parse(mut it: impl Iterator<Item = String>) -> Result<Option<Args>, String> {
             "--csv" => a.csv = Some(value("--csv")?),
             "--agreement" => a.agreement = true,
             "--twins" => a.twins = true,
+            "--degradations" => {
+                if !degradations::COMPILED {
+                    return Err(format!("--degradations: {}", degradations::NotCompiled));
+                }
+                a.degradations = true
+            }
             "--list" => a.list = true,
             other => return Err(format!("unknown argument `{other}`")),
         }
@@ -148,6 +161,9 @@ fn main() -> ExitCode {
                 .is_none_or(|l| l.iter().any(|n| n == s.name))
         })
         .collect();
+    if args.degradations {
+        return degradation_matrix(&selected);
+    }
     let mut report = Report::default();
     let mut agreement = Report::default();
     let mut preamble = String::new();
@@ -247,6 +263,51 @@ fn main() -> ExitCode {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
+    }
+}
+
+/// `--degradations`: the matrix over the selected scenarios, printed; exit
+/// status 1 when a must-catch cell was not caught.
+fn degradation_matrix(selected: &[&'static particula_conformance::Scenario]) -> ExitCode {
+    let mut rows = Vec::new();
+    for s in selected {
+        let entries = match degradations::row(s, &Degradation::ALL) {
+            Ok(e) => e,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        };
+        for e in &entries {
+            eprintln!(
+                "{:<22} {:<13} {:<7} ({:.0} ms) {}",
+                s.name,
+                e.degradation.label(),
+                e.cell.label(),
+                e.result.ms,
+                e.result.outcome.reason()
+            );
+        }
+        rows.push((*s, entries));
+    }
+    println!("Degradation matrix on cpu (each scenario's primary run with one solver regression):");
+    print!("{}", degradations::table(&rows));
+    let missed: Vec<String> = rows
+        .iter()
+        .flat_map(|(s, es)| {
+            es.iter()
+                .filter(|e| e.is_failure())
+                .map(move |e| format!("{} × {}", s.name, e.degradation.label()))
+        })
+        .collect();
+    if missed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!(
+            "error: must-catch degradations missed: {}",
+            missed.join(", ")
+        );
+        ExitCode::from(1)
     }
 }
 

@@ -22,6 +22,10 @@ pub struct Scenario {
     /// twin is checked against the primary scene's bounds and must fail
     /// them on the cpu reference (shown by the `twin::…` tests).
     pub twin: &'static str,
+    /// The standard solver regressions the scenario's physics must see
+    /// (its checks must fail with each switched on in the serial backend;
+    /// [`crate::degradations`], the `degrade::NAME` tests).
+    pub must_catch: &'static [particula_cpu::degrade::Degradation],
     /// Runs the scenario (or, with [`crate::harness::Ctx::degraded`], its
     /// twin) on the backend behind `Ctx` and checks it.
     pub check: fn(&mut Ctx<'_>) -> Result<Checks, Stop>,

@@ -65,6 +65,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "free_fall",
         twin: "one substep more (h = dt/2): the bound must resolve the integrator's ½·g·h·t offset",
+        must_catch: &[],
         summary: "particles at rest under gravity, at y = 10 m and y = 1000 m (f32 spacing 6e-5 m): exact discrete free fall",
         metric: "max |x - x_exact| (m)",
         scene: free_fall_scene,
@@ -75,6 +76,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "far_from_origin",
         twin: "a pinned particle at the world's origin stretches the extent: no solver origin can help",
+        must_catch: &[],
         summary: "one second of free fall 1e6 and 1e7 m from the origin in f32 (spacing 0.06 m and 1 m there): exact discrete drop within 0.5 %",
         metric: "max |drop / exact drop - 1|",
         scene: far_from_origin_scene,
@@ -85,6 +87,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "projectile",
         twin: "4 substeps instead of 3",
+        must_catch: &[],
         summary: "particles thrown with initial velocities, 3 substeps: exact discrete parabola",
         metric: "max |x - x_exact| (m)",
         scene: projectile_scene,
@@ -95,6 +98,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "damping",
         twin: "2 substeps instead of 1 (same δ per base step)",
+        must_catch: &[],
         summary: "δ = 0.95 without gravity (geometric decay) and with gravity (terminal velocity): exact",
         metric: "max |x - x_exact| (m)",
         scene: damping_scene,
@@ -105,6 +109,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "pendulum",
         twin: "4 substeps instead of 32",
+        must_catch: &[],
         summary: "particle on a 1 m anchor released at 60°: length kept, period against 4√(L/g)·K(sin 30°)",
         metric: "period error (relative)",
         scene: pendulum_scene,
@@ -115,6 +120,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "catenary",
         twin: "15 iterations instead of 30",
+        must_catch: &[],
         summary: "16-link chain, 3 m long, pinned 2 m apart, settles onto the catenary",
         metric: "max |y - y_catenary| / span",
         scene: catenary_scene,
@@ -125,6 +131,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "cloth",
         twin: "8 iterations instead of 16",
+        must_catch: &[],
         summary: "8×8 cloth (structural + shear bars) hanging from two corners: bounded strain",
         metric: "max bar strain",
         scene: cloth_scene,
@@ -135,6 +142,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "head_on",
         twin: "masses ignored (every free particle mass 1)",
+        must_catch: &[],
         summary: "two head-on collisions (±5 m/s; masses 1 and 3 at 6 and −1 m/s): no overlap, momentum kept, symmetric, inelastic",
         metric: "|ΔP| (kg·m/s)",
         scene: head_on_scene,
@@ -145,6 +153,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "unequal_masses",
         twin: "masses ignored (every free particle mass 1)",
+        must_catch: &[],
         summary: "overlapping contact and a bar 0.5 m too short between masses 1 and 4: corrections split 4:1 by inverse mass",
         metric: "max correction error (m)",
         scene: unequal_masses_scene,
@@ -155,6 +164,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "pinned",
         twin: "the post not pinned but 1000× heavier (w = 1e-3)",
+        must_catch: &[],
         summary: "pinned cloth row, pinned post hit by falling spheres, pinned particle given a velocity: none moves",
         metric: "max pinned displacement (m)",
         scene: pinned_scene,
@@ -165,6 +175,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "in_box",
         twin: "box collider 1e-5 m larger on every side",
+        must_catch: &[],
         summary: "8 fast particles (up to 30 m/s) in a 2 m box collider: none ever leaves",
         metric: "max box violation (m)",
         scene: in_box_scene,
@@ -175,6 +186,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "sphere_container",
         twin: "1 iteration instead of 4",
+        must_catch: &[],
         summary: "40 colliding spheres dropped inside a sphere collider: all stay inside, overlaps bounded",
         metric: "max penetration / r",
         scene: sphere_container_scene,
@@ -185,6 +197,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "bead_circle",
         twin: "1 substep instead of 8",
+        must_catch: &[],
         summary: "bead on a horizontal circle guide, 2 m/s: stays on it, keeps its speed, travels v·t",
         metric: "max guide error (m)",
         scene: bead_circle_scene,
@@ -195,6 +208,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "bead_plane",
         twin: "2 substeps instead of 1",
+        must_catch: &[],
         summary: "bead on a 30° plane guide slides with g·sin 30°: exact discrete free fall along the plane",
         metric: "max |x - x_exact| (m)",
         scene: bead_plane_scene,
@@ -205,6 +219,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "granular_pile",
         twin: "1 iteration instead of 2",
+        must_catch: &[],
         summary: "128 spheres (r = 0.5) settle into a pile in a box, 4 substeps, 2 Jacobi iterations with averaging",
         metric: "max penetration / r",
         scene: granular_pile_scene,
@@ -215,6 +230,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "dense_cluster",
         twin: "1 step instead of 120 (not yet separated)",
+        must_catch: &[],
         summary: "60 spheres (r = 0.5) in one grid cell, 5 of them coincident: they separate, no NaN",
         metric: "max penetration / r",
         scene: dense_cluster_scene,
@@ -225,6 +241,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "grid_strategies",
         twin: "constraint averaging off",
+        must_catch: &[],
         summary: "200 overlapping spheres: every grid strategy finds the reference contact set (metrics::contact_pairs)",
         metric: "max |x - x_reference_jacobi| (m)",
         scene: grid_scene,
@@ -235,6 +252,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "rope_convergence",
         twin: "ω = 0.25 instead of 1 for Jacobi",
+        must_catch: &[],
         summary: "20-link falling rope: Jacobi and coloured reach 1% strain, coloured in no more iterations, Jacobi within 4× coloured",
         metric: "Jacobi / coloured iterations to 1% strain",
         scene: rope_scene,
@@ -245,6 +263,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "momentum_jacobi",
         twin: "masses ignored in the unequal-mass runs",
+        must_catch: &[],
         summary: "dense 40-sphere cluster with bars, no gravity, Jacobi, averaging on/off, equal/unequal masses: momentum and centre of mass kept",
         metric: "max |ΔP| / bound",
         scene: momentum_scene,
@@ -255,6 +274,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "momentum_coloured",
         twin: "masses ignored in the unequal-mass runs",
+        must_catch: &[],
         summary: "the momentum cluster under the coloured order",
         metric: "max |ΔP| / bound",
         scene: momentum_scene,
@@ -265,6 +285,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "momentum_gauss_seidel",
         twin: "masses ignored in the unequal-mass runs",
+        must_catch: &[],
         summary: "the momentum cluster under Gauss–Seidel (serial backends only)",
         metric: "max |ΔP| / bound",
         scene: momentum_scene,
@@ -275,6 +296,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "energy_closed",
         twin: "ω = 2 (over-relaxed contacts)",
+        must_catch: &[],
         summary: "64 spheres thrown at each other, no gravity, δ = 1, averaging on/off: energy never grows from step to step",
         metric: "max step growth of E / rounding allowance",
         scene: energy_scene,
@@ -285,6 +307,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "forming_contact",
         twin: "1 iteration instead of 2",
+        must_catch: &[],
         summary: "A overlaps B, C 0.05 m beyond B, 2 iterations: every grid strategy resolves the contact that forms (B–C)",
         metric: "max |x - x_reference| (m)",
         scene: forming_scene,
@@ -295,6 +318,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "substep_convergence",
         twin: "damping not converted per substep (δ per substep)",
+        must_catch: &[],
         summary: "damped projectile with 1, 2, 4, 8 substeps: one trajectory, spread halving (O(h))",
         metric: "|x_4 - x_8| (m)",
         scene: substeps_scene,
@@ -305,6 +329,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "rope_gauss_seidel",
         twin: "the Gauss–Seidel run done with Jacobi",
+        must_catch: &[],
         summary: "20-link falling rope: Gauss–Seidel reaches 1% strain in fewer iterations than Jacobi (serial backends only)",
         metric: "Jacobi / GS iterations to 1% strain",
         scene: rope_scene,
@@ -315,6 +340,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "time_steps",
         twin: "the spheres start 25 % overlapped (1.5 r apart): the start holds energy",
+        must_catch: &[],
         summary: "dt 1e-6 and 0.1 s: 64 spheres in a box stay in it, energy never grows",
         metric: "max penetration / r",
         scene: time_steps_scene,
@@ -325,6 +351,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "damping_extremes",
         twin: "δ = 1 where the scene asks for 0",
+        must_catch: &[],
         summary: "δ = 0 and 1 on a 10-link rope: creeping vs swinging, energy never grows",
         metric: "max speed at δ = 0 (m/s)",
         scene: damping_extremes_scene,
@@ -335,6 +362,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "radii",
         twin: "one step of one iteration",
+        must_catch: &[],
         summary: "radii 1e-4 and 1e3 m and grains 1e-4 on a sphere 1e3, 5 % overlapped: separated",
         metric: "max penetration / smaller r",
         scene: radii_scene,
@@ -345,6 +373,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "overlapped_start",
         twin: "no maximum depenetration speed (the dissertation's projection)",
+        must_catch: &[],
         summary: "spheres of radius 1e3 m started 5 % overlapped, depenetration speed 1 m/s: no burst",
         metric: "max speed (m/s)",
         scene: overlapped_start_scene,
@@ -355,6 +384,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "mass_ratio",
         twin: "ω = 0.1 on the bar",
+        must_catch: &[],
         summary: "mass ratio 1 : 1e6 on a bar and in a head-on collision",
         metric: "bar strain",
         scene: mass_ratio_scene,
@@ -365,6 +395,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "one_cell_crowd",
         twin: "no maximum depenetration speed",
+        must_catch: &[],
         summary: "3000 particles in one cell and 3000 at one point, plain Jacobi, depenetration speed 1 m/s",
         metric: "max speed (m/s)",
         scene: one_cell_crowd_scene,
@@ -375,6 +406,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "long_chain",
         twin: "plain Jacobi at ω = 2, no averaging",
+        must_catch: &[],
         summary: "a 1000-link chain in Jacobi, 8 iterations: energy never grows, strain recorded",
         metric: "max bar strain",
         scene: long_chain_scene,
@@ -385,6 +417,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "degenerate",
         twin: "one particle of the pinned pile unpinned",
+        must_catch: &[],
         summary: "every particle pinned, one particle, the empty scene",
         metric: "max |x - x_exact| (m) of the single particle",
         scene: degenerate_scene,
@@ -395,6 +428,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "thin_wall",
         twin: "one substep instead of the advised 17",
+        must_catch: &[],
         summary: "a particle at 50 m/s against a 1 cm wall with the plan's substep advice: no tunnelling",
         metric: "final x (m), wall face at 0.9",
         scene: thin_wall_scene,

@@ -12,12 +12,16 @@
 //!   bit-identical (determinism).
 //! * `twin::SCENARIO` — the scenario's degraded twin on cpu must FAIL the
 //!   scenario's checks: each bound is shown to bite.
+//! * `degrade::SCENARIO` — under each standard solver regression the
+//!   scenario declares it must catch ([`particula_conformance::Scenario::must_catch`]),
+//!   its checks fail on cpu (`particula_conformance::degradations`).
 //!
 //! Filter as with the standard harness: `cargo test -p
 //! particula-conformance --test backends -- rayon::` (and `--list`).
 
 use libtest_mimic::{Arguments, Completion, Failed, Trial};
 use particula_conformance::backends;
+use particula_conformance::degradations::{self, Cell};
 use particula_conformance::harness::{agreement, run_twin, twin_verdict, verdict, Verdict};
 use particula_conformance::scenarios;
 use particula_cpu::CpuBackend;
@@ -27,6 +31,29 @@ fn conclude(v: Verdict) -> Result<Completion, Failed> {
         Verdict::Pass(_) => Ok(Completion::Completed),
         Verdict::NotRun(why) => Ok(Completion::ignored_with(why)),
         Verdict::Fail(why) => Err(why.into()),
+    }
+}
+
+/// Every degradation `s` declares it must catch fails its checks on cpu.
+fn must_catch(s: &'static particula_conformance::Scenario) -> Result<(), Failed> {
+    let entries = degradations::row(s, s.must_catch).map_err(|e| e.to_string())?;
+    let missed: Vec<String> = entries
+        .iter()
+        .filter(|e| e.is_failure())
+        .map(|e| match &e.cell {
+            Cell::Missed => format!("{} passed its checks (missed)", e.degradation),
+            other => format!(
+                "{} {}: {}",
+                e.degradation,
+                other.label(),
+                e.result.outcome.reason()
+            ),
+        })
+        .collect();
+    if missed.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("{}: {}", s.name, missed.join("; ")).into())
     }
 }
 
@@ -54,6 +81,11 @@ fn main() {
                 },
             ));
         }
+    }
+    for s in scenarios::all().iter().filter(|s| !s.must_catch.is_empty()) {
+        trials.push(Trial::test(format!("degrade::{}", s.name), move || {
+            must_catch(s)
+        }));
     }
     for s in scenarios::all() {
         trials.push(Trial::ignorable_test(

@@ -45,6 +45,18 @@ impl Metrics {
     }
 }
 
+/// The larger of `a` and `b`, NaN when either is NaN: the maximum every
+/// metric here folds with, so a state containing NaN never reads as a
+/// small value (`f64::max` returns the other operand and would drop it).
+#[inline]
+pub fn max_nan(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
 /// A buffer whose length must equal the particle count.
 fn check_len(field: &str, len: usize, n: usize) -> Result<(), SceneError> {
     if len == n {
@@ -143,7 +155,7 @@ pub fn measure(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Result<Metrics, SceneEr
         } else {
             l
         };
-        m.bar_strain_max = m.bar_strain_max.max(strain);
+        m.bar_strain_max = max_nan(m.bar_strain_max, strain);
         sq += strain * strain;
     }
     if !s.bars.is_empty() {
@@ -151,12 +163,12 @@ pub fn measure(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Result<Metrics, SceneEr
     }
     for (a, &dist) in s.anchors.iter().zip(plan.anchor_distance()) {
         let e = (x[a.particle as usize].distance(a.point) - dist).abs();
-        m.anchor_error_max = m.anchor_error_max.max(e);
+        m.anchor_error_max = max_nan(m.anchor_error_max, e);
     }
     for g in &s.guides {
         let xi = x[g.particle as usize];
         let e = crate::math::guide_correction(xi, &g.shape, g.distance, g.particle).length();
-        m.guide_error_max = m.guide_error_max.max(e);
+        m.guide_error_max = max_nan(m.guide_error_max, e);
     }
 
     let pairs = contact_pairs(x, &p.radius)?;
@@ -165,19 +177,25 @@ pub fn measure(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Result<Metrics, SceneEr
         let (ri, rj) = (p.radius.get(i as usize), p.radius.get(j as usize));
         let overlap = ri + rj - x[i as usize].distance(x[j as usize]);
         let pen = overlap / ri.min(rj);
-        m.penetration_max = m.penetration_max.max(pen);
+        m.penetration_max = max_nan(m.penetration_max, pen);
         pen_sum += pen;
     }
     m.contacts = pairs.len();
     if !pairs.is_empty() {
         m.penetration_mean = pen_sum / pairs.len() as f64;
     }
+    // A NaN position has no distance to anyone, so the pair search cannot
+    // see it: the penetration of such a state is unknown, NaN.
+    if x.iter().any(|v| v.is_nan()) {
+        m.penetration_max = f64::NAN;
+        m.penetration_mean = f64::NAN;
+    }
 
     for i in 0..p.len() {
         let r = p.radius.get(i);
         for c in &s.colliders {
             let v = crate::math::collider_correction(x[i], r, c, i as u32).length();
-            m.collider_violation_max = m.collider_violation_max.max(v);
+            m.collider_violation_max = max_nan(m.collider_violation_max, v);
         }
         let w = p.inv_mass.get(i);
         if w > 0.0 {
@@ -186,7 +204,7 @@ pub fn measure(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Result<Metrics, SceneEr
             m.kinetic += 0.5 * mass * v.length_squared();
             m.potential -= mass * s.forces.gravity.dot(x[i]);
             m.momentum += v * mass;
-            m.max_speed = m.max_speed.max(v.length());
+            m.max_speed = max_nan(m.max_speed, v.length());
         }
     }
     Ok(m)
@@ -423,19 +441,19 @@ impl Tracker {
         }
         if !m.finite {
             s.stability = Stability::NonFinite;
-            return Ok(());
         }
-        s.strain_max = s.strain_max.max(m.bar_strain_max);
-        s.strain_rms = s.strain_rms.max(m.bar_strain_rms);
-        s.anchor_error_max = s
-            .anchor_error_max
-            .max(m.anchor_error_max)
-            .max(m.guide_error_max);
-        s.penetration_max = s.penetration_max.max(m.penetration_max);
+        // NaN-propagating maxima: a NaN sample leaves NaN figures.
+        s.strain_max = max_nan(s.strain_max, m.bar_strain_max);
+        s.strain_rms = max_nan(s.strain_rms, m.bar_strain_rms);
+        s.anchor_error_max = max_nan(
+            max_nan(s.anchor_error_max, m.anchor_error_max),
+            m.guide_error_max,
+        );
+        s.penetration_max = max_nan(s.penetration_max, m.penetration_max);
         self.penetration_mean_sum += m.penetration_mean;
         s.penetration_mean = self.penetration_mean_sum / s.samples as f64;
-        s.collider_violation_max = s.collider_violation_max.max(m.collider_violation_max);
-        s.max_speed = s.max_speed.max(m.max_speed);
+        s.collider_violation_max = max_nan(s.collider_violation_max, m.collider_violation_max);
+        s.max_speed = max_nan(s.max_speed, m.max_speed);
         if self.mass > 0.0 {
             s.energy_drift = (m.energy() - self.initial.energy()) / self.mass;
             let impulse = self.gravity * (self.mass * t);
@@ -677,6 +695,79 @@ mod run_tests {
             t.add(&plan, h, &x, &d, None).unwrap();
             assert_eq!(t.finish().stability, expected, "{factor}");
         }
+    }
+
+    /// Two particles joined by a bar, particle 1 anchored, inside a box, with
+    /// particle 1's position or displacement set to NaN.
+    fn nan_state(field: &str) -> (Plan, Vec<DVec3>, Vec<DVec3>) {
+        let mut b = SceneBuilder::new();
+        b.particle(DVec3::ZERO, 0.1, 1.0);
+        b.particle(DVec3::new(0.15, 0.0, 0.0), 0.1, 1.0);
+        b.bar(0, 1);
+        b.anchor(1, DVec3::new(0.0, 1.0, 0.0));
+        b.collider(crate::Collider::Box {
+            min: DVec3::splat(-2.0),
+            max: DVec3::splat(2.0),
+            side: crate::Side::Inside,
+        });
+        let plan = b.build().validate().unwrap();
+        let mut x = plan.scene().particles.positions.clone();
+        let mut d = vec![DVec3::ZERO; 2];
+        match field {
+            "x" => x[1].y = f64::NAN,
+            _ => d[1].x = f64::NAN,
+        }
+        (plan, x, d)
+    }
+
+    #[test]
+    fn a_nan_in_the_state_is_a_nan_maximum() {
+        // Without NaN the same state measures finite figures (overlap 0.05 m
+        // of r = 0.1: penetration 0.5), so each NaN below comes from the NaN.
+        let (plan, x, mut d) = nan_state("x");
+        let mut clean = x.clone();
+        clean[1].y = 0.0;
+        d[1] = DVec3::ZERO;
+        let m = measure(&plan, &clean, &d).unwrap();
+        assert!(
+            (m.penetration_max - 0.5).abs() < 1e-12,
+            "{}",
+            m.penetration_max
+        );
+        assert!(m.bar_strain_max.is_finite() && m.max_speed == 0.0);
+        let m = measure(&plan, &x, &d).unwrap();
+        assert!(!m.finite);
+        for (name, v) in [
+            ("bar_strain_max", m.bar_strain_max),
+            ("bar_strain_rms", m.bar_strain_rms),
+            ("anchor_error_max", m.anchor_error_max),
+            ("penetration_max", m.penetration_max),
+            ("penetration_mean", m.penetration_mean),
+            ("collider_violation_max", m.collider_violation_max),
+            ("potential", m.potential),
+        ] {
+            assert!(v.is_nan(), "{name} = {v} hides the NaN position");
+        }
+        let (plan, x, d) = nan_state("d");
+        let m = measure(&plan, &x, &d).unwrap();
+        for (name, v) in [("max_speed", m.max_speed), ("kinetic", m.kinetic)] {
+            assert!(v.is_nan(), "{name} = {v} hides the NaN displacement");
+        }
+        assert!(m.momentum.is_nan());
+        // The run's summary keeps the NaN after finite samples and later
+        // ones: a maximum over the run is NaN.
+        let (plan, x, d) = nan_state("x");
+        let mut t = Tracker::new(&plan, false).unwrap();
+        let zero = [DVec3::ZERO; 2];
+        t.add(&plan, 0.0, &clean, &zero, None).unwrap();
+        t.add(&plan, 0.1, &x, &d, None).unwrap();
+        t.add(&plan, 0.2, &clean, &zero, None).unwrap();
+        let s = t.finish();
+        assert_eq!(s.stability, Stability::NonFinite);
+        assert!(s.strain_max.is_nan() && s.penetration_max.is_nan());
+        assert!(s.collider_violation_max.is_nan() && s.anchor_error_max.is_nan());
+        assert!(max_nan(1.0, f64::NAN).is_nan() && max_nan(f64::NAN, 1.0).is_nan());
+        assert_eq!(max_nan(1.0, 2.0), 2.0);
     }
 
     #[test]
