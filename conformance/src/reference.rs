@@ -244,6 +244,175 @@ pub fn discrete_chain(
     Err("the chain Newton solve did not converge".into())
 }
 
+/// One substep from rest of the solver's Jacobi pipeline (docs/MODEL.md
+/// §2, §3, §4.2–§4.3, §6.3), written out independently of every backend,
+/// in f64, for scenes of bars, particle contacts and box or sphere
+/// colliders: at rest every free particle starts a substep with `d = 0`,
+/// so integration moves it by `a·h²` (damping multiplies zero); then
+/// `iterations` times, in the pipeline's order: one Jacobi pass over the
+/// bars, one over the contacts (pairs with |x_b − x_a| < r_a + r_b, found
+/// afresh), each computing every constraint's mass-weighted correction
+/// `Δx_a = w_a/(w_a + w_b)·(|x_b − x_a| − ℓ)·n` (n from a to b, ℓ the rest
+/// length or r_a + r_b; `Δx_b` the mirror) from the same positions and
+/// adding them with the shared divisor `ω / max(c_a, c_b)` under averaging
+/// (c a particle's constraints of the pass whose ends are not both
+/// pinned), ω times the particle's sum without; then every collider
+/// projects every free particle in place. Returns the positions at the end
+/// of the substep: a rest state is a fixed point. Other colliders, anchors
+/// and guides are an error.
+pub fn rest_substep(plan: &particula_core::Plan, x: &[DVec3]) -> Result<Vec<DVec3>, String> {
+    use particula_core::{Collider, Side};
+    let s = plan.scene();
+    let p = &s.particles;
+    if !s.anchors.is_empty() || !s.guides.is_empty() {
+        return Err("rest_substep covers bars, contacts and colliders only".into());
+    }
+    let h = plan.h();
+    let n = p.len();
+    let w: Vec<f64> = (0..n).map(|i| p.inv_mass.get(i)).collect();
+    let r: Vec<f64> = (0..n).map(|i| p.radius.get(i)).collect();
+    let (omega, averaging) = (s.solver.omega, s.solver.averaging);
+    let mut y: Vec<DVec3> = (0..n)
+        .map(|i| {
+            if w[i] > 0.0 {
+                x[i] + s.forces.gravity * (h * h)
+            } else {
+                x[i]
+            }
+        })
+        .collect();
+    // One Jacobi pass over pairs (a, b, rest, is_contact).
+    let jacobi = |y: &mut Vec<DVec3>, pairs: &[(usize, usize, f64)], contact: bool| {
+        let active = |y: &[DVec3], &(a, b, rest): &(usize, usize, f64)| {
+            w[a] + w[b] > 0.0 && (!contact || y[b].distance_squared(y[a]) < rest * rest)
+        };
+        let mut count = vec![0u32; n];
+        for pr in pairs.iter().filter(|pr| active(y, pr)) {
+            count[pr.0] += 1;
+            count[pr.1] += 1;
+        }
+        let mut sum = vec![DVec3::ZERO; n];
+        for pr in pairs.iter().filter(|pr| active(y, pr)) {
+            let (a, b, rest) = *pr;
+            let delta = y[b] - y[a];
+            let l = delta.length();
+            let corr = delta * ((l - rest) / (l * (w[a] + w[b])));
+            let scale = if averaging {
+                omega / count[a].max(count[b]).max(1) as f64
+            } else {
+                omega
+            };
+            sum[a] += corr * (w[a] * scale);
+            sum[b] -= corr * (w[b] * scale);
+        }
+        for (yi, si) in y.iter_mut().zip(&sum) {
+            *yi += *si;
+        }
+    };
+    let bars: Vec<(usize, usize, f64)> = s
+        .bars
+        .iter()
+        .zip(plan.bar_rest())
+        .map(|(b, &rest)| (b.a as usize, b.b as usize, rest))
+        .collect();
+    let candidates: Vec<(usize, usize, f64)> = if s.collisions.enabled {
+        (0..n)
+            .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
+            .map(|(a, b)| (a, b, r[a] + r[b]))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    for _ in 0..s.solver.iterations {
+        if !bars.is_empty() {
+            jacobi(&mut y, &bars, false);
+        }
+        if !candidates.is_empty() {
+            jacobi(&mut y, &candidates, true);
+        }
+        for c in &s.colliders {
+            for i in (0..n).filter(|&i| w[i] > 0.0) {
+                y[i] = match *c {
+                    Collider::Box {
+                        min,
+                        max,
+                        side: Side::Inside,
+                    } => y[i].clamp(min + r[i], max - r[i]),
+                    Collider::Sphere {
+                        center,
+                        radius,
+                        side: Side::Inside,
+                    } => {
+                        let v = y[i] - center;
+                        let l = v.length();
+                        if l > radius - r[i] {
+                            center + v * ((radius - r[i]) / l)
+                        } else {
+                            y[i]
+                        }
+                    }
+                    _ => return Err(format!("rest_substep: collider {c:?} not covered")),
+                };
+            }
+        }
+    }
+    Ok(y)
+}
+
+/// The rest state nearest `start`: the fixed point `x = rest_substep(x)`
+/// of [`rest_substep`], solved for the free particles' coordinates by
+/// Newton's method (Jacobian by central differences, nalgebra's SVD, whose
+/// pseudo-inverse leaves the free directions of a frictionless packing —
+/// a sphere sliding along a wall — where they are) to a residual of
+/// 1e-12 m. This is the exact discrete equilibrium of the plan's settings:
+/// the stretch or overlap the Jacobi relaxation leaves under load is in
+/// it, so a solver whose corrections are weaker or fewer settles
+/// elsewhere.
+pub fn rest_state(plan: &particula_core::Plan, start: &[DVec3]) -> Result<Vec<DVec3>, String> {
+    let p = &plan.scene().particles;
+    let free: Vec<usize> = (0..p.len()).filter(|&i| p.inv_mass.get(i) > 0.0).collect();
+    let m = 3 * free.len();
+    let mut x = start.to_vec();
+    if x.iter().any(|v| !v.is_finite()) {
+        return Err("the start of the rest-state solve is not finite".into());
+    }
+    let residual = |x: &[DVec3]| -> Result<nalgebra::DVector<f64>, String> {
+        let y = rest_substep(plan, x)?;
+        Ok(nalgebra::DVector::from_iterator(
+            m,
+            free.iter().flat_map(|&i| (y[i] - x[i]).to_array()),
+        ))
+    };
+    let eta = 1e-7;
+    let mut last = f64::INFINITY;
+    for _ in 0..30 {
+        let r = residual(&x)?;
+        last = r.amax();
+        if last < 1e-12 {
+            return Ok(x);
+        }
+        let mut jac = nalgebra::DMatrix::zeros(m, m);
+        for k in 0..m {
+            let (i, axis) = (free[k / 3], k % 3);
+            let mut xp = x.clone();
+            xp[i][axis] += eta;
+            let mut xm = x.clone();
+            xm[i][axis] -= eta;
+            let dcol = (residual(&xp)? - residual(&xm)?) / (2.0 * eta);
+            jac.set_column(k, &dcol);
+        }
+        let step = jac.svd(true, true).solve(&(-r), 1e-9)?;
+        for (k, &i) in free.iter().enumerate() {
+            for axis in 0..3 {
+                x[i][axis] += step[3 * k + axis];
+            }
+        }
+    }
+    Err(format!(
+        "the rest-state Newton solve did not converge in 30 steps (residual {last:.2e} m)"
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -39,12 +39,13 @@ use crate::harness::{Ctx, Stop};
 use crate::reference;
 use crate::scenario::{eps, Checks, Scenario};
 use glam::{DVec3, UVec3};
-use particula_core::metrics::contact_pairs;
+use particula_core::metrics::{contact_pairs, max_nan};
 use particula_core::rng::SplitMix64;
 use particula_core::{
     scenes, Attribute, Collider, GridStrategy, GuideShape, Order, Precision, Scene, SceneBuilder,
     Side,
 };
+use particula_cpu::degrade::Degradation as D;
 
 /// Every scenario, in report order.
 pub fn all() -> &'static [Scenario] {
@@ -98,7 +99,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "damping",
         twin: "2 substeps instead of 1 (same δ per base step)",
-        must_catch: &[],
+        must_catch: &[D::DampingTwice],
         summary: "δ = 0.95 without gravity (geometric decay) and with gravity (terminal velocity): exact",
         metric: "max |x - x_exact| (m)",
         scene: damping_scene,
@@ -120,7 +121,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "catenary",
         twin: "15 iterations instead of 30",
-        must_catch: &[],
+        must_catch: &[D::BarWeak, D::BarStrong, D::OmegaHalf, D::SkipPasses],
         summary: "16-link chain, 3 m long, pinned 2 m apart, settles onto the catenary",
         metric: "max |y - y_catenary| / span",
         scene: catenary_scene,
@@ -131,7 +132,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "cloth",
         twin: "8 iterations instead of 16",
-        must_catch: &[],
+        must_catch: &[D::BarWeak, D::BarStrong, D::OmegaHalf, D::SkipPasses, D::PerParticleDivisor],
         summary: "8×8 cloth (structural + shear bars) hanging from two corners: bounded strain",
         metric: "max bar strain",
         scene: cloth_scene,
@@ -142,7 +143,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "head_on",
         twin: "masses ignored (every free particle mass 1)",
-        must_catch: &[],
+        must_catch: &[D::ContactWeak, D::ContactStrong, D::OmegaHalf, D::NoDisplacement],
         summary: "two head-on collisions (±5 m/s; masses 1 and 3 at 6 and −1 m/s): no overlap, momentum kept, symmetric, inelastic",
         metric: "|ΔP| (kg·m/s)",
         scene: head_on_scene,
@@ -153,7 +154,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "unequal_masses",
         twin: "masses ignored (every free particle mass 1)",
-        must_catch: &[],
+        must_catch: &[D::ContactWeak, D::ContactStrong, D::BarWeak, D::BarStrong, D::OmegaHalf],
         summary: "overlapping contact and a bar 0.5 m too short between masses 1 and 4: corrections split 4:1 by inverse mass",
         metric: "max correction error (m)",
         scene: unequal_masses_scene,
@@ -175,7 +176,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "in_box",
         twin: "box collider 1e-5 m larger on every side",
-        must_catch: &[],
+        must_catch: &[D::SkipPasses],
         summary: "8 fast particles (up to 30 m/s) in a 2 m box collider: none ever leaves",
         metric: "max box violation (m)",
         scene: in_box_scene,
@@ -186,7 +187,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "sphere_container",
         twin: "1 iteration instead of 4",
-        must_catch: &[],
+        must_catch: &[D::SkipPasses, D::NoDisplacement],
         summary: "40 colliding spheres dropped inside a sphere collider: all stay inside, overlaps bounded",
         metric: "max penetration / r",
         scene: sphere_container_scene,
@@ -197,7 +198,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "bead_circle",
         twin: "1 substep instead of 8",
-        must_catch: &[],
+        must_catch: &[D::OmegaHalf],
         summary: "bead on a horizontal circle guide, 2 m/s: stays on it, keeps its speed, travels v·t",
         metric: "max guide error (m)",
         scene: bead_circle_scene,
@@ -208,7 +209,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "bead_plane",
         twin: "2 substeps instead of 1",
-        must_catch: &[],
+        must_catch: &[D::OmegaHalf, D::SkipPasses],
         summary: "bead on a 30° plane guide slides with g·sin 30°: exact discrete free fall along the plane",
         metric: "max |x - x_exact| (m)",
         scene: bead_plane_scene,
@@ -219,7 +220,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "granular_pile",
         twin: "1 iteration instead of 2",
-        must_catch: &[],
+        must_catch: &[D::OmegaHalf, D::SkipPasses, D::NoDisplacement],
         summary: "128 spheres (r = 0.5) settle into a pile in a box, 4 substeps, 2 Jacobi iterations with averaging",
         metric: "max penetration / r",
         scene: granular_pile_scene,
@@ -241,7 +242,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "grid_strategies",
         twin: "constraint averaging off",
-        must_catch: &[],
+        must_catch: &[D::ContactWeak, D::ContactStrong, D::OmegaHalf, D::SkipPasses, D::PerParticleDivisor],
         summary: "200 overlapping spheres: every grid strategy finds the reference contact set (metrics::contact_pairs)",
         metric: "max |x - x_reference_jacobi| (m)",
         scene: grid_scene,
@@ -263,7 +264,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "momentum_jacobi",
         twin: "masses ignored in the unequal-mass runs",
-        must_catch: &[],
+        must_catch: &[D::PerParticleDivisor],
         summary: "dense 40-sphere cluster with bars, no gravity, Jacobi, averaging on/off, equal/unequal masses: momentum and centre of mass kept",
         metric: "max |ΔP| / bound",
         scene: momentum_scene,
@@ -274,7 +275,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "momentum_coloured",
         twin: "masses ignored in the unequal-mass runs",
-        must_catch: &[],
+        must_catch: &[D::PerParticleDivisor],
         summary: "the momentum cluster under the coloured order",
         metric: "max |ΔP| / bound",
         scene: momentum_scene,
@@ -307,7 +308,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "forming_contact",
         twin: "1 iteration instead of 2",
-        must_catch: &[],
+        must_catch: &[D::ContactWeak, D::ContactStrong, D::OmegaHalf, D::SkipPasses],
         summary: "A overlaps B, C 0.05 m beyond B, 2 iterations: every grid strategy resolves the contact that forms (B–C)",
         metric: "max |x - x_reference| (m)",
         scene: forming_scene,
@@ -318,7 +319,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "substep_convergence",
         twin: "damping not converted per substep (δ per substep)",
-        must_catch: &[],
+        must_catch: &[D::DampingTwice],
         summary: "damped projectile with 1, 2, 4, 8 substeps: one trajectory, spread halving (O(h))",
         metric: "|x_4 - x_8| (m)",
         scene: substeps_scene,
@@ -340,7 +341,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "time_steps",
         twin: "the spheres start 25 % overlapped (1.5 r apart): the start holds energy",
-        must_catch: &[],
+        must_catch: &[D::NoDisplacement],
         summary: "dt 1e-6 and 0.1 s: 64 spheres in a box stay in it, energy never grows",
         metric: "max penetration / r",
         scene: time_steps_scene,
@@ -351,7 +352,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "damping_extremes",
         twin: "δ = 1 where the scene asks for 0",
-        must_catch: &[],
+        must_catch: &[D::OmegaHalf, D::SkipPasses],
         summary: "δ = 0 and 1 on a 10-link rope: creeping vs swinging, energy never grows",
         metric: "max speed at δ = 0 (m/s)",
         scene: damping_extremes_scene,
@@ -384,7 +385,7 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "mass_ratio",
         twin: "ω = 0.1 on the bar",
-        must_catch: &[],
+        must_catch: &[D::ContactStrong, D::OmegaHalf, D::NoDisplacement],
         summary: "mass ratio 1 : 1e6 on a bar and in a head-on collision",
         metric: "bar strain",
         scene: mass_ratio_scene,

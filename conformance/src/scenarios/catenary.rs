@@ -58,13 +58,29 @@ pub fn bar_stretch(g_h2: f64, load: f64, c: f64, bars: f64, omega: f64, k: u32, 
 /// length, a and the lowest point solved by Newton's method with nalgebra
 /// (`reference::Catenary::through`), and the exact equilibrium of the
 /// discrete chain of equal joint masses (`reference::discrete_chain`).
-/// * Strain ≤ 2·coth(1/a)·[`bar_stretch`] for an end bar: it holds half
-///   the 15 free joints (load 7.5), its free joint has c = 2 bars, and its
-///   tension exceeds the weight it holds by coth(x_end/a) (the catenary's
-///   slope at the pin). The estimate is 0.045% × 1.08; the factor 2 covers
-///   what the column argument leaves out (the neighbouring bar relaxing
-///   the same joint). Half the iterations (the twin) doubles the estimate.
-/// * Shape: a chain with every bar stretched by that bound is a catenary of
+/// * The exact discrete rest state of the settings,
+///   [`reference::rest_state`] (f64 Newton on the fixed point of one
+///   substep: integration from rest plus 30 Jacobi passes with the shared
+///   divisor): every bar's strain within `tol_s` of the equilibrium's and
+///   every joint within `tol_x` of its place. That equilibrium holds the
+///   stretch Jacobi leaves under load (≈ 0.045 % in an end bar, the
+///   [`bar_stretch`] column estimate), which grows as 1/(ω·k): a bar stage
+///   20 % weaker, or a pass skipped, settles measurably elsewhere (its
+///   added stretch ≈ 1e-4 is ≈ 10 × `tol_s`). Bounds (f32 state, positions
+///   ≤ 2 m, spacing 2.4e-7 m): rounding of the k corrections added per
+///   substep shifts the balance k·ω·C/c = load·g·h² by k·spacing, i.e. C
+///   by c·spacing/ω, both ends ×2 — a strain error of 2·c·spacing/(ω·ℓ)
+///   (c = 2, ℓ = 0.1875 m: 5.1e-6); a residual speed v adds 2·c·v·h/(ω·k·ℓ)
+///   (the balance must also take back the change of d); `tol_s` is twice
+///   their sum; `tol_x` = 16·ℓ·tol_s (the strain error summed along the
+///   16 links) + 2·v·√(H/g): a residual speed v is a swing of amplitude
+///   ≤ v/ω_min, the slowest mode a pendulum of length ≤ the chain's depth
+///   H ≤ L/2. (v is rounding noise, ≈ spacing/h ≈ 6e-5 m/s.)
+/// * The end-bar strain bound `S` = 2·coth(1/a)·[`bar_stretch`] (load 7.5
+///   of the 15 free joints, c = 2; tension coth(x_end/a) times the weight
+///   it holds; the factor 2 for the neighbouring bar relaxing the same
+///   joint) only sets the scale of the shape check against the continuum:
+/// * Shape: a chain with every bar stretched by `S` is a catenary of
 ///   length L·(1 + strain bound); the difference of its lowest point from
 ///   the exact one, Δ, bounds the sag a stretch can cause. Max vertical
 ///   deviation of the joints from the catenary ≤ gap + 1.5·Δ, where gap is
@@ -95,7 +111,7 @@ pub(super) fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let gap = chain
         .iter()
         .map(|p| (p.1 - cat.y(p.0)).abs())
-        .fold(0.0, f64::max);
+        .fold(0.0, max_nan);
     let primary = catenary_scene();
     let sv = &primary.solver;
     let links = CHAIN_LENGTH / CHAIN_LINKS as f64;
@@ -117,14 +133,53 @@ pub(super) fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let dev_cat = x
         .iter()
         .map(|p| (p.y - cat.y(p.x)).abs())
-        .fold(0.0, f64::max);
+        .fold(0.0, max_nan);
     let dev_chain = x
         .iter()
         .zip(&chain)
         .map(|(p, q)| ((p.x - q.0).powi(2) + (p.y - q.1).powi(2)).sqrt())
-        .fold(0.0, f64::max);
+        .fold(0.0, max_nan);
     let mut c = Checks::new();
     c.that("finite", m.finite, || "NaN or infinity in the state".into());
+    // The exact discrete equilibrium of the primary settings.
+    let plan = primary.validate()?;
+    let (h, k, omega, bars_c) = (sv.h(), sv.iterations as f64, sv.omega, 2.0);
+    let spacing = 2.0 * f32::EPSILON as f64; // spacing of |x| ≤ 2 m
+    let tol_s = 2.0
+        * (2.0 * bars_c * spacing / (omega * links)
+            + 2.0 * bars_c * m.max_speed * h / (omega * k * links));
+    // Residual motion: a speed v (rounding noise of ≈ spacing/h) is an
+    // oscillation of amplitude ≤ v/ω_min, the slowest mode a swing of the
+    // chain as a pendulum of length ≤ its depth H ≤ L/2: ω_min ≥ √(g/H).
+    let swing = m.max_speed * (CHAIN_LENGTH / 2.0 / primary.forces.gravity.length()).sqrt();
+    let tol_x = 16.0 * links * tol_s + 2.0 * swing;
+    let eq = reference::rest_state(&plan, &x).map_err(Stop::Error)?;
+    let strain = |p: &[DVec3]| -> Vec<f64> {
+        primary
+            .bars
+            .iter()
+            .zip(plan.bar_rest())
+            .map(|(b, &rest)| (p[b.a as usize].distance(p[b.b as usize]) - rest) / rest)
+            .collect()
+    };
+    let ds = strain(&eq)
+        .iter()
+        .zip(&strain(&x))
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, max_nan);
+    let dx = eq
+        .iter()
+        .zip(&x)
+        .map(|(a, b)| a.distance(*b))
+        .fold(0.0, max_nan);
+    c.le("max |strain - strain_equilibrium|", ds, tol_s);
+    c.le("max |x - x_equilibrium| (m)", dx, tol_x);
+    if std::env::var_os("PARTICULA_PROBE").is_some() {
+        eprintln!(
+            "catenary: strain {:.4e} ds {ds:.3e} (tol {tol_s:.3e}) dx {dx:.3e} (tol {tol_x:.3e}) v {:.3e}",
+            m.bar_strain_max, m.max_speed
+        );
+    }
     c.le(
         "max |y - y_catenary| / span",
         dev_cat / CHAIN_SPAN,
@@ -135,7 +190,6 @@ pub(super) fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         dev_chain / CHAIN_SPAN,
         1.5 * sag / CHAIN_SPAN,
     );
-    c.le("max bar strain", m.bar_strain_max, strain_bound);
     c.le("max speed (m/s)", m.max_speed, 0.01);
     c.key(dev_cat / CHAIN_SPAN);
     Ok(c)

@@ -4,7 +4,9 @@
 //! trajectory, the continuous damped motion.
 
 use crate::harness::{Ctx, Stop};
-use crate::scenario::Checks;
+use crate::reference;
+use crate::scenario::{eps, Checks};
+use crate::scenarios::ballistic_tolerance;
 use glam::DVec3;
 use particula_core::{Order, Scene, SceneBuilder};
 
@@ -49,12 +51,20 @@ pub fn continuous(g: DVec3, dt: f64, t: f64) -> DVec3 {
 /// γh/2 + O(h²))`, a local velocity error of g·γ·h²/2, and the position
 /// update takes the end-of-step velocity (a right-endpoint rule, local
 /// error h²·a/2). Both are O(h²) per substep, O(h) over a fixed time. So:
+/// * every run ends at the scheme's exact discrete answer
+///   ([`reference::damped`] with δ_h = δ^(1/s), n = 60·s substeps) to the
+///   ballistic rounding bound of its own settings (module docs of
+///   `scenarios`): the O(h) offset of each substep count is thereby
+///   pinned, not banded;
 /// * the spread |x_s − x_2s| halves with each doubling. With
 ///   e(h) = C·h·(1 + α·h + …) the ratio of consecutive spreads
-///   (x_s − x_2s against x_2s − x_4s) is 2·(1 + ¾·α·h_s) + O(h²); the
-///   scheme's only rate is γ, so |α| ≈ γ, and the ratio must be within
-///   2 ± 2·γ·h_s (γ·h = 0.105 at s = 1: ± 0.21, then ± 0.105), a factor
-///   1.3 over 1.5·γ·h;
+///   (x_s − x_2s against x_2s − x_4s) is 2·(1 + ¾·α·h_s) + O(h²). The
+///   band is what the O(h) argument allows for this scheme: α follows from
+///   the exact discrete ends, so the ratio must equal the exact discrete
+///   ratio (1.990 and 1.995 here: α·h is 0.007, not γ·h = 0.105 as a
+///   one-rate guess would say) to within the rounding of the three ends
+///   it is made of, ratio·(2·t/w_a + 2·t/w_b) with t the rounding bound of
+///   the finer run and w_a, w_b the two exact spreads;
 /// * x_8 is within 2·e_1/8 of the continuous motion, e_1 = |x_1 − x_cont|:
 ///   first order from e_1 with a factor 2 for the O(h²) term;
 ///
@@ -70,6 +80,7 @@ pub fn check(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut c = Checks::new();
     let mut dt = 0.0;
     let mut g = DVec3::ZERO;
+    let (mut exact, mut tol) = (Vec::new(), Vec::new());
     for s in SUBSTEPS {
         let damping = ctx.pick(DELTA, DELTA.powi(s as i32));
         let scene = scene(s, damping);
@@ -77,22 +88,60 @@ pub fn check(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         g = scene.forces.gravity;
         let mut sim = ctx.sim(&scene)?;
         sim.step(STEPS)?;
-        ends.push(sim.positions()?[0]);
+        let x = sim.positions()?[0];
+        // The exact discrete end of the *primary* settings (δ per base step).
+        let primary = self::scene(s, DELTA).validate()?;
+        let (h, n) = (primary.h(), (STEPS * s) as u64);
+        let dh = primary.damping_per_substep();
+        let (xe, _) = reference::damped(X0, V0, g, h, dh, n);
+        // |d| ≤ |v0|·h + |g|·h²/(1 − δ_h) (decay towards the terminal
+        // displacement); |x| ≤ |x0| + the path, ≤ n·|d|max.
+        let d_max = V0.length() * h + g.length() * h * h / (1.0 - dh);
+        let travel = n as f64 * d_max;
+        let t = ballistic_tolerance(eps(&primary), n, X0.length() + travel, d_max, travel);
+        c.near(
+            &format!("|x_{s} - x_exact_discrete| (m)"),
+            x.distance(xe),
+            0.0,
+            t,
+        );
+        exact.push(xe);
+        tol.push(t);
+        ends.push(x);
     }
     let cont = continuous(g, dt, STEPS as f64 * dt);
     let spreads: Vec<f64> = ends.windows(2).map(|w| w[0].distance(w[1])).collect();
     let gamma = -DELTA.ln() / dt;
+    let exact_spreads: Vec<f64> = exact.windows(2).map(|w| w[0].distance(w[1])).collect();
     for (k, w) in spreads.windows(2).enumerate() {
         let (a, b) = (SUBSTEPS[k], SUBSTEPS[k + 1]);
+        let (wa, wb) = (exact_spreads[k], exact_spreads[k + 1]);
+        let ratio = wa / wb;
+        // Each spread is off by at most the two ends' rounding (the finer
+        // run's bound is the larger).
+        let t = tol[k + 2];
+        let band = ratio * (2.0 * t / wa + 2.0 * t / wb);
+        // The O(h) argument: the exact ratio is 2·(1 + ¾·α·h_s), |α·h_s| ≤ γ·h_s.
         let h = dt / a as f64;
+        if std::env::var_os("PARTICULA_PROBE").is_some() {
+            eprintln!(
+                "substeps s={a}: ratio {} exact {ratio} band {band:.3e} t {t:.3e}",
+                w[0] / w[1]
+            );
+        }
+        c.le(
+            &format!("|exact ratio - 2| at s = {a} (O(h) term ≤ 1.5·γ·h)"),
+            (ratio - 2.0).abs(),
+            1.5 * gamma * h,
+        );
         c.near(
             &format!(
                 "spread ratio |x_{a} - x_{b}| / |x_{b} - x_{}|",
                 SUBSTEPS[k + 2]
             ),
             w[0] / w[1],
-            2.0,
-            2.0 * gamma * h,
+            ratio,
+            band,
         );
     }
     let e1 = ends[0].distance(cont);
