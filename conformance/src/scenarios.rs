@@ -133,7 +133,7 @@ static SCENARIOS: [Scenario; 34] = [
         name: "cloth",
         twin: "8 iterations instead of 16",
         must_catch: &[D::BarWeak, D::BarStrong, D::OmegaHalf, D::SkipPasses, D::PerParticleDivisor],
-        summary: "8×8 cloth (structural + shear bars) hanging from two corners: bounded strain",
+        summary: "8×8 cloth (structural + shear bars) hanging from two corners: at rest in the exact discrete equilibrium of its settings",
         metric: "max bar strain",
         scene: cloth_scene,
         steps: 120,
@@ -186,7 +186,7 @@ static SCENARIOS: [Scenario; 34] = [
     },
     Scenario {
         name: "sphere_container",
-        twin: "1 iteration instead of 4",
+        twin: "1 substep instead of 2 (h doubled)",
         must_catch: &[D::SkipPasses, D::NoDisplacement],
         summary: "40 colliding spheres dropped inside a sphere collider: all stay inside, overlaps bounded",
         metric: "max penetration / r",
@@ -297,8 +297,8 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "energy_closed",
         twin: "ω = 2 (over-relaxed contacts)",
-        must_catch: &[],
-        summary: "64 spheres thrown at each other, no gravity, δ = 1, averaging on/off: energy never grows from step to step",
+        must_catch: &[D::ContactStrong, D::NoDisplacement],
+        summary: "64 spheres thrown at each other, no gravity, δ = 1, averaging on/off: energy never grows from step to step; 32 head-on pairs lose exactly their relative energy",
         metric: "max step growth of E / rounding allowance",
         scene: energy_scene,
         steps: energy::STEPS,

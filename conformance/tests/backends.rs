@@ -12,6 +12,8 @@
 //!   bit-identical (determinism).
 //! * `twin::SCENARIO` — the scenario's degraded twin on cpu must FAIL the
 //!   scenario's checks: each bound is shown to bite.
+//! * `seeds::energy_closed` — energy_closed's derived dissipation on ten
+//!   other random starts.
 //! * `degrade::SCENARIO` — under each standard solver regression the
 //!   scenario declares it must catch ([`particula_conformance::Scenario::must_catch`]),
 //!   its checks fail on cpu (`particula_conformance::degradations`).
@@ -87,6 +89,18 @@ fn main() {
             must_catch(s)
         }));
     }
+    trials.push(Trial::test("seeds::energy_closed", || {
+        let s = scenarios::by_name("energy_closed").expect("energy_closed exists");
+        let factory = |p: &particula_core::Plan| {
+            CpuBackend::new(p).map(|b| Box::new(b) as Box<dyn particula_core::Backend>)
+        };
+        let mut ctx = particula_conformance::harness::Ctx::new(s, &factory);
+        match scenarios::energy::pairs_ensemble(&mut ctx) {
+            Ok(c) if c.ok() => Ok(()),
+            Ok(c) => Err(c.failures.join("; ").into()),
+            Err(e) => Err(format!("{e:?}").into()),
+        }
+    }));
     for s in scenarios::all() {
         trials.push(Trial::ignorable_test(
             format!("twin::{}", s.name),

@@ -174,12 +174,6 @@ pub(super) fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         .fold(0.0, max_nan);
     c.le("max |strain - strain_equilibrium|", ds, tol_s);
     c.le("max |x - x_equilibrium| (m)", dx, tol_x);
-    if std::env::var_os("PARTICULA_PROBE").is_some() {
-        eprintln!(
-            "catenary: strain {:.4e} ds {ds:.3e} (tol {tol_s:.3e}) dx {dx:.3e} (tol {tol_x:.3e}) v {:.3e}",
-            m.bar_strain_max, m.max_speed
-        );
-    }
     c.le(
         "max |y - y_catenary| / span",
         dev_cat / CHAIN_SPAN,

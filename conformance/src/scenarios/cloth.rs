@@ -102,15 +102,8 @@ pub(super) fn cloth(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         .zip(&x)
         .map(|(a, b)| a.distance(*b))
         .fold(0.0, max_nan);
-    let se_max = se.iter().copied().fold(0.0, max_nan);
     c.le("max |strain - strain_equilibrium|", ds, tol_s);
     c.le("max |x - x_equilibrium| (m)", dx, tol_x);
     c.key(m.bar_strain_max);
-    if std::env::var_os("PARTICULA_PROBE").is_some() {
-        eprintln!(
-            "cloth: strain max {:.4e} eq max {se_max:.4e} ds {ds:.3e} (tol {tol_s:.3e}) dx {dx:.3e} (tol {tol_x:.3e}) v {:.3e}",
-            m.bar_strain_max, m.max_speed
-        );
-    }
     Ok(c)
 }

@@ -43,6 +43,87 @@ pub fn scene(omega: f64, averaging: bool) -> Scene {
     b.build()
 }
 
+/// Pairs of the pairs run ([`pairs_scene`]).
+pub const PAIRS: u32 = 32;
+/// Spacing (m) of the lattice the pairs sit on.
+const PAIR_SPACING: f64 = 6.0;
+
+/// 32 pairs of spheres (r = 0.2, m = 1) at the points of a 4×4×2 lattice
+/// 6 m apart, each pair aimed head-on: separation 0.4 + gap along a random
+/// direction u (gap 0.1–0.3 m), closing at a relative speed 1–4 m/s along
+/// u, and a common velocity of the pair, each component in ±0.5 m/s. No
+/// gravity, δ = 1, the settings of [`scene`]. Every pair meets within
+/// 0.3 s; no two pairs can meet within the run (each moves ≤ 0.87 m/s ×
+/// 2 s = 1.7 m, pairs ≤ 0.7 m long, 6 m apart). Seeded by `seed`.
+pub fn pairs_scene(omega: f64, averaging: bool, seed: u64) -> Scene {
+    let mut b = SceneBuilder::new();
+    let mut rng = SplitMix64::new(seed);
+    let mut r3 =
+        |lo: f64, hi: f64| DVec3::new(rng.range(lo, hi), rng.range(lo, hi), rng.range(lo, hi));
+    for k in 0..PAIRS {
+        let c = DVec3::new((k % 4) as f64, ((k / 4) % 4) as f64, (k / 16) as f64) * PAIR_SPACING;
+        let u = loop {
+            let v = r3(-1.0, 1.0);
+            if v.length() > 0.1 && v.length() <= 1.0 {
+                break v.normalize();
+            }
+        };
+        let t = r3(0.0, 1.0);
+        let (gap, v_rel) = (0.1 + 0.2 * t.x, 1.0 + 3.0 * t.y);
+        let v_cm = r3(-0.5, 0.5);
+        let half = (2.0 * R + gap) / 2.0;
+        let a = b.particle(c - u * half, R, 1.0);
+        let bb = b.particle(c + u * half, R, 1.0);
+        b.velocity(a, v_cm + u * (v_rel / 2.0));
+        b.velocity(bb, v_cm - u * (v_rel / 2.0));
+    }
+    b.damping(1.0);
+    b.gravity(DVec3::ZERO);
+    b.collisions(GridStrategy::SortedCells);
+    let s = b.solver();
+    s.order = Order::Jacobi;
+    s.omega = omega;
+    s.averaging = averaging;
+    s.substeps = 2;
+    s.iterations = 16;
+    b.build()
+}
+
+/// The kinetic energy the pairs of `scene` keep after perfectly inelastic
+/// head-on collisions: each pair moves on at its centre-of-mass velocity,
+/// Σ ½·(m_a + m_b)·|v_cm|², all relative (normal) motion gone.
+pub fn pairs_inelastic_energy(scene: &Scene) -> f64 {
+    let p = &scene.particles;
+    (0..p.len() / 2)
+        .map(|k| {
+            let (a, b) = (2 * k, 2 * k + 1);
+            let (ma, mb) = (1.0 / p.inv_mass.get(a), 1.0 / p.inv_mass.get(b));
+            let v = (p.velocities[a] * ma + p.velocities[b] * mb) / (ma + mb);
+            0.5 * (ma + mb) * v.length_squared()
+        })
+        .sum()
+}
+
+/// Seed of the pairs run.
+pub const PAIRS_SEED: u64 = 0xe4e2;
+
+/// The pairs run's checks ([`pairs_checks`]) on ten seeds other than
+/// [`PAIRS_SEED`], averaging on and off: the derived dissipation holds
+/// whatever the random start (the `seeds::energy_closed` test).
+pub fn pairs_ensemble(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
+    let mut c = Checks::new();
+    for seed in 1..=10u64 {
+        for averaging in [true, false] {
+            let label = format!(
+                "seed {seed}, averaging {}",
+                if averaging { "on" } else { "off" }
+            );
+            pairs_checks(ctx, &mut c, 1.0, averaging, seed, &label)?;
+        }
+    }
+    Ok(c)
+}
+
 /// Steps of the run.
 pub const STEPS: u32 = 120;
 
@@ -98,7 +179,53 @@ pub fn check(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
             1.0,
         );
         c.le(&format!("{label}: E(end) / E(0)"), prev / e0, 1.0);
+        pairs_checks(ctx, &mut c, omega, averaging, PAIRS_SEED, &label)?;
     }
     c.key(worst);
     Ok(c)
+}
+
+/// The dissipation an inelastic contact must cause, on [`pairs_scene`]
+/// with `seed`: a contact projection removes the overlap along the line of
+/// centres and feeds that correction into d (docs/MODEL.md §3, §3.1), so
+/// for a pair meeting head-on (relative velocity along n, the normal exact
+/// at every overlap) the substep of first contact leaves the relative
+/// normal displacement equal to the gap g it closed into contact
+/// (u − o = g, o = u − g the overlap) and the next substep removes that
+/// too (g − g = 0): with ω = 1 and one contact each (divisor 1 with or
+/// without averaging) the pair moves on at its centre-of-mass velocity,
+/// exactly in real arithmetic. So E(end) = [`pairs_inelastic_energy`],
+/// strictly below E(0) by the pairs' relative kinetic energy, to within
+/// rounding: the per-step allowance of [`check`], 2·s·k·ε·E(0), over the
+/// run's steps (4.6e-4·E(0) here). A contact stage that over-corrects
+/// (× 1.25 or ω > 1: a restitution of 0.25 leaves 6 % of the relative
+/// energy, ≈ 60 × this tolerance) or whose corrections never reach d
+/// (nothing dissipated) fails.
+pub fn pairs_checks(
+    ctx: &mut Ctx<'_>,
+    c: &mut Checks,
+    omega: f64,
+    averaging: bool,
+    seed: u64,
+    label: &str,
+) -> Result<(), Stop> {
+    let scene = pairs_scene(omega, averaging, seed);
+    let mut sim = ctx.sim(&scene)?;
+    let e = eps(sim.plan());
+    let s = &scene.solver;
+    let e0 = sim.metrics()?.kinetic;
+    sim.step(STEPS)?;
+    let m = sim.metrics()?;
+    let expected = pairs_inelastic_energy(&scene);
+    let tol = STEPS as f64 * 2.0 * (s.substeps * s.iterations) as f64 * e * e0;
+    c.that(&format!("{label}: pairs finite"), m.finite, || {
+        "NaN or infinity in the state".into()
+    });
+    c.near(
+        &format!("{label}: pairs E(end) (J), perfectly inelastic head-on (E(0) = {e0:.3})"),
+        m.kinetic,
+        expected,
+        tol,
+    );
+    Ok(())
 }

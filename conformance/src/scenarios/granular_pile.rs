@@ -6,8 +6,16 @@ pub(super) const PILE_W: f64 = 4.3;
 
 /// The granular-pile scenario's scene (4×8×4 spheres in a box).
 pub fn granular_pile_scene() -> Scene {
+    granular_pile_seeded(PILE_SEED)
+}
+
+/// The seed of the primary scene's jitter.
+pub const PILE_SEED: u64 = 0x9111e;
+
+/// [`granular_pile_scene`] with the jitter drawn from `seed`.
+pub fn granular_pile_seeded(seed: u64) -> Scene {
     let mut b = SceneBuilder::new();
-    let mut rng = SplitMix64::new(0x9111e);
+    let mut rng = SplitMix64::new(seed);
     let ids = b.block(DVec3::splat(0.52), UVec3::new(4, 8, 4), 1.05, 0.5, 1.0);
     let mut s = b.build();
     for i in ids {

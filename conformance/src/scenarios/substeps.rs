@@ -123,12 +123,6 @@ pub fn check(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         let band = ratio * (2.0 * t / wa + 2.0 * t / wb);
         // The O(h) argument: the exact ratio is 2·(1 + ¾·α·h_s), |α·h_s| ≤ γ·h_s.
         let h = dt / a as f64;
-        if std::env::var_os("PARTICULA_PROBE").is_some() {
-            eprintln!(
-                "substeps s={a}: ratio {} exact {ratio} band {band:.3e} t {t:.3e}",
-                w[0] / w[1]
-            );
-        }
         c.le(
             &format!("|exact ratio - 2| at s = {a} (O(h) term ≤ 1.5·γ·h)"),
             (ratio - 2.0).abs(),
