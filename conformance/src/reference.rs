@@ -463,6 +463,47 @@ mod tests {
         assert!(s.x0.abs() < 1e-12);
     }
 
+    /// One free particle held by a pinned one, by a bar below it or
+    /// resting on it as a contact, under Jacobi with ω = 0.5 and k = 3
+    /// passes: each pass takes ω of the stretch (or overlap) e back, so the
+    /// rest state has e = (1 − ω)^k·(e + g·h²), e = q·g·h²/(1 − q) with
+    /// q = (1 − ω)^k — an analytic answer for `rest_state`.
+    #[test]
+    fn rest_state_of_one_held_particle_is_analytic() {
+        use particula_core::SceneBuilder;
+        for contact in [false, true] {
+            let mut b = SceneBuilder::new();
+            let pin = b.particle(DVec3::ZERO, 0.5, 0.0);
+            let y0 = if contact { 1.0 } else { -1.0 };
+            let free = b.particle(DVec3::new(0.0, y0, 0.0), 0.5, 1.0);
+            if contact {
+                b.collisions(particula_core::GridStrategy::LinkedCells);
+            } else {
+                b.bar(pin, free);
+            }
+            let s = b.solver();
+            s.order = particula_core::Order::Jacobi;
+            s.omega = 0.5;
+            s.iterations = 3;
+            let plan = b.build().validate().unwrap();
+            let gh2 = 9.81 * plan.h() * plan.h();
+            let q = 0.5f64.powi(3);
+            let e = q * gh2 / (1.0 - q);
+            let x = rest_state(&plan, &plan.scene().particles.positions).unwrap();
+            // Below the pin the bar stretches; on top the contact overlaps.
+            let expected = if contact { 1.0 - e } else { -1.0 - e };
+            assert!(
+                (x[1].y - expected).abs() < 1e-12,
+                "{contact}: {} vs {expected}",
+                x[1].y
+            );
+            assert!(x[1].x.abs() < 1e-12 && x[1].z.abs() < 1e-12);
+            // A fixed point: one more substep leaves it there.
+            let y = rest_substep(&plan, &x).unwrap();
+            assert!((y[1] - x[1]).length() < 1e-12);
+        }
+    }
+
     #[test]
     fn discrete_chain_closes_and_approaches_the_catenary() {
         let pts = discrete_chain((-1.0, 0.0), (1.0, 0.0), 16, 3.0 / 16.0).unwrap();

@@ -61,10 +61,15 @@ pub fn continuous(g: DVec3, dt: f64, t: f64) -> DVec3 {
 ///   (x_s − x_2s against x_2s − x_4s) is 2·(1 + ¾·α·h_s) + O(h²). The
 ///   band is what the O(h) argument allows for this scheme: α follows from
 ///   the exact discrete ends, so the ratio must equal the exact discrete
-///   ratio (1.990 and 1.995 here: α·h is 0.007, not γ·h = 0.105 as a
-///   one-rate guess would say) to within the rounding of the three ends
-///   it is made of, ratio·(2·t/w_a + 2·t/w_b) with t the rounding bound of
-///   the finer run and w_a, w_b the two exact spreads;
+///   ratio (2.0097 at s = 1 and 2.0048 at s = 2: ¾·α·h_s = 0.005 and
+///   0.0024, twenty times below the γ·h_s = 0.105 a one-rate guess gave
+///   the old band ± 2·γ·h_s) to within the rounding of the three ends it
+///   is made of, ratio·(2·t/w_a + 2·t/w_b) with t the worst-case rounding
+///   bound of the finer run and w_a, w_b the two exact spreads (0.084 at
+///   s = 1, 0.34 at s = 2: the worst-case f32 bound over 480 substeps is
+///   not small against a 0.016 m spread, so the per-run check above, to
+///   ≤ 8.9e-4 m, is the one that pins the O(h) behaviour; the ratio check
+///   is kept for its statement);
 /// * x_8 is within 2·e_1/8 of the continuous motion, e_1 = |x_1 − x_cont|:
 ///   first order from e_1 with a factor 2 for the O(h²) term;
 ///
