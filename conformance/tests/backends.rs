@@ -92,7 +92,8 @@ fn main() {
     trials.push(Trial::test("seeds::energy_closed", || {
         let s = scenarios::by_name("energy_closed").expect("energy_closed exists");
         let factory = |p: &particula_core::Plan| {
-            CpuBackend::new(p).map(|b| Box::new(b) as Box<dyn particula_core::Backend>)
+            <CpuBackend as particula_core::Backend>::new(p)
+                .map(|b| Box::new(b) as Box<dyn particula_core::Backend>)
         };
         let mut ctx = particula_conformance::harness::Ctx::new(s, &factory);
         match scenarios::energy::pairs_ensemble(&mut ctx) {

@@ -49,9 +49,13 @@ pub fn cloth_scene() -> Scene {
 ///     which the passes must also take back: strain error 2·c·v·h/(ω·k·ℓ);
 ///   - tol_s is twice their sum (3.8e-5 + that); tol_x = 16·ℓ·tol_s, the
 ///     strain error summed down the 7 bars of a column (twice, for the
-///     sheet's sideways paths).
-///   The equilibrium stretch the weak bar adds, 0.25 × ≈ 5e-3, is
-///   ≈ 30 × tol_s.
+///     sheet's sideways paths), + 2·v·√(H/g), the amplitude of a swing of
+///     speed v of the sheet as a pendulum of length ≤ its height H = 0.7 m.
+///
+///   Measured (cpu, f32): the equilibrium's largest strain is 1.36 %; the
+///   run's strains are within 9e-7 of it (tol_s 4.3e-5); with bar
+///   corrections × 0.8 they are off by 3.4e-3 (= 0.25 × 1.36 %, as 1/(ω·k)
+///   says): 80 × tol_s.
 pub(super) fn cloth(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut scene = cloth_scene();
     if ctx.degraded {
