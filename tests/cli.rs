@@ -334,7 +334,7 @@ fn unsupported_options_say_what_is_supported_and_how_to_change_it() {
             "--steps",
             "1",
         ]);
-        for want in ["GaussSeidel", "jacobi", "coloured", "--order", "cpu"] {
+        for want in ["gauss-seidel", "jacobi", "coloured", "--order", "cpu"] {
             assert!(err.contains(want), "`{want}` missing: {err}");
         }
         // The default order runs there, and says what it resolved to.

@@ -475,7 +475,7 @@ fn f64_and_gauss_seidel_are_unsupported() {
     f64.solver.precision = Precision::F64;
     let mut gauss_seidel = scenes::rope(10, 4);
     gauss_seidel.solver.order = Order::GaussSeidel;
-    for (s, what) in [(f64, "F64"), (gauss_seidel, "GaussSeidel")] {
+    for (s, what) in [(f64, "f64"), (gauss_seidel, "gauss-seidel")] {
         let e = GpuBackend::new(&s.validate().unwrap())
             .err()
             .unwrap_or_else(|| panic!("{what} must be refused"));

@@ -70,7 +70,7 @@ impl Capabilities {
         let list = |names: Vec<&str>| names.join(", ");
         if !self.precisions.contains(&s.solver.precision) {
             return Err(unsupported(format!(
-                "precision {:?} (backend `{}` runs {}: set `solver.precision` in the scene, `--precision` on the command line, or use backend `cpu`, which runs f32 and f64)",
+                "precision {} (backend `{}` runs {}: set `solver.precision` in the scene, `--precision` on the command line, or use backend `cpu`, which runs f32 and f64)",
                 s.solver.precision,
                 self.backend,
                 list(self.precisions.iter().map(|p| p.name()).collect())
@@ -79,7 +79,7 @@ impl Capabilities {
         let order = plan.order();
         if plan.stages().relaxes() && order != Order::Auto && !self.orders.contains(&order) {
             return Err(unsupported(format!(
-                "order {:?} (backend `{}` runs {} and auto, which picks {} here: set `solver.order` in the scene, `--order` on the command line, or use backend `cpu`, which runs every order)",
+                "order {} (backend `{}` runs {} and auto, which picks {} here: set `solver.order` in the scene, `--order` on the command line, or use backend `cpu`, which runs every order)",
                 order,
                 self.backend,
                 list(self.orders.iter().map(|o| o.name()).collect()),
@@ -88,12 +88,12 @@ impl Capabilities {
         }
         if plan.stages().has(Stage::Grid) && !self.strategies.contains(&s.collisions.strategy) {
             return Err(unsupported(format!(
-                "grid strategy {:?} (backend `{}` runs {}: set `collisions.strategy` in the scene or `--grid` on the command line)",
+                "grid strategy {} (backend `{}` runs {}: set `collisions.strategy` in the scene or `--grid` on the command line)",
                 s.collisions.strategy,
                 self.backend,
                 self.strategies
                     .iter()
-                    .map(|g| format!("{g:?}"))
+                    .map(|g| g.name())
                     .collect::<Vec<_>>()
                     .join(", ")
             )));

@@ -17,6 +17,27 @@ use std::ops::Range;
 /// inverse mass in f64).
 const BUILDER_BYTES_PER_PARTICLE: u64 = 24 + 24 + 8 + 8;
 
+/// A lattice of grains for [`SceneBuilder::lattice`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lattice {
+    /// The first site (m).
+    pub min: DVec3,
+    /// Sites along x, y and z.
+    pub counts: UVec3,
+    /// Distance between neighbouring sites (m).
+    pub spacing: f64,
+    /// Radius of every grain (m).
+    pub radius: f64,
+    /// Inverse mass of every grain (1/kg).
+    pub inv_mass: f64,
+    /// Largest random offset per axis (m); zero: exact sites.
+    pub jitter: DVec3,
+    /// Seed of the offsets.
+    pub seed: u64,
+    /// At most this many grains (the lower layers first); `None`: every site.
+    pub count: Option<u32>,
+}
+
 /// Builds a [`Scene`] piece by piece. Attributes equal for every particle
 /// are stored once by [`SceneBuilder::build`].
 #[derive(Clone, Debug, Default)]
@@ -51,8 +72,17 @@ impl SceneBuilder {
         self.scene.builder_error()
     }
 
-    fn record(&mut self, e: SceneError) {
+    /// Records a mistake (only the first is kept); the built scene carries
+    /// it and fails validation.
+    pub(crate) fn record(&mut self, e: SceneError) {
         self.scene.record_builder_error(e);
+    }
+
+    /// The scene's lists and settings beside the particles (bars, anchors,
+    /// guides, colliders, forces, collisions, solver), for the scene-file
+    /// expansion.
+    pub(crate) fn rest_mut(&mut self) -> &mut Scene {
+        &mut self.scene
     }
 
     /// Whether `more` particles fit under the limit; records an error
@@ -135,6 +165,15 @@ impl SceneBuilder {
     pub fn inv_mass(&mut self, i: u32, w: f64) -> &mut Self {
         if self.index_ok("inv_mass", i) {
             self.inv_mass[i as usize] = w;
+        }
+        self
+    }
+
+    /// Sets the radius of particle `i` (an index past the end is recorded
+    /// as an error).
+    pub fn radius(&mut self, i: u32, r: f64) -> &mut Self {
+        if self.index_ok("radius", i) {
+            self.radius[i as usize] = r;
         }
         self
     }
@@ -231,6 +270,40 @@ impl SceneBuilder {
                 for i in 0..counts.x {
                     let p = min + DVec3::new(i as f64, j as f64, k as f64) * spacing;
                     self.push(p, radius, inv_mass);
+                }
+            }
+        }
+        start..self.len() as u32
+    }
+
+    /// A lattice of grains: `counts` sites `spacing` apart from `min`, filled
+    /// layer by layer along y (x fastest, then z, then y), each position
+    /// moved by a uniform random offset in `[-jitter, jitter]` per axis (drawn
+    /// x, y, z from [`SplitMix64`] seeded with `seed`, an axis with jitter 0
+    /// draws nothing), stopping after `count` particles when given. The
+    /// scene file's `block` generator and [`crate::scenes::granular_box`].
+    pub fn lattice(&mut self, l: &Lattice) -> Range<u32> {
+        let start = self.len() as u32;
+        let sites = u64::from(l.counts.x)
+            .saturating_mul(u64::from(l.counts.y))
+            .saturating_mul(u64::from(l.counts.z));
+        let total = l.count.map_or(sites, |c| sites.min(u64::from(c)));
+        if !self.room("lattice", "counts", l.counts, total) {
+            return start..start;
+        }
+        let mut rng = SplitMix64::new(l.seed);
+        let mut draw = |j: f64| if j > 0.0 { rng.range(-j, j) } else { 0.0 };
+        let mut k = 0u64;
+        'fill: for y in 0..l.counts.y {
+            for z in 0..l.counts.z {
+                for x in 0..l.counts.x {
+                    if k == total {
+                        break 'fill;
+                    }
+                    let jitter = DVec3::new(draw(l.jitter.x), draw(l.jitter.y), draw(l.jitter.z));
+                    let p = DVec3::new(x as f64, y as f64, z as f64) * l.spacing + l.min + jitter;
+                    self.push(p, l.radius, l.inv_mass);
+                    k += 1;
                 }
             }
         }

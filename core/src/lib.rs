@@ -34,6 +34,7 @@ pub mod plan;
 pub mod real;
 pub mod rng;
 pub mod scene;
+pub mod scene_file;
 pub mod scenes;
 pub mod state;
 pub mod tune;
@@ -48,4 +49,5 @@ pub use plan::{
 };
 pub use real::{Real, Vector};
 pub use scene::*;
+pub use scene_file::{Assign, Generator, Region, SceneFile, Select, Selector};
 pub use tune::{tune, Target, Tuned};

@@ -39,6 +39,8 @@ pub enum Item {
     Solver,
     /// The scene as a whole.
     Scene,
+    /// A generator of a scene file (docs/SCENES.md).
+    Generator,
 }
 
 impl fmt::Display for Item {
@@ -53,6 +55,7 @@ impl fmt::Display for Item {
             Item::Collisions => "collisions",
             Item::Solver => "solver",
             Item::Scene => "scene",
+            Item::Generator => "generator",
         })
     }
 }
@@ -87,7 +90,7 @@ impl SceneError {
             item,
             index,
             field: field.into(),
-            value: format!("{value:?}"),
+            value: crate::scene_file::file_style(&format!("{value:?}")),
             rule: rule.into(),
         }
     }

@@ -10,13 +10,69 @@ use serde::{Deserialize, Serialize};
 
 /// A per-particle attribute stored once when it is the same for every
 /// particle (memory and bandwidth follow the scene, docs/MODEL.md §1).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+///
+/// In a scene file a number is a uniform value (`"radius": 0.25`) and a
+/// list holds one value per particle (`"radius": [0.2, 0.3]`); the tagged
+/// forms `{"uniform": x}` and `{"per_particle": [...]}` are read too.
+#[derive(Clone, Debug, PartialEq)]
 pub enum Attribute<T = f64> {
     /// One value for every particle.
     Uniform(T),
     /// One value per particle (length must equal the particle count).
     PerParticle(Vec<T>),
+}
+
+impl<T: Serialize> Serialize for Attribute<T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Attribute::Uniform(v) => v.serialize(s),
+            Attribute::PerParticle(v) => v.serialize(s),
+        }
+    }
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Attribute<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::{self, value, IntoDeserializer};
+        /// The tagged form older files use.
+        #[derive(Deserialize)]
+        #[serde(rename_all = "snake_case", deny_unknown_fields)]
+        enum Tagged<T> {
+            Uniform(T),
+            PerParticle(Vec<T>),
+        }
+        struct V<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> de::Visitor<'de> for V<T> {
+            type Value = Attribute<T>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "a number (one value for every particle) or a list of numbers (one per particle)",
+                )
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
+                T::deserialize(v.into_deserializer()).map(Attribute::Uniform)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
+                T::deserialize(v.into_deserializer()).map(Attribute::Uniform)
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
+                T::deserialize(v.into_deserializer()).map(Attribute::Uniform)
+            }
+            fn visit_seq<A: de::SeqAccess<'de>>(self, seq: A) -> Result<Self::Value, A::Error> {
+                Vec::<T>::deserialize(value::SeqAccessDeserializer::new(seq))
+                    .map(Attribute::PerParticle)
+            }
+            fn visit_map<A: de::MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+                Ok(
+                    match Tagged::<T>::deserialize(value::MapAccessDeserializer::new(map))? {
+                        Tagged::Uniform(v) => Attribute::Uniform(v),
+                        Tagged::PerParticle(v) => Attribute::PerParticle(v),
+                    },
+                )
+            }
+        }
+        d.deserialize_any(V(std::marker::PhantomData))
+    }
 }
 
 impl<T: Copy> Attribute<T> {
@@ -54,14 +110,16 @@ impl<T: Copy> Attribute<T> {
     }
 }
 
-/// The particles: state and attributes.
+/// The particles: state and attributes. In a file every field may be left
+/// out: no positions, no velocities (at rest), radius 0.5 m, inverse mass
+/// 1 /kg (docs/SCENES.md).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Particles {
     /// Initial positions (m).
     pub positions: Vec<DVec3>,
     /// Initial velocities (m/s); empty means every particle starts at rest.
-    #[serde(default)]
+    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub velocities: Vec<DVec3>,
     /// Radii (m), > 0.
     pub radius: Attribute,
@@ -100,7 +158,7 @@ pub struct Bar {
     /// Second particle (must differ from `a`).
     pub b: u32,
     /// Rest length (m); `None` takes the initial distance.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub length: Option<f64>,
 }
 
@@ -113,7 +171,7 @@ pub struct Anchor {
     /// The fixed point (m).
     pub point: DVec3,
     /// Distance kept (m); `None` takes the initial distance.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub distance: Option<f64>,
 }
 
@@ -204,6 +262,15 @@ pub enum Side {
     Outside,
 }
 
+impl std::fmt::Display for Side {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Side::Inside => "inside",
+            Side::Outside => "outside",
+        })
+    }
+}
+
 /// An environment collider (docs/MODEL.md §6.3).
 /// Particles are projected out along the surface normal at their position,
 /// with their radius taken into account.
@@ -249,9 +316,10 @@ where
     },
 }
 
-/// External forces.
+/// External forces. In a file each field may be left out: gravity
+/// `[0, -9.81, 0]`, damping 1 (none).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Forces {
     /// Constant acceleration (m/s²).
     pub gravity: DVec3,
@@ -286,19 +354,57 @@ impl Default for Forces {
     }
 }
 
-/// How the uniform grid (docs/MODEL.md §5) is built and searched.
+/// How the uniform grid (docs/MODEL.md §5) is built and searched. Named
+/// `linked`, `multi` and `sorted` in scene files, on the command line and
+/// in messages ([`GridStrategy::name`]); `linked_cells`, `linked-cells`
+/// and `LinkedCells` (likewise for the others) are read as aliases.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GridStrategy {
     /// The dissertation's method 1 (its figure 4, docs/MODEL.md §5): insert by centre into a `head`
     /// array plus an auxiliary `next` array of size N; test the 27
     /// neighbour cells.
+    #[serde(
+        rename = "linked",
+        alias = "linked_cells",
+        alias = "linked-cells",
+        alias = "LinkedCells"
+    )]
     LinkedCells,
     /// The dissertation's method 2 (docs/MODEL.md §5): insert in every cell the bounding box touches;
     /// test only inside a cell, each pair once (lower-corner rule).
+    #[serde(
+        rename = "multi",
+        alias = "multi_cell",
+        alias = "multi-cell",
+        alias = "MultiCell"
+    )]
     MultiCell,
     /// Counting sort of particles by cell into start/count arrays.
+    #[serde(
+        rename = "sorted",
+        alias = "sorted_cells",
+        alias = "sorted-cells",
+        alias = "SortedCells"
+    )]
     SortedCells,
+}
+
+impl GridStrategy {
+    /// The name used in scene files, on the command line and in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            GridStrategy::LinkedCells => "linked",
+            GridStrategy::MultiCell => "multi",
+            GridStrategy::SortedCells => "sorted",
+        }
+    }
+}
+
+impl std::fmt::Display for GridStrategy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 impl GridStrategy {
@@ -310,9 +416,9 @@ impl GridStrategy {
     ];
 }
 
-/// Grid cell edge length.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+/// Grid cell edge length. In a scene file `"auto"` or a number of metres
+/// (`{"fixed": x}` is read too).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CellSize {
     /// The largest particle diameter (docs/MODEL.md §5).
     Auto,
@@ -320,9 +426,60 @@ pub enum CellSize {
     Fixed(f64),
 }
 
+impl Serialize for CellSize {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            CellSize::Auto => s.serialize_str("auto"),
+            CellSize::Fixed(c) => s.serialize_f64(*c),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for CellSize {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de;
+        struct V;
+        impl<'de> de::Visitor<'de> for V {
+            type Value = CellSize;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("`\"auto\"` or a cell edge in metres")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<CellSize, E> {
+                Ok(CellSize::Fixed(v))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<CellSize, E> {
+                Ok(CellSize::Fixed(v as f64))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<CellSize, E> {
+                Ok(CellSize::Fixed(v as f64))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<CellSize, E> {
+                match v {
+                    "auto" => Ok(CellSize::Auto),
+                    _ => Err(E::unknown_variant(v, &["auto"])),
+                }
+            }
+            fn visit_map<A: de::MapAccess<'de>>(self, mut map: A) -> Result<CellSize, A::Error> {
+                match map.next_key::<String>()?.as_deref() {
+                    Some("fixed") => Ok(CellSize::Fixed(map.next_value()?)),
+                    Some(k) => Err(de::Error::unknown_field(k, &["fixed"])),
+                    None => Err(de::Error::invalid_length(0, &self)),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 /// Particle–particle collision settings.
+///
+/// In a scene file every field may be left out, and so may the whole
+/// section: a file's particles collide unless it says
+/// `"collisions": {"enabled": false}` ([`Collisions::in_file`]). A
+/// [`crate::SceneBuilder`] starts with contacts off
+/// ([`Collisions::default`]) and turns them on with `collisions(strategy)`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default = "Collisions::in_file")]
 pub struct Collisions {
     /// Whether particles collide with each other. Off: no grid is built.
     pub enabled: bool,
@@ -351,17 +508,35 @@ impl Default for Collisions {
     }
 }
 
+impl Collisions {
+    /// What a scene file means by a missing section or field: contacts on,
+    /// with the default strategy and cell size. A user who writes particles
+    /// with radii expects them to collide; leaving the section out must not
+    /// silently turn contacts off.
+    pub fn in_file() -> Self {
+        Collisions {
+            enabled: true,
+            ..Collisions::default()
+        }
+    }
+}
+
 /// Order in which the relaxation applies constraint corrections (docs/MODEL.md §4).
+/// Named `gauss-seidel`, `jacobi`, `coloured` and `auto` in scene files, on
+/// the command line and in messages ([`Order::name`]); `gauss_seidel`,
+/// `GaussSeidel` and `colored` are read as aliases.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "kebab-case")]
 pub enum Order {
     /// In place, one constraint after another (serial; converges fastest).
+    #[serde(alias = "gauss_seidel", alias = "GaussSeidel")]
     GaussSeidel,
     /// Per stage, every correction from the same positions, summed per
     /// particle and scaled by ω (÷ count with averaging).
     Jacobi,
     /// Bars in colour batches that share no particle, each batch in place;
     /// the other stages as Jacobi.
+    #[serde(alias = "colored")]
     Coloured,
     /// The default: each backend resolves it when it is created to the best
     /// order it runs ([`crate::Capabilities::auto_order`]: Gauss–Seidel on
@@ -378,11 +553,17 @@ impl Order {
     /// The name used in scene files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
-            Order::GaussSeidel => "gauss_seidel",
+            Order::GaussSeidel => "gauss-seidel",
             Order::Jacobi => "jacobi",
             Order::Coloured => "coloured",
             Order::Auto => "auto",
         }
+    }
+}
+
+impl std::fmt::Display for Order {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 
@@ -394,6 +575,12 @@ pub enum Precision {
     F32,
     /// 64-bit floats (the reference precision).
     F64,
+}
+
+impl std::fmt::Display for Precision {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 impl Precision {
@@ -436,9 +623,10 @@ impl Precision {
     }
 }
 
-/// Solver settings: the speed/accuracy knobs.
+/// Solver settings: the speed/accuracy knobs. In a file each field may be
+/// left out and takes its value from [`Solver::default`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Solver {
     /// Time step of one `step` (s), > 0.
     pub dt: f64,
@@ -480,29 +668,32 @@ impl Solver {
     }
 }
 
-/// A complete scene.
+/// A complete scene, every generator expanded. It is written as this
+/// explicit form and read as a [`crate::scene_file::SceneFile`] (which may
+/// also hold generators, pins and per-particle settings by selector, and
+/// leave out any field that has a default; docs/SCENES.md).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, from = "crate::scene_file::SceneFile")]
 pub struct Scene {
     /// The particles.
     pub particles: Particles,
     /// Particle–particle rigid bars.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub bars: Vec<Bar>,
     /// Particle–point rigid bars.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub anchors: Vec<Anchor>,
     /// Particle–shape rigid bars.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub guides: Vec<Guide>,
     /// Environment colliders.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub colliders: Vec<Collider>,
     /// Gravity and damping.
     #[serde(default)]
     pub forces: Forces,
-    /// Particle–particle collisions.
-    #[serde(default)]
+    /// Particle–particle collisions (on when a file leaves them out).
+    #[serde(default = "Collisions::in_file")]
     pub collisions: Collisions,
     /// Solver settings.
     #[serde(default)]
@@ -669,15 +860,7 @@ impl Scene {
             return Err(e.clone());
         }
         self.check_finite()?;
-        serde_json::to_string_pretty(self).map_err(|e| {
-            crate::plan::SceneError::new(
-                crate::plan::Item::Scene,
-                None,
-                "scene",
-                e.to_string(),
-                "does not serialise",
-            )
-        })
+        Ok(crate::scene_file::compact_json(self))
     }
 
     /// The first builder mistake recorded in this scene, if any.

@@ -1,10 +1,51 @@
 //! Standard scenes shared by the demo, the tests, the conformance suite and
 //! the benches, so every backend is measured on the same input.
+//!
+//! Each is written once, as a [`SceneFile`] (generators, selectors and
+//! settings, the form `particula scenes --write` writes and docs/SCENES.md
+//! describes), and expanded through the [`crate::SceneBuilder`]; the files
+//! under `scenes/` are these, and a test checks they still are.
 
-use crate::builder::SceneBuilder;
 use crate::rng::SplitMix64;
 use crate::scene::*;
+use crate::scene_file::{Generator, SceneFile, Selector};
 use glam::{DVec3, UVec3};
+
+/// Contacts on with `strategy` and the default cell size.
+fn contacts(strategy: GridStrategy) -> Collisions {
+    Collisions {
+        enabled: true,
+        strategy,
+        ..Collisions::default()
+    }
+}
+
+/// Solver settings at 60 Hz with `substeps` and `iterations`, the rest default.
+fn solver(substeps: u32, iterations: u32) -> Solver {
+    Solver {
+        substeps,
+        iterations,
+        ..Solver::default()
+    }
+}
+
+/// Explicit particles of one radius and inverse mass.
+fn particles(name: &str, positions: Vec<DVec3>, radius: f64, inv_mass: f64) -> Generator {
+    Generator::Particles {
+        name: Some(name.into()),
+        positions,
+        velocities: Vec::new(),
+        radius: Attribute::Uniform(radius),
+        inv_mass: Attribute::Uniform(inv_mass),
+    }
+}
+
+fn floor() -> Collider {
+    Collider::Plane {
+        point: DVec3::ZERO,
+        normal: DVec3::Y,
+    }
+}
 
 /// A granular box: `n` particles of radius 0.5 in a lattice
 /// (spacing 1.02, a 0.01 jitter to break symmetry) over a square floor about
@@ -13,83 +54,90 @@ use glam::{DVec3, UVec3};
 /// 4 substeps at 60 Hz, 2 Jacobi iterations with averaging (the setting
 /// that holds at 10⁵ particles; see the `contacts` bench).
 pub fn granular_box(n: u32, strategy: GridStrategy) -> Scene {
+    granular_box_file(n, strategy).expand()
+}
+
+/// [`granular_box`] as a scene file: one `block` generator.
+pub fn granular_box_file(n: u32, strategy: GridStrategy) -> SceneFile {
     let r = 0.5;
     let spacing = 1.02;
     // Footprint side (in particles) ≈ n^(1/3) · 2, so the column is about
     // a quarter as high as it is wide.
     let side = ((n as f64).cbrt() * 2.0).ceil().max(1.0) as u32;
     let layers = n.div_ceil(side * side).max(1);
-    let mut b = SceneBuilder::new();
-    let mut rng = SplitMix64::new(0x5eed);
-    let mut k = 0;
-    'fill: for y in 0..layers {
-        for z in 0..side {
-            for x in 0..side {
-                if k == n {
-                    break 'fill;
-                }
-                let jitter = DVec3::new(rng.range(-0.01, 0.01), 0.0, rng.range(-0.01, 0.01));
-                let p = DVec3::new(x as f64, y as f64, z as f64) * spacing
-                    + DVec3::splat(r + 0.01)
-                    + jitter;
-                b.particle(p, r, 1.0);
-                k += 1;
-            }
-        }
-    }
     let width = side as f64 * spacing + 2.0 * r;
-    b.collider(Collider::Box {
-        min: DVec3::ZERO,
-        max: DVec3::new(width, layers as f64 * spacing * 4.0 + 10.0, width),
-        side: Side::Inside,
-    });
-    b.collisions(strategy);
-    let s = b.solver();
-    s.dt = 1.0 / 60.0;
-    s.substeps = 4;
-    s.iterations = 2;
-    s.order = Order::Jacobi;
-    b.build()
+    SceneFile {
+        generators: vec![Generator::Block {
+            name: Some("grains".into()),
+            min: DVec3::splat(r + 0.01),
+            counts: UVec3::new(side, layers, side),
+            spacing,
+            radius: Some(r),
+            inv_mass: 1.0,
+            jitter: DVec3::new(0.01, 0.0, 0.01),
+            seed: 0x5eed,
+            count: (n < side * side * layers).then_some(n),
+        }],
+        colliders: vec![Collider::Box {
+            min: DVec3::ZERO,
+            max: DVec3::new(width, layers as f64 * spacing * 4.0 + 10.0, width),
+            side: Side::Inside,
+        }],
+        collisions: contacts(strategy),
+        solver: Solver {
+            order: Order::Jacobi,
+            ..solver(4, 2)
+        },
+        ..SceneFile::default()
+    }
 }
 
 /// A cloth of `n × n` particles, 0.1 apart, hanging from its two top
 /// corners (pinned), with structural and shear bars; no particle–particle
 /// collisions (so no grid). 60 Hz, 1 substep, 16 Jacobi iterations.
 pub fn cloth(n: u32) -> Scene {
-    let mut b = SceneBuilder::new();
-    let r = b.cloth(
-        DVec3::new(0.0, 0.0, 0.0),
-        DVec3::new(0.1, 0.0, 0.0),
-        DVec3::new(0.0, 0.0, 0.1),
-        n,
-        n,
-        0.04,
-        1.0,
-        true,
-    );
-    b.pin(r.start);
-    b.pin(r.start + n - 1);
-    let s = b.solver();
-    s.iterations = 16;
-    s.order = Order::Jacobi;
-    b.build()
+    SceneFile {
+        generators: vec![Generator::Cloth {
+            name: Some("cloth".into()),
+            origin: DVec3::ZERO,
+            u: DVec3::new(0.1, 0.0, 0.0),
+            v: DVec3::new(0.0, 0.0, 0.1),
+            counts: [n, n],
+            radius: Some(0.04),
+            inv_mass: 1.0,
+            shear: true,
+        }],
+        pin: vec![Selector::of("cloth", "u0v0"), Selector::of("cloth", "u1v0")],
+        collisions: Collisions::default(),
+        solver: Solver {
+            order: Order::Jacobi,
+            ..solver(1, 16)
+        },
+        ..SceneFile::default()
+    }
+    .expand()
 }
 
 /// A rope of `links` bars, 0.1 long each, pinned at its first particle and
 /// starting horizontal; 60 Hz, 1 substep, `iterations` iterations in the
-/// default order ([`Order::Auto`]: Gauss–Seidel on the serial backend).
+/// default order ([`Order::Auto`]: Gauss–Seidel on the serial backend); no
+/// particle–particle collisions.
 pub fn rope(links: u32, iterations: u32) -> Scene {
-    let mut b = SceneBuilder::new();
-    b.rope(
-        DVec3::ZERO,
-        DVec3::new(0.1 * links as f64, 0.0, 0.0),
-        links,
-        0.04,
-        1.0,
-        true,
-    );
-    b.solver().iterations = iterations;
-    b.build()
+    SceneFile {
+        generators: vec![Generator::Rope {
+            name: None,
+            start: DVec3::ZERO,
+            end: DVec3::new(0.1 * links as f64, 0.0, 0.0),
+            links,
+            radius: Some(0.04),
+            inv_mass: 1.0,
+            pin_start: true,
+        }],
+        collisions: Collisions::default(),
+        solver: solver(1, iterations),
+        ..SceneFile::default()
+    }
+    .expand()
 }
 
 /// The demo of `cargo run --release`, using every stage: a 24 × 24 cloth
@@ -97,69 +145,98 @@ pub fn rope(links: u32, iterations: u32) -> Scene {
 /// capsule across the box, a 10-link chain hanging from an anchor, and a
 /// bead kept on a circle guide.
 pub fn demo() -> Scene {
-    let mut b = SceneBuilder::new();
-    // The pile: 10 × 10 × 10 spheres of radius 0.25.
-    b.block(
-        DVec3::new(1.0, 0.3, 1.0),
-        UVec3::new(10, 10, 10),
-        0.52,
-        0.25,
-        1.0,
-    );
-    // The cloth above it: radius 0.1, spacing 0.25 (not touching at rest).
-    b.cloth(
-        DVec3::new(0.5, 7.0, 0.5),
-        DVec3::new(0.25, 0.0, 0.0),
-        DVec3::new(0.0, 0.0, 0.25),
-        24,
-        24,
-        0.1,
-        4.0,
-        true,
-    );
-    // A chain hanging from an anchor in a corner.
-    let chain = b.rope(
-        DVec3::new(6.5, 8.0, 6.5),
-        DVec3::new(6.5, 5.5, 6.5),
-        10,
-        0.1,
-        1.0,
-        false,
-    );
-    b.anchor(chain.start, DVec3::new(6.5, 8.25, 6.5));
-    // A bead on a horizontal circle.
-    let bead = b.particle(DVec3::new(5.5, 6.0, 3.5), 0.15, 1.0);
-    b.velocity(bead, DVec3::new(0.0, 0.0, 2.0));
-    b.guide(
-        bead,
-        GuideShape::Circle {
-            center: DVec3::new(3.5, 6.0, 3.5),
-            normal: DVec3::Y,
-            radius: 2.0,
+    demo_file().expand()
+}
+
+fn demo_file() -> SceneFile {
+    // Particle numbers: the pile 0..1000, the cloth 1000..1576, the chain
+    // 1576..1587, the bead 1587.
+    let (pile, cloth, links) = (1000, 24 * 24, 10);
+    let chain = pile + cloth;
+    let bead = chain + links + 1;
+    SceneFile {
+        generators: vec![
+            // The pile: 10 × 10 × 10 spheres of radius 0.25.
+            Generator::Block {
+                name: Some("pile".into()),
+                min: DVec3::new(1.0, 0.3, 1.0),
+                counts: UVec3::splat(10),
+                spacing: 0.52,
+                radius: Some(0.25),
+                inv_mass: 1.0,
+                jitter: DVec3::ZERO,
+                seed: 0,
+                count: None,
+            },
+            // The cloth above it: radius 0.1, spacing 0.25 (not touching at rest).
+            Generator::Cloth {
+                name: Some("cloth".into()),
+                origin: DVec3::new(0.5, 7.0, 0.5),
+                u: DVec3::new(0.25, 0.0, 0.0),
+                v: DVec3::new(0.0, 0.0, 0.25),
+                counts: [24, 24],
+                radius: Some(0.1),
+                inv_mass: 4.0,
+                shear: true,
+            },
+            // A chain hanging from an anchor in a corner.
+            Generator::Rope {
+                name: Some("chain".into()),
+                start: DVec3::new(6.5, 8.0, 6.5),
+                end: DVec3::new(6.5, 5.5, 6.5),
+                links,
+                radius: Some(0.1),
+                inv_mass: 1.0,
+                pin_start: false,
+            },
+            // A bead on a horizontal circle.
+            Generator::Particles {
+                name: Some("bead".into()),
+                positions: vec![DVec3::new(5.5, 6.0, 3.5)],
+                velocities: vec![DVec3::new(0.0, 0.0, 2.0)],
+                radius: Attribute::Uniform(0.15),
+                inv_mass: Attribute::Uniform(1.0),
+            },
+        ],
+        anchors: vec![Anchor {
+            particle: chain,
+            point: DVec3::new(6.5, 8.25, 6.5),
+            distance: None,
+        }],
+        guides: vec![Guide {
+            particle: bead,
+            shape: GuideShape::Circle {
+                center: DVec3::new(3.5, 6.0, 3.5),
+                normal: DVec3::Y,
+                radius: 2.0,
+            },
+            distance: 0.0,
+        }],
+        colliders: vec![
+            Collider::Box {
+                min: DVec3::ZERO,
+                max: DVec3::new(7.0, 12.0, 7.0),
+                side: Side::Inside,
+            },
+            Collider::Sphere {
+                center: DVec3::new(3.5, 3.5, 3.5),
+                radius: 1.0,
+                side: Side::Outside,
+            },
+            Collider::Capsule {
+                a: DVec3::new(0.0, 1.0, 5.8),
+                b: DVec3::new(7.0, 1.0, 5.8),
+                radius: 0.3,
+            },
+        ],
+        forces: Forces {
+            damping: 0.999,
+            ..Forces::default()
         },
-        0.0,
-    );
-    b.collider(Collider::Box {
-        min: DVec3::ZERO,
-        max: DVec3::new(7.0, 12.0, 7.0),
-        side: Side::Inside,
-    });
-    b.collider(Collider::Sphere {
-        center: DVec3::new(3.5, 3.5, 3.5),
-        radius: 1.0,
-        side: Side::Outside,
-    });
-    b.collider(Collider::Capsule {
-        a: DVec3::new(0.0, 1.0, 5.8),
-        b: DVec3::new(7.0, 1.0, 5.8),
-        radius: 0.3,
-    });
-    b.collisions(GridStrategy::LinkedCells);
-    b.damping(0.999);
-    let s = b.solver();
-    s.substeps = 2;
-    s.iterations = 8;
-    b.build()
+        collisions: contacts(GridStrategy::LinkedCells),
+        solver: solver(2, 8),
+        ..SceneFile::default()
+    }
 }
 
 /// The built-in scenes of the `particula` program, by name, with a
@@ -176,14 +253,20 @@ pub const BUILTINS: [(&str, &str); 7] = [
 
 /// The built-in scene `name` (see [`BUILTINS`]), or `None`.
 pub fn builtin(name: &str) -> Option<Scene> {
+    builtin_file(name).map(SceneFile::expand)
+}
+
+/// The built-in scene `name` as a scene file (what `particula scenes
+/// --write` writes), or `None`.
+pub fn builtin_file(name: &str) -> Option<SceneFile> {
     Some(match name {
-        "demo" => demo(),
-        "cloth_sphere" => cloth_sphere(32),
-        "rope_bridge" => rope_bridge(24),
-        "hourglass" => hourglass(1000),
-        "bead_wire" => bead_wire(8),
-        "pendulum_chain" => pendulum_chain(5, 16),
-        "granular_box" => granular_box(4096, GridStrategy::SortedCells),
+        "demo" => demo_file(),
+        "cloth_sphere" => cloth_sphere_file(32),
+        "rope_bridge" => rope_bridge_file(24),
+        "hourglass" => hourglass_file(1000),
+        "bead_wire" => bead_wire_file(8),
+        "pendulum_chain" => pendulum_chain_file(5, 16),
+        "granular_box" => granular_box_file(4096, GridStrategy::SortedCells),
         _ => return None,
     })
 }
@@ -193,33 +276,38 @@ pub fn builtin(name: &str) -> Option<Scene> {
 /// 0.6 and draping over it onto the floor; cloth–cloth contacts on
 /// (SortedCells). 60 Hz, 2 substeps, 12 iterations, default order.
 pub fn cloth_sphere(n: u32) -> Scene {
-    let mut b = SceneBuilder::new();
+    cloth_sphere_file(n).expand()
+}
+
+fn cloth_sphere_file(n: u32) -> SceneFile {
     let side = 0.1 * (n.max(2) - 1) as f64;
-    b.cloth(
-        DVec3::new(-side / 2.0, 1.6, -side / 2.0),
-        DVec3::new(0.1, 0.0, 0.0),
-        DVec3::new(0.0, 0.0, 0.1),
-        n,
-        n,
-        0.04,
-        1.0,
-        true,
-    );
-    b.collider(Collider::Sphere {
-        center: DVec3::new(0.0, 0.6, 0.0),
-        radius: 0.6,
-        side: Side::Outside,
-    });
-    b.collider(Collider::Plane {
-        point: DVec3::ZERO,
-        normal: DVec3::Y,
-    });
-    b.collisions(GridStrategy::SortedCells);
-    b.damping(0.995);
-    let s = b.solver();
-    s.substeps = 2;
-    s.iterations = 12;
-    b.build()
+    SceneFile {
+        generators: vec![Generator::Cloth {
+            name: Some("cloth".into()),
+            origin: DVec3::new(-side / 2.0, 1.6, -side / 2.0),
+            u: DVec3::new(0.1, 0.0, 0.0),
+            v: DVec3::new(0.0, 0.0, 0.1),
+            counts: [n, n],
+            radius: Some(0.04),
+            inv_mass: 1.0,
+            shear: true,
+        }],
+        colliders: vec![
+            Collider::Sphere {
+                center: DVec3::new(0.0, 0.6, 0.0),
+                radius: 0.6,
+                side: Side::Outside,
+            },
+            floor(),
+        ],
+        forces: Forces {
+            damping: 0.995,
+            ..Forces::default()
+        },
+        collisions: contacts(GridStrategy::SortedCells),
+        solver: solver(2, 12),
+        ..SceneFile::default()
+    }
 }
 
 /// A rope bridge: a deck of `links + 1` × 6 particles (radius 0.08, 1 m
@@ -228,48 +316,65 @@ pub fn cloth_sphere(n: u32) -> Scene {
 /// 0.15, twice as heavy) dropped on it from about 1 m. Contacts on
 /// (LinkedCells), 60 Hz, 2 substeps, 16 iterations, default order.
 pub fn rope_bridge(links: u32) -> Scene {
+    rope_bridge_file(links).expand()
+}
+
+fn rope_bridge_file(links: u32) -> SceneFile {
     let links = links.max(2);
     let (span, sag, width, across) = (4.0, 0.4, 1.0, 6u32);
-    let mut b = SceneBuilder::new();
     let id = |i: u32, j: u32| j * (links + 1) + i;
+    let mut deck = Vec::new();
     for j in 0..across {
         for i in 0..=links {
             let t = i as f64 / links as f64;
             let y = 2.0 - sag * (1.0 - (2.0 * t - 1.0).powi(2));
             let z = width * j as f64 / (across - 1) as f64;
-            b.particle(DVec3::new(span * t, y, z), 0.08, 1.0);
+            deck.push(DVec3::new(span * t, y, z));
         }
     }
+    let mut bars = Vec::new();
+    let mut bar = |a, b| bars.push(Bar { a, b, length: None });
+    let mut ends = Vec::new();
     for j in 0..across {
         for i in 0..=links {
             if i < links {
-                b.bar(id(i, j), id(i + 1, j));
+                bar(id(i, j), id(i + 1, j));
             }
             if j + 1 < across {
-                b.bar(id(i, j), id(i, j + 1));
+                bar(id(i, j), id(i, j + 1));
                 if i < links {
-                    b.bar(id(i, j), id(i + 1, j + 1));
+                    bar(id(i, j), id(i + 1, j + 1));
                 }
             }
         }
-        b.pin(id(0, j));
-        b.pin(id(links, j));
+        ends.extend([id(0, j), id(links, j)]);
     }
-    for k in 0..6 {
-        let x = 0.9 + 0.45 * k as f64;
-        let z = 0.3 + 0.4 * (k % 2) as f64;
-        b.particle(DVec3::new(x, 2.6 + 0.2 * k as f64, z), 0.15, 0.5);
+    let balls = (0..6)
+        .map(|k| {
+            let x = 0.9 + 0.45 * k as f64;
+            let z = 0.3 + 0.4 * (k % 2) as f64;
+            DVec3::new(x, 2.6 + 0.2 * k as f64, z)
+        })
+        .collect();
+    SceneFile {
+        generators: vec![
+            particles("deck", deck, 0.08, 1.0),
+            particles("balls", balls, 0.15, 0.5),
+        ],
+        pin: vec![Selector::Where(crate::scene_file::Select {
+            indices: Some(ends),
+            ..Default::default()
+        })],
+        bars,
+        colliders: vec![floor()],
+        forces: Forces {
+            damping: 0.995,
+            ..Forces::default()
+        },
+        collisions: contacts(GridStrategy::LinkedCells),
+        solver: solver(2, 16),
+        ..SceneFile::default()
     }
-    b.collider(Collider::Plane {
-        point: DVec3::ZERO,
-        normal: DVec3::Y,
-    });
-    b.collisions(GridStrategy::LinkedCells);
-    b.damping(0.995);
-    let s = b.solver();
-    s.substeps = 2;
-    s.iterations = 16;
-    b.build()
 }
 
 /// A granular hourglass: two cones of pinned wall particles (radius 0.07,
@@ -278,11 +383,15 @@ pub fn rope_bridge(links: u32) -> Scene {
 /// through the neck. Contacts on (SortedCells), 60 Hz, 4 substeps, 4
 /// iterations, default order.
 pub fn hourglass(grains: u32) -> Scene {
-    let mut b = SceneBuilder::new();
+    hourglass_file(grains).expand()
+}
+
+fn hourglass_file(grains: u32) -> SceneFile {
     let (neck, slope, half) = (0.3, 0.6, 1.5);
     // The wall's profile: radius neck + slope·|y| around the y axis, the
     // neck at y = half above the floor.
     let wall = |y: f64| neck + slope * (y - half).abs();
+    let mut walls = Vec::new();
     let mut y = 0.0;
     while y <= 2.0 * half + 0.6 + 1e-9 {
         // Wall particles of radius 0.07 at most 0.15 apart: they do not
@@ -291,14 +400,14 @@ pub fn hourglass(grains: u32) -> Scene {
         let count = ((std::f64::consts::TAU * r) / 0.15).ceil() as u32;
         for k in 0..count {
             let a = std::f64::consts::TAU * (k as f64 + 0.5 * (y / 0.15).round()) / count as f64;
-            b.particle(DVec3::new(r * a.cos(), y, r * a.sin()), 0.07, 0.0);
+            walls.push(DVec3::new(r * a.cos(), y, r * a.sin()));
         }
         y += 0.15;
     }
     // Grains on a lattice inside the upper cone, from just above the neck.
     let spacing = 0.125;
     let mut rng = SplitMix64::new(0x0a55);
-    let mut n = 0;
+    let mut fill = Vec::new();
     let mut y = half + 0.35;
     'fill: while y < 2.0 * half + 0.5 {
         let r = wall(y) - 0.08;
@@ -309,25 +418,25 @@ pub fn hourglass(grains: u32) -> Scene {
                 if x * x + z * z > r * r {
                     continue;
                 }
-                if n == grains {
+                if fill.len() == grains as usize {
                     break 'fill;
                 }
                 let j = DVec3::new(rng.range(-0.005, 0.005), 0.0, rng.range(-0.005, 0.005));
-                b.particle(DVec3::new(x, y, z) + j, 0.06, 1.0);
-                n += 1;
+                fill.push(DVec3::new(x, y, z) + j);
             }
         }
         y += spacing;
     }
-    b.collider(Collider::Plane {
-        point: DVec3::ZERO,
-        normal: DVec3::Y,
-    });
-    b.collisions(GridStrategy::SortedCells);
-    let s = b.solver();
-    s.substeps = 4;
-    s.iterations = 4;
-    b.build()
+    SceneFile {
+        generators: vec![
+            particles("walls", walls, 0.07, 0.0),
+            particles("grains", fill, 0.06, 1.0),
+        ],
+        colliders: vec![floor()],
+        collisions: contacts(GridStrategy::SortedCells),
+        solver: solver(4, 4),
+        ..SceneFile::default()
+    }
 }
 
 /// `beads` beads (radius 0.1) on a vertical circular wire of radius 1,
@@ -335,27 +444,36 @@ pub fn hourglass(grains: u32) -> Scene {
 /// with each other on the wire (guides and contacts). 60 Hz, 4 substeps, 8
 /// iterations, default order.
 pub fn bead_wire(beads: u32) -> Scene {
-    let mut b = SceneBuilder::new();
+    bead_wire_file(beads).expand()
+}
+
+fn bead_wire_file(beads: u32) -> SceneFile {
     let center = DVec3::new(0.0, 1.2, 0.0);
-    for k in 0..beads {
-        let a =
-            std::f64::consts::PI * (0.1 + 0.8 * k as f64 / beads.max(2).saturating_sub(1) as f64);
-        let p = b.particle(center + DVec3::new(a.cos(), a.sin(), 0.0), 0.1, 1.0);
-        b.guide(
-            p,
-            GuideShape::Circle {
+    let positions = (0..beads)
+        .map(|k| {
+            let a = std::f64::consts::PI
+                * (0.1 + 0.8 * k as f64 / beads.max(2).saturating_sub(1) as f64);
+            center + DVec3::new(a.cos(), a.sin(), 0.0)
+        })
+        .collect();
+    let guides = (0..beads)
+        .map(|k| Guide {
+            particle: k,
+            shape: GuideShape::Circle {
                 center,
                 normal: DVec3::Z,
                 radius: 1.0,
             },
-            0.0,
-        );
+            distance: 0.0,
+        })
+        .collect();
+    SceneFile {
+        generators: vec![particles("beads", positions, 0.1, 1.0)],
+        guides,
+        collisions: contacts(GridStrategy::LinkedCells),
+        solver: solver(4, 8),
+        ..SceneFile::default()
     }
-    b.collisions(GridStrategy::LinkedCells);
-    let s = b.solver();
-    s.substeps = 4;
-    s.iterations = 8;
-    b.build()
 }
 
 /// `chains` chains of `links` links (0.1 m, radius 0.045), each pinned at
@@ -363,23 +481,33 @@ pub fn bead_wire(beads: u32) -> Scene {
 /// swing down and into each other (bars and contacts). 60 Hz, 2 substeps,
 /// 16 iterations, default order.
 pub fn pendulum_chain(chains: u32, links: u32) -> Scene {
-    let mut b = SceneBuilder::new();
-    for c in 0..chains {
-        let z = 0.2 * c as f64;
-        let dir = if c % 2 == 0 { 1.0 } else { -1.0 };
-        let start = DVec3::new(0.0, 2.0, z);
-        let end = start + DVec3::new(dir * 0.1 * links as f64, 0.0, 0.0);
-        b.rope(start, end, links, 0.045, 1.0, true);
+    pendulum_chain_file(chains, links).expand()
+}
+
+fn pendulum_chain_file(chains: u32, links: u32) -> SceneFile {
+    let generators = (0..chains)
+        .map(|c| {
+            let z = 0.2 * c as f64;
+            let dir = if c % 2 == 0 { 1.0 } else { -1.0 };
+            let start = DVec3::new(0.0, 2.0, z);
+            Generator::Rope {
+                name: Some(format!("chain{c}")),
+                start,
+                end: start + DVec3::new(dir * 0.1 * links as f64, 0.0, 0.0),
+                links,
+                radius: Some(0.045),
+                inv_mass: 1.0,
+                pin_start: true,
+            }
+        })
+        .collect();
+    SceneFile {
+        generators,
+        colliders: vec![floor()],
+        collisions: contacts(GridStrategy::LinkedCells),
+        solver: solver(2, 16),
+        ..SceneFile::default()
     }
-    b.collider(Collider::Plane {
-        point: DVec3::ZERO,
-        normal: DVec3::Y,
-    });
-    b.collisions(GridStrategy::LinkedCells);
-    let s = b.solver();
-    s.substeps = 2;
-    s.iterations = 16;
-    b.build()
 }
 
 #[cfg(test)]

@@ -45,9 +45,9 @@ fn unknown_names_are_refused_with_the_nearest_known_one() {
         ),
         (
             "order variant",
-            r#""solver": {"order": "gauss_seidl"}"#,
-            "gauss_seidl",
-            "gauss_seidel",
+            r#""solver": {"order": "gauss-seidl"}"#,
+            "gauss-seidl",
+            "gauss-seidel",
         ),
         (
             "collider kind",

@@ -44,9 +44,13 @@ enum Cmd {
     Compare(CompareArgs),
     /// Lists the built-in scenes, or writes them as scene files.
     Scenes {
-        /// Writes every built-in as DIR/NAME.json.
+        /// Writes every built-in as DIR/NAME.json (docs/SCENES.md describes
+        /// the format).
         #[arg(long, value_name = "DIR")]
         write: Option<PathBuf>,
+        /// With `--write`, replaces files that exist already.
+        #[arg(long, requires = "write")]
+        force: bool,
     },
 }
 
@@ -153,18 +157,27 @@ struct Output {
     save: Option<PathBuf>,
 }
 
+/// The orders by the names of `Order::name` (files, messages), with the
+/// other spellings as aliases.
 #[derive(ValueEnum, Clone, Copy, Debug)]
 enum OrderArg {
     Auto,
+    #[value(alias = "gauss_seidel", alias = "GaussSeidel")]
     GaussSeidel,
     Jacobi,
+    #[value(alias = "colored")]
     Coloured,
 }
 
+/// The grid strategies by the names of `GridStrategy::name`, with the
+/// other spellings as aliases.
 #[derive(ValueEnum, Clone, Copy, Debug)]
 enum GridArg {
+    #[value(alias = "linked_cells", alias = "linked-cells", alias = "LinkedCells")]
     Linked,
+    #[value(alias = "multi_cell", alias = "multi-cell", alias = "MultiCell")]
     Multi,
+    #[value(alias = "sorted_cells", alias = "sorted-cells", alias = "SortedCells")]
     Sorted,
 }
 
@@ -242,7 +255,7 @@ pub fn main(cli: Cli, bare: bool) -> Result<ExitCode, Error> {
         Some(Cmd::Resume(r)) => cmd_resume(r),
         Some(Cmd::Validate { file }) => cmd_validate(&file),
         Some(Cmd::Compare(c)) => cmd_compare(c),
-        Some(Cmd::Scenes { write }) => cmd_scenes(write.as_deref()),
+        Some(Cmd::Scenes { write, force }) => cmd_scenes(write.as_deref(), force),
     }
 }
 
@@ -297,37 +310,50 @@ fn validate(scene: Scene, origin: &str) -> Result<Plan, Error> {
 fn cmd_validate(file: &str) -> Result<ExitCode, Error> {
     let scene = load_scene(file)?;
     let plan = validate(scene, file)?;
-    let s = plan.scene();
+    let name = particula::default_backend();
+    let resolved = particula::backend(name, &plan).ok();
     println!(
-        "{file}: valid — {} particles, {} bars, {} anchors, {} guides, {} colliders; stages {}",
-        plan.len(),
-        s.bars.len(),
-        s.anchors.len(),
-        s.guides.len(),
-        s.colliders.len(),
-        plan.stages()
-            .iter()
-            .map(|st| st.name())
-            .collect::<Vec<_>>()
-            .join(", ")
+        "{file}: valid — {}",
+        report::account(&plan, resolved.as_deref().map(|b| (name, b.plan())))
     );
     Ok(ExitCode::SUCCESS)
 }
 
-fn cmd_scenes(write: Option<&Path>) -> Result<ExitCode, Error> {
-    for (name, about) in scenes::BUILTINS {
-        let s = scenes::builtin(name).expect("listed");
-        match write {
-            None => println!("{name:<15} {:>6} particles  {about}", s.len()),
-            Some(dir) => {
-                std::fs::create_dir_all(dir)
-                    .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-                let path = dir.join(format!("{name}.json"));
-                std::fs::write(&path, s.to_json()?)
-                    .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-                println!("wrote {}", path.display());
-            }
+fn cmd_scenes(write: Option<&Path>, force: bool) -> Result<ExitCode, Error> {
+    let Some(dir) = write else {
+        for (name, about) in scenes::BUILTINS {
+            let s = scenes::builtin(name).expect("listed");
+            println!(
+                "{name:<15} {:>15}  {about}",
+                report::count(s.len(), "particle")
+            );
         }
+        return Ok(ExitCode::SUCCESS);
+    };
+    let paths: Vec<PathBuf> = scenes::BUILTINS
+        .iter()
+        .map(|(name, _)| dir.join(format!("{name}.json")))
+        .collect();
+    let existing: Vec<String> = paths
+        .iter()
+        .filter(|p| p.exists())
+        .map(|p| p.display().to_string())
+        .collect();
+    if !force && !existing.is_empty() {
+        return Err(format!(
+            "not writing the built-ins: {} exist{} already (add --force to replace {}, or choose another folder)",
+            existing.join(", "),
+            if existing.len() == 1 { "s" } else { "" },
+            if existing.len() == 1 { "it" } else { "them" }
+        )
+        .into());
+    }
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    for ((name, _), path) in scenes::BUILTINS.iter().zip(&paths) {
+        let file = scenes::builtin_file(name).expect("listed");
+        std::fs::write(path, file.to_json())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        println!("wrote {}", path.display());
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -398,11 +424,14 @@ struct Pictures {
 }
 
 impl Pictures {
-    fn frame(&mut self, plan: &Plan, sim: &mut dyn Backend) -> Result<(), Error> {
+    /// Draws the state after `step` steps in all (counted from the start of
+    /// the saved run too, so a resumed run continues the frame numbers):
+    /// frame number `step / every`.
+    fn frame(&mut self, plan: &Plan, sim: &mut dyn Backend, number: u64) -> Result<(), Error> {
         let (x, _) = read_state(sim)?;
         let img = particula::render::render(plan, &x, &self.cam);
         if let Some(dir) = &self.frames {
-            let path = dir.join(format!("frame_{:05}.png", self.written));
+            let path = dir.join(format!("frame_{number:05}.png"));
             img.write_png(&path)?;
         }
         if let Some(g) = self.gif.as_mut() {
@@ -432,7 +461,12 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
                 .map_err(|e| format!("cannot create the frames folder {}: {e}", dir.display()))?;
         }
         let gif = match &out.gif {
-            Some(p) => Some(GifWriter::create(p, w, h, 4)?),
+            Some(p) => Some(GifWriter::create(
+                p,
+                w,
+                h,
+                gif_delay(job.scene.solver.dt, out.every),
+            )?),
             None => None,
         };
         pictures = Some(Pictures {
@@ -447,8 +481,12 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
     if !out.json {
         report::header(&job.label, &job.plan, sim);
     }
-    if let Some(p) = pictures.as_mut() {
-        p.frame(&job.plan, sim)?;
+    let first = job.first_step;
+    let every = out.every as u64;
+    // A resumed run starts where the saved run drew its last frame: it is
+    // not drawn twice.
+    if let Some(p) = pictures.as_mut().filter(|_| first == 0) {
+        p.frame(&job.plan, sim, 0)?;
     }
     let steps = job.steps as u64;
     let bar = if out.json || out.no_progress {
@@ -457,27 +495,35 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         let b = indicatif::ProgressBar::new(steps);
         b.set_style(
             indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} steps  {per_sec}  ETA {eta}",
+                "{bar:40} {pos}/{len} steps  {rate}  ETA {eta}",
             )
-            .expect("a valid template"),
+            .expect("a valid template")
+            .with_key(
+                "rate",
+                |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ = write!(w, "{} steps/s", report::num(s.per_sec()));
+                },
+            ),
         );
         b
     };
     let tick = (steps / 100).max(1);
-    let every = out.every as u64;
     let mut acc = StepStats::default();
     let mut done = 0u64;
     while done < steps {
         let mut next = ((done / tick + 1) * tick).min(steps);
         if pictures.is_some() {
-            next = next.min((done / every + 1) * every);
+            // The next step number (counted from the saved run's start) on
+            // the frame grid.
+            let at = first + done;
+            next = next.min((at / every + 1) * every - first);
         }
         sim.step((next - done) as u32)?;
         add_stats(&mut acc, &sim.read_stats()?);
         done = next;
         if let Some(p) = pictures.as_mut() {
-            if done % every == 0 {
-                p.frame(&job.plan, sim)?;
+            if (first + done) % every == 0 {
+                p.frame(&job.plan, sim, (first + done) / every)?;
             }
         }
         bar.set_position(done);
@@ -512,10 +558,19 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
             wrote.push(format!("picture {}", p.display()));
         }
         if let Some(dir) = &out.frames {
-            wrote.push(format!("{frames} frames in {}", dir.display()));
+            wrote.push(format!(
+                "{} in {}",
+                report::count(frames as usize, "frame"),
+                dir.display()
+            ));
         }
         if let Some(g) = &out.gif {
-            wrote.push(format!("GIF {} ({frames} frames)", g.display()));
+            wrote.push(format!(
+                "GIF {} ({}, {} s each)",
+                g.display(),
+                report::count(frames as usize, "frame"),
+                report::num(f64::from(gif_delay(job.scene.solver.dt, out.every)) / 100.0)
+            ));
         }
         if let Some(s) = &out.save {
             wrote.push(format!(
@@ -535,6 +590,18 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
             "the simulation produced a NaN or infinity (try more substeps or a smaller --dt)"
                 .into(),
         )
+    }
+}
+
+/// The GIF frame delay in hundredths of a second: the simulated time
+/// between frames, dt × `every`, so the animation plays in real time; at
+/// least 2 (viewers show shorter delays as 10) and at most `u16::MAX`.
+fn gif_delay(dt: f64, every: u32) -> u16 {
+    let cs = (dt * f64::from(every) * 100.0).round();
+    if cs.is_finite() {
+        cs.clamp(2.0, f64::from(u16::MAX)) as u16
+    } else {
+        2
     }
 }
 

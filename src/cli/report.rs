@@ -16,14 +16,95 @@ pub struct Run<'a> {
     pub total_steps: u64,
 }
 
+/// `x` with four significant digits, trailing zeros dropped (`0.01667`,
+/// `296.8`, `60`); below 1e-3 or from 1e6 on in scientific notation
+/// (`2.500e-5`).
+pub fn num(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    if !(1e-3..1e6).contains(&a) {
+        return format!("{x:.3e}");
+    }
+    let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+    let s = format!("{x:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// `1 particle`, `2 particles`, `0 particles`.
+pub fn count(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
+/// The parts of a scene: `1 particle, 3 bars, 2 colliders` (kinds with none
+/// left out, except particles).
+fn parts(plan: &Plan) -> String {
+    let s = plan.scene();
+    let mut p = vec![count(plan.len(), "particle")];
+    for (n, noun) in [
+        (s.bars.len(), "bar"),
+        (s.anchors.len(), "anchor"),
+        (s.guides.len(), "guide"),
+        (s.colliders.len(), "collider"),
+    ] {
+        if n > 0 {
+            p.push(count(n, noun));
+        }
+    }
+    p.join(", ")
+}
+
+/// The one-line account `particula validate` prints: the parts, the
+/// stages, contacts on or off (with the grid strategy), and the order and
+/// grid a backend resolves `auto` to, when `resolved` names one.
+pub fn account(plan: &Plan, resolved: Option<(&str, &Plan)>) -> String {
+    let s = plan.scene();
+    let stages: Vec<&str> = plan.stages().iter().map(|st| st.name()).collect();
+    let contacts = if plan.stages().has(Stage::Contacts) {
+        let grid = s.collisions.strategy;
+        match resolved.map(|(_, p)| p.scene().collisions.strategy) {
+            Some(g) if g != grid => format!("contacts on (grid {grid} → {g})"),
+            _ => format!("contacts on (grid {grid})"),
+        }
+    } else if s.collisions.enabled {
+        "contacts on, but no particle can touch another".to_string()
+    } else {
+        "contacts off".to_string()
+    };
+    let asked = s.solver.order;
+    let order = match resolved.map(|(_, p)| p.order()) {
+        Some(ran) if ran != asked => format!("order {asked} → {ran}"),
+        _ => format!("order {asked}"),
+    };
+    let on = resolved.map_or(String::new(), |(name, _)| format!(" on backend {name}"));
+    format!(
+        "{}; stages {}; {contacts}; {order}{on}; dt {} s, {}, {}, {}",
+        parts(plan),
+        stages.join(", "),
+        num(s.solver.dt),
+        count(s.solver.substeps as usize, "substep"),
+        count(s.solver.iterations as usize, "iteration"),
+        s.solver.precision
+    )
+}
+
 /// The order a scene asked for and the one the backend runs.
 fn order_text(plan: &Plan, sim: &dyn Backend) -> String {
     let asked = plan.scene().solver.order;
     let ran = sim.plan().order();
     if asked == ran {
-        ran.name().to_string()
+        ran.to_string()
     } else {
-        format!("{} → {}", asked.name(), ran.name())
+        format!("{asked} → {ran}")
     }
 }
 
@@ -31,22 +112,22 @@ fn order_text(plan: &Plan, sim: &dyn Backend) -> String {
 pub fn header(label: &str, plan: &Plan, sim: &dyn Backend) {
     let s = plan.scene();
     println!(
-        "particula: {label} on backend {} — {} particles, {} bars, {} anchors, {} guides, {} colliders",
+        "particula: {label} on backend {} — {}",
         sim.name(),
-        plan.len(),
-        s.bars.len(),
-        s.anchors.len(),
-        s.guides.len(),
-        s.colliders.len()
+        parts(plan)
     );
+    let grid = if plan.stages().has(Stage::Contacts) {
+        format!("grid {}", sim.plan().scene().collisions.strategy)
+    } else {
+        "contacts off".to_string()
+    };
     println!(
-        "  dt {} s, {} substeps, {} iterations, order {}, grid {:?}, {}",
-        s.solver.dt,
-        s.solver.substeps,
-        s.solver.iterations,
+        "  dt {} s, {}, {}, order {}, {grid}, {}",
+        num(s.solver.dt),
+        count(s.solver.substeps as usize, "substep"),
+        count(s.solver.iterations as usize, "iteration"),
         order_text(plan, sim),
-        s.collisions.strategy,
-        s.solver.precision.name()
+        s.solver.precision
     );
 }
 
@@ -143,7 +224,7 @@ impl Summary {
             "order": s.solver.order.name(),
             "order_run": r.sim.plan().order().name(),
             "precision": s.solver.precision.name(),
-            "grid": format!("{:?}", s.collisions.strategy),
+            "grid": s.collisions.strategy.name(),
             "ms_per_step": secs * 1e3 / steps,
             "ms_per_step_by_stage": stage_ms.iter().map(|(s, ms)| (s.name().to_string(), json!(ms))).collect::<serde_json::Map<_, _>>(),
             "pair_tests": st.pair_tests,
@@ -215,9 +296,11 @@ pub fn compare(label: &str, plan: &Plan, steps: u32, rows: &[CompareRow]) -> Str
         plan.len(),
         plan.scene().solver.precision.name()
     );
+    // Eight columns; no cell may hold a bare `|` (it would split the cell):
+    // the norm is written ‖Δx‖ and reasons are escaped by `cell`.
     let _ = writeln!(
         t,
-        "| backend | order | ms/step | speed-up | max |Δx| vs reference (m) | max strain | max penetration | state hash |"
+        "| backend | order | ms/step | speed-up | max ‖Δx‖ vs reference (m) | max strain | max penetration | state hash |"
     );
     let _ = writeln!(t, "|---|---|---:|---:|---:|---:|---:|---|");
     let base = rows
@@ -227,17 +310,23 @@ pub fn compare(label: &str, plan: &Plan, steps: u32, rows: &[CompareRow]) -> Str
     for r in rows {
         match &r.note {
             Some(why) => {
-                let _ = writeln!(t, "| {} | not run: {why} | | | | | | |", r.backend);
+                let _ = writeln!(
+                    t,
+                    "| {} | not run: {} | | | | | | |",
+                    cell(&r.backend),
+                    cell(why)
+                );
             }
             None => {
                 let speed = base.map_or(1.0, |b| b / r.ms_per_step.max(1e-12));
                 let (rname, diff) = r.diff.clone().unwrap_or_default();
                 let _ = writeln!(
                     t,
-                    "| {} | {} | {:.3} | {speed:.2}× | {diff:.3e} ({rname}) | {:.3} % | {:.3} % | {:016x} |",
-                    r.backend,
+                    "| {} | {} | {} | {speed:.2}× | {diff:.3e} ({}) | {:.3} % | {:.3} % | {:016x} |",
+                    cell(&r.backend),
                     r.order.map_or("", |o| o.name()),
-                    r.ms_per_step,
+                    num(r.ms_per_step),
+                    cell(&rname),
                     100.0 * r.strain,
                     100.0 * r.penetration,
                     r.hash
@@ -246,6 +335,11 @@ pub fn compare(label: &str, plan: &Plan, steps: u32, rows: &[CompareRow]) -> Str
         }
     }
     t
+}
+
+/// `text` for a Markdown table cell: `|` escaped, line breaks as spaces.
+fn cell(text: &str) -> String {
+    text.replace('|', "\\|").replace(['\n', '\r'], " ")
 }
 
 /// The comparison as JSON.
@@ -268,4 +362,91 @@ pub fn compare_json(label: &str, plan: &Plan, steps: u32, rows: &[CompareRow]) -
         })).collect::<Vec<_>>(),
     })
     .to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pulldown_cmark::{Event, Options, Parser, Tag, TagEnd};
+
+    /// The cells of every row of the Markdown tables in `md`, as a
+    /// CommonMark (GFM tables) parser reads them.
+    fn table_rows(md: &str) -> Vec<Vec<String>> {
+        let mut rows = Vec::new();
+        let mut cells: Vec<String> = Vec::new();
+        let mut in_cell = false;
+        for ev in Parser::new_ext(md, Options::ENABLE_TABLES) {
+            match ev {
+                Event::Start(Tag::TableCell) => {
+                    in_cell = true;
+                    cells.push(String::new());
+                }
+                Event::End(TagEnd::TableCell) => in_cell = false,
+                Event::End(TagEnd::TableHead) | Event::End(TagEnd::TableRow) => {
+                    rows.push(std::mem::take(&mut cells))
+                }
+                Event::Text(t) | Event::Code(t) if in_cell => {
+                    cells.last_mut().expect("in a cell").push_str(&t)
+                }
+                _ => {}
+            }
+        }
+        rows
+    }
+
+    #[test]
+    fn compare_is_one_valid_markdown_table() {
+        let plan = particula::scenes::bead_wire(3).validate().unwrap();
+        let rows = vec![
+            CompareRow {
+                backend: "cpu".into(),
+                order: Some(Order::Coloured),
+                ms_per_step: 0.123456,
+                diff: Some(("cpu".into(), 0.0)),
+                strain: 0.01,
+                penetration: 0.02,
+                hash: 0xabcdef,
+                note: None,
+            },
+            CompareRow::not_run("gpu", "no adapter | try --backend cpu\nor rayon".into()),
+        ];
+        let md = compare("bead_wire", &plan, 20, &rows);
+        let parsed = table_rows(&md);
+        assert_eq!(parsed.len(), 3, "a header and two rows: {md}\n{parsed:?}");
+        for r in &parsed {
+            assert_eq!(
+                r.len(),
+                8,
+                "every row has the header's 8 cells: {r:?}\n{md}"
+            );
+        }
+        assert_eq!(parsed[0][4], "max ‖Δx‖ vs reference (m)");
+        assert_eq!(parsed[1][0], "cpu");
+        assert_eq!(parsed[1][2], "0.1235", "ms/step to 4 significant digits");
+        // The `|` in the reason stays inside its cell.
+        assert_eq!(
+            parsed[2][1],
+            "not run: no adapter | try --backend cpu or rayon"
+        );
+        // The old header, with a bare `|` in a cell, is caught by the same
+        // check: 10 header cells against an 8-column separator is no table.
+        let broken = md.replace("max ‖Δx‖", "max |Δx|");
+        let bad = table_rows(&broken);
+        assert!(
+            bad.len() != 3 || bad.iter().any(|r| r.len() != 8),
+            "{bad:?}"
+        );
+    }
+
+    #[test]
+    fn numbers_and_plurals() {
+        assert_eq!(num(1.0 / 60.0), "0.01667");
+        assert_eq!(num(296.8187), "296.8");
+        assert_eq!(num(60.0), "60");
+        assert_eq!(num(0.5), "0.5");
+        assert_eq!(num(2.5e-5), "2.500e-5");
+        assert_eq!(count(1, "particle"), "1 particle");
+        assert_eq!(count(0, "particle"), "0 particles");
+        assert_eq!(count(4096, "particle"), "4096 particles");
+    }
 }
