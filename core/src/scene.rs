@@ -749,23 +749,49 @@ pub enum LoadError {
 /// similarity (the measure clap uses for its suggestions; it favours a
 /// shared prefix, so `dir` suggests `direction` rather than the
 /// fewer-edits-away `point`), ties to the first listed.
-fn nearest_name(message: &str) -> Option<(String, String)> {
+fn nearest_name(message: &str) -> Option<(String, String, Vec<String>)> {
     let rest = message
         .strip_prefix("unknown field `")
         .or_else(|| message.strip_prefix("unknown variant `"))?;
     let (name, rest) = rest.split_once('`')?;
     let expected = rest.split_once("expected")?.1;
-    let known: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+    // The names only: the other spellings serde also accepts are left out
+    // of the list and the suggestion.
+    let known: Vec<&str> = expected
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|k| !ALIASES.contains(k))
+        .collect();
     let mut best: Option<(&str, f64)> = None;
-    for k in known {
+    for &k in &known {
         let score = strsim::jaro_winkler(name, k);
         if best.is_none_or(|(_, b)| score > b) {
             best = Some((k, score));
         }
     }
     let (best, _) = best?;
-    Some((name.to_string(), best.to_string()))
+    let known = known.iter().map(|k| format!("`{k}`")).collect();
+    Some((name.to_string(), best.to_string(), known))
 }
+
+/// The spellings read beside the names (serde aliases of [`Order`],
+/// [`GridStrategy`] and the `chain` generator).
+const ALIASES: &[&str] = &[
+    "GaussSeidel",
+    "gauss_seidel",
+    "colored",
+    "LinkedCells",
+    "linked-cells",
+    "linked_cells",
+    "MultiCell",
+    "multi-cell",
+    "multi_cell",
+    "SortedCells",
+    "sorted-cells",
+    "sorted_cells",
+    "chain",
+];
 
 /// 1-based line and column (in bytes) of byte `offset` of `bytes`.
 fn line_column(bytes: &[u8], offset: usize) -> (usize, usize) {
@@ -827,13 +853,13 @@ impl Scene {
             let suffix = format!(" at line {} column {}", e.line(), e.column());
             let bare = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
             let (message, nearest) = match nearest_name(&bare) {
-                Some((name, best)) => {
+                Some((name, best, known)) => {
                     let kind = if bare.starts_with("unknown field") {
                         "field"
                     } else {
                         "variant"
                     };
-                    let known = bare.split_once("expected").map_or("", |x| x.1.trim());
+                    let known = known.join(", ");
                     (
                         format!("unknown {kind} `{name}`, expected `{best}` (known: {known})"),
                         Some(best),

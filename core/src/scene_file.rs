@@ -564,6 +564,14 @@ fn generate(b: &mut SceneBuilder, k: usize, g: &Generator) -> Made {
             seed,
             count,
         } => {
+            if !(spacing.is_finite() && *spacing > 0.0) {
+                b.record(generator_error(
+                    k,
+                    "spacing",
+                    spacing,
+                    "must be finite and > 0".into(),
+                ));
+            }
             b.lattice(&Lattice {
                 min: *min,
                 counts: *counts,
