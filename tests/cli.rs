@@ -143,7 +143,7 @@ fn run_json_summary_has_the_fields_and_a_state_hash() {
     assert_eq!(v["steps"], 30);
     assert_eq!(v["backend"], "cpu");
     assert_eq!(v["order"], "auto");
-    assert_eq!(v["order_run"], "gauss_seidel");
+    assert_eq!(v["order_run"], "gauss-seidel");
     assert!(v["state_hash"].as_str().unwrap().len() == 16);
     let stages: Vec<&str> = v["stages_run"]
         .as_array()
@@ -392,4 +392,148 @@ fn compare_runs_every_compiled_backend_side_by_side() {
             assert_eq!(rows[1]["max_position_difference"], 0.0);
         }
     }
+}
+
+#[test]
+fn scenes_write_does_not_replace_files_without_force() {
+    let d = dir("scenes_force");
+    let w = d.to_str().unwrap();
+    assert!(run(&["scenes", "--write", w]).status.success());
+    let demo = d.join("demo.json");
+    std::fs::write(&demo, "{\"mine\": true}").unwrap();
+    let err = refused(&["scenes", "--write", w]);
+    assert!(
+        err.contains("demo.json") && err.contains("--force"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&demo).unwrap(), "{\"mine\": true}");
+    assert!(run(&["scenes", "--write", w, "--force"]).status.success());
+    assert!(std::fs::read_to_string(&demo)
+        .unwrap()
+        .contains("generators"));
+}
+
+#[test]
+fn numbers_and_counts_read_as_a_person_writes_them() {
+    let d = dir("plurals");
+    let f = d.join("one.json");
+    std::fs::write(
+        &f,
+        r#"{"particles": {"positions": [[0, 1, 0]], "radius": 0.1}}"#,
+    )
+    .unwrap();
+    let o = run(&["run", f.to_str().unwrap(), "--steps", "2", "--no-progress"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("— 1 particle\n"), "{out}");
+    assert!(
+        out.contains("dt 0.01667 s, 1 substep, 8 iterations"),
+        "{out}"
+    );
+    let o = run(&["validate", f.to_str().unwrap()]);
+    let (out, _) = text(&o);
+    assert!(out.contains("valid — 1 particle;"), "{out}");
+    // Contacts are on (the file leaves `collisions` out) but one particle
+    // has nothing to touch; the order after `auto` is named.
+    assert!(
+        out.contains("stages integrate") && out.contains("order auto"),
+        "{out}"
+    );
+}
+
+/// The delays (hundredths of a second) of a GIF's frames.
+fn gif_delays(path: &Path) -> Vec<u16> {
+    let bytes = std::fs::read(path).unwrap();
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::Indexed);
+    let mut dec = opts.read_info(std::io::Cursor::new(bytes)).unwrap();
+    let mut delays = Vec::new();
+    while let Some(frame) = dec.read_next_frame().unwrap() {
+        delays.push(frame.delay);
+    }
+    delays
+}
+
+#[test]
+fn gif_frames_last_the_simulated_time_between_them() {
+    let d = dir("gif_delay");
+    // dt = 1/60 s: every 6 steps is 0.1 s (10 cs), every 30 is 0.5 s.
+    for (every, delay) in [("6", 10), ("30", 50)] {
+        let gif = d.join(format!("every{every}.gif"));
+        let o = run(&[
+            "run",
+            "bead_wire",
+            "--steps",
+            "60",
+            "--every",
+            every,
+            "--backend",
+            "cpu",
+            "--size",
+            "32x32",
+            "--no-progress",
+            "--gif",
+            gif.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o).1);
+        let delays = gif_delays(&gif);
+        assert_eq!(delays.len(), 60 / every.parse::<usize>().unwrap() + 1);
+        assert!(
+            delays.iter().all(|&x| x == delay),
+            "every {every}: {delays:?}"
+        );
+    }
+}
+
+#[test]
+fn resume_frames_continue_the_numbering() {
+    let d = dir("resume_frames");
+    let state = d.join("s.state");
+    let (first, second) = (d.join("first"), d.join("second"));
+    let o = run(&[
+        "run",
+        "bead_wire",
+        "--steps",
+        "20",
+        "--every",
+        "10",
+        "--backend",
+        "cpu",
+        "--size",
+        "32x32",
+        "--no-progress",
+        "--frames",
+        first.to_str().unwrap(),
+        "--save",
+        state.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    let o = run(&[
+        "resume",
+        state.to_str().unwrap(),
+        "--steps",
+        "20",
+        "--every",
+        "10",
+        "--size",
+        "32x32",
+        "--no-progress",
+        "--frames",
+        second.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    let names = |p: &Path| {
+        let mut n: Vec<String> = std::fs::read_dir(p)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        n.sort();
+        n
+    };
+    assert_eq!(
+        names(&first),
+        ["frame_00000.png", "frame_00001.png", "frame_00002.png"]
+    );
+    // Steps 30 and 40; step 20 is the first run's last frame, not drawn again.
+    assert_eq!(names(&second), ["frame_00003.png", "frame_00004.png"]);
 }

@@ -395,7 +395,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         for want in [
-            "GaussSeidel",
+            "order gauss-seidel",
             "jacobi, coloured",
             "auto",
             "solver.order",
@@ -417,13 +417,13 @@ mod tests {
         };
         let e = caps.check(&s.validate().unwrap()).unwrap_err().to_string();
         assert!(
-            e.contains("F64") && e.contains("runs f32") && e.contains("--precision"),
+            e.contains("precision f64") && e.contains("runs f32") && e.contains("--precision"),
             "{e}"
         );
         s.solver.precision = Precision::F32;
         let e = caps.check(&s.validate().unwrap()).unwrap_err().to_string();
         assert!(
-            e.contains("MultiCell") && e.contains("runs LinkedCells") && e.contains("--grid"),
+            e.contains("strategy multi") && e.contains("runs linked") && e.contains("--grid"),
             "{e}"
         );
     }

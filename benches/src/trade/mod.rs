@@ -95,19 +95,16 @@ impl Knobs {
     }
 }
 
-/// Lower-case name of an order (`gauss_seidel`, `jacobi`, `coloured`): the
+/// Lower-case name of an order (`gauss-seidel`, `jacobi`, `coloured`): the
 /// scene files' name, [`Order::name`].
 pub fn order_name(o: Order) -> &'static str {
     o.name()
 }
 
-/// Lower-case name of a grid strategy.
+/// Lower-case name of a grid strategy (`linked`, `multi`, `sorted`): the
+/// scene files' name, [`GridStrategy::name`].
 pub fn strategy_name(s: GridStrategy) -> &'static str {
-    match s {
-        GridStrategy::LinkedCells => "linked",
-        GridStrategy::MultiCell => "multi",
-        GridStrategy::SortedCells => "sorted",
-    }
+    s.name()
 }
 
 /// Substep counts beyond the main grid run on the projectile and the
