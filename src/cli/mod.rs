@@ -193,6 +193,27 @@ enum CameraArg {
     Perspective,
 }
 
+impl OrderArg {
+    fn order(self) -> Order {
+        match self {
+            OrderArg::Auto => Order::Auto,
+            OrderArg::GaussSeidel => Order::GaussSeidel,
+            OrderArg::Jacobi => Order::Jacobi,
+            OrderArg::Coloured => Order::Coloured,
+        }
+    }
+}
+
+impl GridArg {
+    fn strategy(self) -> GridStrategy {
+        match self {
+            GridArg::Linked => GridStrategy::LinkedCells,
+            GridArg::Multi => GridStrategy::MultiCell,
+            GridArg::Sorted => GridStrategy::SortedCells,
+        }
+    }
+}
+
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let bad = || format!("`{s}` is not WIDTHxHEIGHT with each side 16 to 8192 (e.g. 640x480)");
     let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
@@ -217,19 +238,10 @@ impl Settings {
             s.solver.iterations = v;
         }
         if let Some(o) = self.order {
-            s.solver.order = match o {
-                OrderArg::Auto => Order::Auto,
-                OrderArg::GaussSeidel => Order::GaussSeidel,
-                OrderArg::Jacobi => Order::Jacobi,
-                OrderArg::Coloured => Order::Coloured,
-            };
+            s.solver.order = o.order();
         }
         if let Some(g) = self.grid {
-            s.collisions.strategy = match g {
-                GridArg::Linked => GridStrategy::LinkedCells,
-                GridArg::Multi => GridStrategy::MultiCell,
-                GridArg::Sorted => GridStrategy::SortedCells,
-            };
+            s.collisions.strategy = g.strategy();
         }
         if let Some(p) = self.precision {
             s.solver.precision = match p {
@@ -677,4 +689,31 @@ fn cmd_compare(a: CompareArgs) -> Result<ExitCode, Error> {
     } else {
         ExitCode::FAILURE
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn command_line_values_are_the_scene_file_names() {
+        for o in OrderArg::value_variants() {
+            let v = o.to_possible_value().unwrap();
+            assert_eq!(v.get_name(), o.order().name());
+        }
+        for g in GridArg::value_variants() {
+            let v = g.to_possible_value().unwrap();
+            assert_eq!(v.get_name(), g.strategy().name());
+        }
+        // The old spellings are accepted.
+        assert!(OrderArg::from_str("gauss_seidel", false).is_ok());
+        assert!(GridArg::from_str("multi_cell", false).is_ok());
+    }
+
+    #[test]
+    fn gif_delay_is_the_simulated_time_between_frames() {
+        assert_eq!(gif_delay(1.0 / 60.0, 6), 10);
+        assert_eq!(gif_delay(1.0 / 60.0, 1), 2, "at least 2 hundredths");
+        assert_eq!(gif_delay(1e9, 1), u16::MAX);
+    }
 }
