@@ -292,8 +292,9 @@ pub fn compare(label: &str, plan: &Plan, steps: u32, rows: &[CompareRow]) -> Str
     let mut t = String::new();
     let _ = writeln!(
         t,
-        "{label}: {} particles, {steps} steps, {} (positions compared with the first backend that ran)\n",
-        plan.len(),
+        "{label}: {}, {}, {} (positions compared with the first backend that ran)\n",
+        count(plan.len(), "particle"),
+        count(steps as usize, "step"),
         plan.scene().solver.precision.name()
     );
     // Eight columns; no cell may hold a bare `|` (it would split the cell):
