@@ -70,7 +70,7 @@ impl Capabilities {
         let list = |names: Vec<&str>| names.join(", ");
         if !self.precisions.contains(&s.solver.precision) {
             return Err(unsupported(format!(
-                "precision {:?} (backend `{}` runs {}: set `solver.precision` in the scene, `--precision` on the command line, or use backend `cpu`, which runs f32 and f64)",
+                "precision {} (backend `{}` runs {}: set `solver.precision` in the scene, `--precision` on the command line, or use backend `cpu`, which runs f32 and f64)",
                 s.solver.precision,
                 self.backend,
                 list(self.precisions.iter().map(|p| p.name()).collect())
@@ -79,7 +79,7 @@ impl Capabilities {
         let order = plan.order();
         if plan.stages().relaxes() && order != Order::Auto && !self.orders.contains(&order) {
             return Err(unsupported(format!(
-                "order {:?} (backend `{}` runs {} and auto, which picks {} here: set `solver.order` in the scene, `--order` on the command line, or use backend `cpu`, which runs every order)",
+                "order {} (backend `{}` runs {} and auto, which picks {} here: set `solver.order` in the scene, `--order` on the command line, or use backend `cpu`, which runs every order)",
                 order,
                 self.backend,
                 list(self.orders.iter().map(|o| o.name()).collect()),
@@ -88,12 +88,12 @@ impl Capabilities {
         }
         if plan.stages().has(Stage::Grid) && !self.strategies.contains(&s.collisions.strategy) {
             return Err(unsupported(format!(
-                "grid strategy {:?} (backend `{}` runs {}: set `collisions.strategy` in the scene or `--grid` on the command line)",
+                "grid strategy {} (backend `{}` runs {}: set `collisions.strategy` in the scene or `--grid` on the command line)",
                 s.collisions.strategy,
                 self.backend,
                 self.strategies
                     .iter()
-                    .map(|g| format!("{g:?}"))
+                    .map(|g| g.name())
                     .collect::<Vec<_>>()
                     .join(", ")
             )));
@@ -395,7 +395,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         for want in [
-            "GaussSeidel",
+            "order gauss-seidel",
             "jacobi, coloured",
             "auto",
             "solver.order",
@@ -417,13 +417,13 @@ mod tests {
         };
         let e = caps.check(&s.validate().unwrap()).unwrap_err().to_string();
         assert!(
-            e.contains("F64") && e.contains("runs f32") && e.contains("--precision"),
+            e.contains("precision f64") && e.contains("runs f32") && e.contains("--precision"),
             "{e}"
         );
         s.solver.precision = Precision::F32;
         let e = caps.check(&s.validate().unwrap()).unwrap_err().to_string();
         assert!(
-            e.contains("MultiCell") && e.contains("runs LinkedCells") && e.contains("--grid"),
+            e.contains("strategy multi") && e.contains("runs linked") && e.contains("--grid"),
             "{e}"
         );
     }
