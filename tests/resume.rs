@@ -65,7 +65,7 @@ fn plan(strategy: GridStrategy, precision: Precision) -> Plan {
         radius: 0.2,
     });
     b.collisions(strategy);
-    b.solver().substeps = 2;
+    b.solver().substeps = Some(2);
     let mut s = b.build();
     s.solver.precision = precision;
     let p = s.validate().expect("the scene is valid");

@@ -37,7 +37,7 @@ impl<R: Real> host::Sim for Sim<R> {
         let model = Model::<R>::new(plan);
         let stages = plan.stages();
         let n = state.len();
-        let strategy = plan.scene().collisions.strategy;
+        let strategy = plan.grid();
         // Memory follows the plan: a grid only with contacts, colours only
         // for the coloured order with bars, Jacobi buffers only when a
         // Jacobi stage can run.

@@ -142,7 +142,7 @@ fn ten_thousand_particles_in_one_cell_and_all_coincident() {
             3,
         );
         b.gravity(DVec3::ZERO).collisions(GridStrategy::LinkedCells);
-        b.solver().iterations = 1;
+        b.solver().iterations = Some(1);
         let scene = b.build();
         let plan = scene.validate().unwrap();
         let mut be = CpuBackend::new(&plan).unwrap();

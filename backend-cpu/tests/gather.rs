@@ -15,8 +15,8 @@ fn line_of_three(strategy: GridStrategy, averaging: bool) -> Scene {
     let s = b.solver();
     s.order = Order::Jacobi;
     s.averaging = averaging;
-    s.substeps = 1;
-    s.iterations = 1;
+    s.substeps = Some(1);
+    s.iterations = Some(1);
     s.precision = Precision::F64;
     b.build()
 }

@@ -22,7 +22,7 @@ fn free_fall_is_exact_for_constant_acceleration() {
         b.particle(DVec3::new(0.0, 100.0, 0.0), 0.1, 1.0);
         b.velocity(0, DVec3::new(1.0, 2.0, 0.0));
         b.solver().precision = Precision::F64;
-        b.solver().substeps = substeps;
+        b.solver().substeps = Some(substeps);
         let s = b.build();
         let n = 120 * substeps as u64;
         let (_, x, d) = run(&s, 120);
@@ -231,7 +231,7 @@ fn coincident_cluster_separates_without_nan() {
         b.particle(DVec3::new(1.0, 2.0, 3.0), 0.1, 1.0);
     }
     b.gravity(DVec3::ZERO).collisions(GridStrategy::SortedCells);
-    b.solver().iterations = 10;
+    b.solver().iterations = Some(10);
     let s = b.build();
     let (_, x, d) = run(&s, 60);
     let m = measure(&s.validate().unwrap(), &x, &d).unwrap();

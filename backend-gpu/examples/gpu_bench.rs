@@ -46,7 +46,7 @@ fn row(
     options: &GpuOptions,
 ) -> Result<[f64; 4], String> {
     let mut scene = scenes::granular_box(n, st);
-    scene.solver.iterations = k;
+    scene.solver.iterations = Some(k);
     let plan = scene.validate().map_err(|e| e.to_string())?;
     let mut gpu = GpuBackend::with_options(&plan, options).map_err(|e| e.to_string())?;
     if warm > 0 {

@@ -287,8 +287,8 @@ impl GpuBackend {
             plan: plan.clone(),
             ctx,
             n: setup.n,
-            substeps: s.solver.substeps,
-            iterations: s.solver.iterations,
+            substeps: plan.substeps(),
+            iterations: plan.iterations(),
             dt: s.solver.dt,
             steps_done: 0,
             time_base: 0.0,
@@ -331,6 +331,7 @@ impl GpuBackend {
             precisions: vec![Precision::F32],
             orders: vec![Order::Jacobi, Order::Coloured],
             strategies: GridStrategy::ALL.to_vec(),
+            auto_grid: particula_core::advice::auto_grid(particula_core::BackendKind::Gpu),
             parallel: true,
         }
     }

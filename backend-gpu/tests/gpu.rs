@@ -395,8 +395,8 @@ fn every_shape_scene() -> Scene {
     b.damping(0.99);
     let s = b.solver();
     s.order = Order::Jacobi;
-    s.substeps = 2;
-    s.iterations = 4;
+    s.substeps = Some(2);
+    s.iterations = Some(4);
     b.build()
 }
 
@@ -433,8 +433,8 @@ fn strategies_find_the_same_contacts() {
     b.collisions(GridStrategy::LinkedCells);
     let s = b.solver();
     s.order = Order::Jacobi;
-    s.substeps = 1;
-    s.iterations = 1;
+    s.substeps = Some(1);
+    s.iterations = Some(1);
     let base = b.build();
     let mut counts = Vec::new();
     for st in GridStrategy::ALL {
@@ -660,6 +660,7 @@ fn pipelines_and_buffers_follow_the_plan() {
             GridStrategy::LinkedCells => "linked",
             GridStrategy::SortedCells => "sorted",
             GridStrategy::MultiCell => "multi",
+            GridStrategy::Auto => unreachable!("GridStrategy::ALL is the concrete strategies"),
         };
         let counts = |g: &GpuBackend| g.buffers().into_iter().find(|b| b.name == "grid.counts");
         assert!(plan.scene().solver.averaging);
@@ -728,8 +729,8 @@ fn sorted_cells_scan_handles_many_blocks() {
     // single-workgroup block scan loops (two blocks per invocation). One
     // substep and one iteration keep it cheap on a software adapter.
     let mut base = scenes::granular_box(140_000, GridStrategy::SortedCells);
-    base.solver.substeps = 1;
-    base.solver.iterations = 1;
+    base.solver.substeps = Some(1);
+    base.solver.iterations = Some(1);
     // Squeeze the lattice so that neighbours overlap from the start.
     for p in &mut base.particles.positions {
         *p *= 0.97;
@@ -1023,8 +1024,8 @@ fn one_jacobi_substep(b: &mut SceneBuilder, iterations: u32, averaging: bool) {
     b.damping(1.0);
     let s = b.solver();
     s.order = Order::Jacobi;
-    s.substeps = 1;
-    s.iterations = iterations;
+    s.substeps = Some(1);
+    s.iterations = Some(iterations);
     s.averaging = averaging;
 }
 

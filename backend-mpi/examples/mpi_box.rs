@@ -76,7 +76,7 @@ fn main() {
     let mut sim = particula_mpi::MpiBackend::new(&p).expect("mpi backend");
     let s = timed(&mut sim, steps);
     let m = sim.backend_stats();
-    let substeps = (steps * p.scene().solver.substeps) as f64;
+    let substeps = (steps * p.substeps()) as f64;
     // Communication time summed over ranks, over the ranks' wall time.
     let comm = m.comm_nanos as f64 * 1e-9 / (s * steps as f64 * ranks as f64);
     if particula_mpi::rank() == 0 {

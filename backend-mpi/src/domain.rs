@@ -174,9 +174,7 @@ impl<R: Wire> Dom<R> {
         } else {
             2
         };
-        let strategy = stages
-            .has(Stage::Grid)
-            .then_some(plan.scene().collisions.strategy);
+        let strategy = stages.has(Stage::Grid).then_some(plan.grid());
         // Slabs are whole cells; without a grid, layers of 1/(8·ranks) of
         // the extent (only their balance matters then).
         let cell = model.cell.unwrap_or_else(|| {

@@ -279,6 +279,8 @@ impl Engine for Distributed {
             precisions: vec![Precision::F32, Precision::F64],
             orders: vec![Order::Jacobi],
             strategies: vec![GridStrategy::SortedCells, GridStrategy::LinkedCells],
+            // The serial grid of core on every rank, as the CPU backends.
+            auto_grid: particula_core::advice::auto_grid(particula_core::BackendKind::Cpu),
             parallel: true,
         }
     }

@@ -225,7 +225,7 @@ fn cases() -> Vec<Case> {
                 let s = b.solver();
                 s.order = Order::Jacobi;
                 s.averaging = true;
-                s.iterations = 4;
+                s.iterations = Some(4);
                 let mut scene = b.build();
                 // Cells of 3 diameters hold a dozen particles each, so the
                 // order inside a cell decides the gathers' sums.

@@ -95,6 +95,7 @@ impl Engine for Parallel {
             precisions: vec![Precision::F32, Precision::F64],
             orders: vec![Order::Jacobi, Order::Coloured],
             strategies: GridStrategy::ALL.to_vec(),
+            auto_grid: particula_core::advice::auto_grid(particula_core::BackendKind::Rayon),
             parallel: true,
         }
     }

@@ -147,7 +147,7 @@ impl<R: Real> host::Sim for Sim<R> {
     /// State, model and the buffers the plan needs, nothing more.
     fn new(plan: &Plan) -> Result<Self, BackendError> {
         if plan.stages().has(Stage::Grid)
-            && plan.scene().collisions.strategy == GridStrategy::MultiCell
+            && plan.grid() == GridStrategy::MultiCell
             && plan.len() > particula_core::cells::MULTI_MAX_PARTICLES
         {
             return Err(BackendError::Limit {
@@ -161,7 +161,7 @@ impl<R: Real> host::Sim for Sim<R> {
         let model = Model::<R>::new(plan);
         let stages = plan.stages();
         let n = state.len();
-        let strategy = plan.scene().collisions.strategy;
+        let strategy = plan.grid();
         let free: Vec<bool> = (0..n).map(|i| state.inv_mass.get(i) > R::ZERO).collect();
         let grid = if stages.has(Stage::Contacts) {
             model.cell.map(|c| Grid::new(strategy, n, c))

@@ -97,7 +97,7 @@ fn f64_matches_serial() {
 #[test]
 fn substeps_match_serial() {
     let mut s = jacobi(scenes::cloth(16));
-    s.solver.substeps = 3;
+    s.solver.substeps = Some(3);
     agree("cloth 3 substeps", &s, 5);
 }
 

@@ -99,8 +99,8 @@ fn one_cell() {
         .collisions(GridStrategy::SortedCells);
     let s = b.solver();
     s.order = particula_core::Order::Jacobi;
-    s.substeps = 1;
-    s.iterations = 1;
+    s.substeps = Some(1);
+    s.iterations = Some(1);
     let plan = b.build().validate().expect("valid scene");
     for name in ["cpu", "rayon"] {
         let t = Instant::now();
@@ -154,7 +154,7 @@ fn main() {
         }
         for &k in &ks {
             let mut s = scenes::granular_box(n as u32, GridStrategy::SortedCells);
-            s.solver.iterations = k;
+            s.solver.iterations = Some(k);
             let plan = s.validate().expect("standard scene");
             let (mut serial, mut par): (Option<Run>, Option<Run>) = (None, None);
             for _ in 0..reps {

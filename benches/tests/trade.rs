@@ -129,7 +129,7 @@ struct OneIteration(particula_cpu::CpuBackend, Plan);
 impl Backend for OneIteration {
     fn new(plan: &Plan) -> Result<Self, BackendError> {
         let mut s = plan.scene().clone();
-        s.solver.iterations = 1;
+        s.solver.iterations = Some(1);
         let inner = particula_cpu::CpuBackend::new(&s.validate()?)?;
         Ok(OneIteration(inner, plan.clone()))
     }

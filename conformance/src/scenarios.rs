@@ -537,6 +537,17 @@ fn initial_velocity(scene: &Scene, i: usize) -> DVec3 {
 /// Runs a scene without constraints for the given step counts and compares
 /// every particle with the closed-form integrator result (`damped` when
 /// δ < 1, `discrete_free_fall` otherwise). Returns the largest position error.
+/// The substeps and iterations `scene` runs: its own, or what validation
+/// chooses where it leaves them unset ([`particula_core::advice::choose`]).
+pub(crate) fn counts(scene: &Scene) -> (u32, u32) {
+    let mut s = scene.clone();
+    particula_core::advice::choose(&mut s);
+    (
+        s.solver.substeps.unwrap_or(1),
+        s.solver.iterations.unwrap_or(0),
+    )
+}
+
 fn ballistic(
     ctx: &mut Ctx<'_>,
     scene: &Scene,
@@ -546,16 +557,17 @@ fn ballistic(
     // The twin runs with one more substep per step; the reference below is
     // always the primary scene's (h = dt / its substeps).
     let mut run = scene.clone();
+    let (primary_substeps, _) = counts(scene);
     if ctx.degraded {
-        run.solver.substeps += 1;
+        run.solver.substeps = Some(primary_substeps + 1);
     }
     let mut sim = ctx.sim(&run)?;
     let h = scene.solver.h();
     let e = eps(sim.plan());
     let g = scene.forces.gravity;
     // Per substep: δ_h = δ^(h/dt) (docs/MODEL.md §2).
-    let delta = scene.forces.damping_per_substep(scene.solver.substeps);
-    let substeps = scene.solver.substeps as u64;
+    let delta = scene.forces.damping_per_substep(primary_substeps);
+    let substeps = primary_substeps as u64;
     let mut done = 0;
     let mut worst = 0.0f64;
     for &at in checkpoints {

@@ -49,7 +49,7 @@ fn sabotage(bug: u8, scene: &Scene) -> Scene {
                 ),
             };
         }
-        _ => s.solver.substeps = 1,
+        _ => s.solver.substeps = Some(1),
     }
     s
 }

@@ -9,8 +9,11 @@
 //! overlap found at impact is at most f·r. Faster than that, contacts can be
 //! missed; this module says when, the solver does not substitute anything.
 
-use crate::plan::{Item, Plan, SceneError};
+use crate::plan::{BackendKind, Item, Plan, SceneError};
+use crate::scene::{GridStrategy, Order, Scene};
 use glam::DVec3;
+use std::collections::HashMap;
+use std::fmt;
 
 /// The largest move per substep, as a fraction of the particle's own
 /// radius, that [`Plan::substep_advice`] plans for: ½ bounds the overlap at
@@ -75,6 +78,308 @@ pub fn substeps_for(speed: f64, radius: f64, dt: f64) -> u32 {
     }
 }
 
+/// The grid strategy [`GridStrategy::Auto`] resolves to on a kind of
+/// backend: the one measured fastest there (TRADE.md, "Grid strategies").
+/// On the CPU backends `SortedCells` (shallow pile, 10⁴ spheres, 4 × 2:
+/// sorted 2 630 ms per simulated second against linked 9 010 and multi-cell
+/// 17 100; the demo on rayon: contacts 10.5 ms/step against 87 with linked
+/// cells). On the GPU backend `LinkedCells`, the fastest of the three in the
+/// only GPU measurement so far (a software device, Mesa lavapipe, granular
+/// box 10⁴: 551 ms/step against 730 sorted and 1 260 multi-cell;
+/// ARCHITECTURE.md) — to be remeasured on a hardware GPU with
+/// `backend-gpu/bench-on-gpu.sh`.
+pub fn auto_grid(kind: BackendKind) -> GridStrategy {
+    match kind {
+        BackendKind::Cpu | BackendKind::Rayon => GridStrategy::SortedCells,
+        BackendKind::Gpu => GridStrategy::LinkedCells,
+    }
+}
+
+/// The substeps and iterations of a scene that leaves them unset, before
+/// it names more: the dissertation's example settings (one step, several
+/// relaxation iterations), enough for everything the rules below do not
+/// ask more for.
+pub const BASE_SUBSTEPS: u32 = 1;
+/// See [`BASE_SUBSTEPS`].
+pub const BASE_ITERATIONS: u32 = 8;
+
+/// The fewest iterations per substep a stack is given: at one iteration
+/// every stack of the trade sweep boils or blows up on every order
+/// (TRADE.md, finding c: deep pile 2×1, 4×1, 8×1 Gauss–Seidel boiling;
+/// plain Jacobi 1 iteration blowing up), at two Gauss–Seidel holds it.
+pub const STACK_MIN_ITERATIONS: u32 = 2;
+
+/// The stack rule's constant c for Gauss–Seidel: L²·|g|·h²/k ≤ c·r
+/// (docs/MODEL.md §4.6, (E18a)). Measured on a 3 × 3 column of 50 layers
+/// (r = 0.5, 60 Hz, 1 s from rest, `tests/defaults.rs`): s²k = 128 (8 × 2,
+/// 4 × 8) stays at rest, s²k ≤ 64 (4 × 4, 2 × 16 at the edge, 2 × 8, 1 × 32)
+/// boils: the boundary is c ≈ 0.1–0.2; at 22 layers every setting from 1 × 8
+/// up stays at rest, as the rule says (s²k ≥ 26 there).
+pub const STACK_C_GAUSS_SEIDEL: f64 = 0.1;
+
+/// The stack rule's constant for the Jacobi and coloured orders (contacts
+/// gathered, averaged by default): on the same column only 16 × 2 (s²k =
+/// 512) stays at rest and 8 × 4 (256) just boils — four times the
+/// Gauss–Seidel requirement.
+pub const STACK_C_JACOBI: f64 = 0.025;
+
+/// What validation chose for one unset count, and why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Choice {
+    /// The count.
+    pub value: u32,
+    /// The rule that set it, for the summary (`speed 10.2 m/s at radius
+    /// 0.1 m`, `stack 50 layers, gauss_seidel`, `base`).
+    pub why: String,
+}
+
+/// What the scene needs, from its speeds and stacks (the inputs of the
+/// rules of [`choose`]), kept so that a backend resolving
+/// [`Order::Auto`] can choose the counts again for the order it runs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Needs {
+    /// Substeps the speeds need ((E18)) and why.
+    pub speed: (u32, String),
+    /// [`stack_layers`]: layers and the smallest radius of that column.
+    pub layers: u32,
+    /// The radius (m).
+    pub radius: f64,
+    /// |g| (m/s²).
+    pub gravity: f64,
+    /// The step (s).
+    pub dt: f64,
+    /// The counts the scene set.
+    pub set: (Option<u32>, Option<u32>),
+}
+
+/// The settings validation chose because the scene left them unset
+/// (`None`: the scene set it).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Chosen {
+    /// Substeps per step.
+    pub substeps: Option<Choice>,
+    /// Iterations per substep.
+    pub iterations: Option<Choice>,
+    /// What the choice was made from (`None` when the scene set both).
+    pub needs: Option<Needs>,
+}
+
+impl fmt::Display for Chosen {
+    /// `substeps auto → 4 (stack 50 layers), iterations auto → 2 (…)`, or
+    /// nothing when the scene set both.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mut first = true;
+        for (name, c) in [
+            ("substeps", &self.substeps),
+            ("iterations", &self.iterations),
+        ] {
+            if let Some(c) = c {
+                if !first {
+                    f.write_str(", ")?;
+                }
+                first = false;
+                write!(f, "{name} auto → {} ({})", c.value, c.why)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How deep the scene's particles stack along gravity, in layers: the
+/// largest number of colliding free particles whose centres fall in one
+/// column of the plane normal to gravity, the column a square of one
+/// largest diameter (two centres closer than a diameter in one layer
+/// cannot share a column without overlapping, so a column holds at most
+/// two per layer and the count is at most twice the layers). 0 without
+/// gravity or collisions; non-finite positions are skipped (validation
+/// reports them). Also returns the smallest radius in that column (m; 0
+/// without a stack).
+pub fn stack_layers(scene: &Scene) -> (u32, f64) {
+    let g = scene.forces.gravity;
+    let p = &scene.particles;
+    let n = p.positions.len();
+    if !scene.collisions.enabled || n < 2 || !g.is_finite() || g.length() == 0.0 {
+        return (0, 0.0);
+    }
+    let d = 2.0 * (0..n).map(|i| p.radius.get(i)).fold(0.0f64, f64::max);
+    if !(d.is_finite() && d > 0.0) {
+        return (0, 0.0);
+    }
+    let down = g.normalize();
+    let u = down.any_orthonormal_vector();
+    let w = down.cross(u);
+    // Per column: the count and the smallest radius.
+    let mut columns: HashMap<(i64, i64), (u32, f64)> = HashMap::new();
+    let mut most = (0, 0.0);
+    for (i, x) in p.positions.iter().enumerate() {
+        if !x.is_finite() || p.inv_mass.get(i) == 0.0 {
+            continue;
+        }
+        let key = ((x.dot(u) / d).floor() as i64, (x.dot(w) / d).floor() as i64);
+        let c = columns.entry(key).or_insert((0, f64::INFINITY));
+        c.0 += 1;
+        c.1 = c.1.min(p.radius.get(i));
+        if c.0 > most.0 {
+            most = *c;
+        }
+    }
+    most
+}
+
+/// What `scene` needs ([`Needs`]): speeds and stacks. Never fails:
+/// non-finite input counts as needing nothing (validation reports it).
+pub fn needs(scene: &Scene) -> Needs {
+    let sv = scene.solver;
+    let dt = sv.dt;
+    let p = &scene.particles;
+    let boost = scene.forces.gravity.length() * dt;
+    let mut speed = (1u32, String::from("base"));
+    let mut worst = -1.0f64;
+    for i in 0..p.positions.len() {
+        if p.inv_mass.get(i) == 0.0 {
+            continue;
+        }
+        let v = p.velocities.get(i).map_or(0.0, |v| v.length()) + boost;
+        let r = p.radius.get(i);
+        let ratio = v / r;
+        if ratio.is_finite() && ratio > worst {
+            worst = ratio;
+            let need = substeps_for(v, r, dt);
+            if need > speed.0 {
+                speed = (need, format!("speed {v:.3} m/s at radius {r} m"));
+            }
+        }
+    }
+    let (layers, radius) = stack_layers(scene);
+    Needs {
+        speed,
+        layers,
+        radius,
+        gravity: scene.forces.gravity.length(),
+        dt,
+        set: (sv.substeps, sv.iterations),
+    }
+}
+
+/// The counts for `needs` when the relaxation runs in `order`
+/// ([`Order::Auto`] counts as Gauss–Seidel, what the serial backend
+/// resolves it to; a parallel backend chooses again, [`recount`]).
+///
+/// Substeps: at least what the speeds need ((E18)). Stacks (L =
+/// [`Needs::layers`] ≥ 2): L²·|g|·h²/k ≤ c·r ((E18a), c =
+/// [`STACK_C_GAUSS_SEIDEL`] or [`STACK_C_JACOBI`]) with at least
+/// [`STACK_MIN_ITERATIONS`]; among the (s, k) that meet it, the fewest
+/// sweeps s·(k + ½) (a substep costs about half a sweep more: integration
+/// and grid), fewer substeps on a tie — more substeps of fewer iterations
+/// beat one substep of many (TRADE.md, finding b). Otherwise
+/// [`BASE_SUBSTEPS`] × [`BASE_ITERATIONS`]. A count the scene sets is kept
+/// and the other chosen around it.
+pub fn counts(needs: &Needs, order: Order) -> Chosen {
+    let (c, oname) = match order {
+        Order::GaussSeidel | Order::Auto => (STACK_C_GAUSS_SEIDEL, "gauss_seidel"),
+        o => (STACK_C_JACOBI, o.name()),
+    };
+    let n = needs;
+    // s² k ≥ a: L² g dt² / (s² k) ≤ c r.
+    let a = if n.layers >= 2 && n.radius.is_finite() && n.radius > 0.0 {
+        (n.layers as f64).powi(2) * n.gravity * n.dt * n.dt / (c * n.radius)
+    } else {
+        0.0
+    };
+    let a = if a.is_finite() { a.min(1e12) } else { 0.0 };
+    let stack_why = format!("stack {} layers, {oname}", n.layers);
+    let meets = |s: u32, k: u32| (s as f64).powi(2) * k as f64 >= a;
+    let speed = &n.speed;
+    let (s, k, why_s, why_k) = match n.set {
+        (Some(_), Some(_)) => return Chosen::default(),
+        (Some(s), None) => {
+            if a > 0.0 && !meets(s, BASE_ITERATIONS) {
+                let k = (a / (s.max(1) as f64).powi(2))
+                    .ceil()
+                    .clamp(STACK_MIN_ITERATIONS as f64, 1e6) as u32;
+                (s, k, String::new(), stack_why)
+            } else {
+                (s, BASE_ITERATIONS, String::new(), "base".into())
+            }
+        }
+        (None, Some(k)) => {
+            let mut s = speed.0.max(BASE_SUBSTEPS);
+            let mut why = speed.1.clone();
+            if a > 0.0 && k > 0 {
+                let need = (a / k as f64).sqrt().ceil().min(1e6) as u32;
+                if need > s {
+                    s = need;
+                    why = stack_why;
+                }
+            }
+            (s, k, why, String::new())
+        }
+        (None, None) => {
+            let s0 = speed.0.max(BASE_SUBSTEPS);
+            if a == 0.0 || meets(s0, BASE_ITERATIONS) {
+                (s0, BASE_ITERATIONS, speed.1.clone(), "base".into())
+            } else {
+                let mut best = (u32::MAX, 0, f64::INFINITY);
+                for k in STACK_MIN_ITERATIONS..=BASE_ITERATIONS {
+                    let s = ((a / k as f64).sqrt().ceil().min(1e6) as u32).max(s0);
+                    let cost = s as f64 * (k as f64 + 0.5);
+                    if cost < best.2 || (cost == best.2 && s < best.0) {
+                        best = (s, k, cost);
+                    }
+                }
+                let why = if best.0 > s0 {
+                    stack_why.clone()
+                } else {
+                    speed.1.clone()
+                };
+                (best.0, best.1, why, stack_why)
+            }
+        }
+    };
+    Chosen {
+        substeps: n.set.0.is_none().then(|| Choice {
+            value: s,
+            why: why_s,
+        }),
+        iterations: n.set.1.is_none().then(|| Choice {
+            value: k,
+            why: why_k,
+        }),
+        needs: Some(needs.clone()),
+    }
+}
+
+/// Chooses the substeps and iterations `scene` leaves unset, for its order
+/// ([`counts`]), and writes them into it (docs/MODEL.md §4.6); what it
+/// chose, and why, is returned. Called by validation before the solver's
+/// rules are checked, so it never fails: non-finite input gives the base
+/// counts and validation then reports it.
+pub fn choose(scene: &mut Scene) -> Chosen {
+    if scene.solver.substeps.is_some() && scene.solver.iterations.is_some() {
+        return Chosen::default();
+    }
+    let chosen = counts(&needs(scene), scene.solver.order);
+    if let Some(c) = &chosen.substeps {
+        scene.solver.substeps = Some(c.value);
+    }
+    if let Some(c) = &chosen.iterations {
+        scene.solver.iterations = Some(c.value);
+    }
+    chosen
+}
+
+/// The counts of a plan whose scene left them unset and named
+/// [`Order::Auto`], chosen again for the order a backend resolved it to
+/// (`None` when nothing changes: the scene set both, or named its order).
+pub fn recount(plan: &Plan, order: Order) -> Option<Chosen> {
+    let needs = plan.chosen().needs.as_ref()?;
+    if plan.scene().solver.order != Order::Auto {
+        return None;
+    }
+    let c = counts(needs, order);
+    (c != *plan.chosen()).then_some(c)
+}
+
 impl Plan {
     /// The substeps this scene's speeds need (docs/MODEL.md §4.6): for every
     /// free particle, its initial speed plus what gravity adds in one step,
@@ -89,7 +394,7 @@ impl Plan {
         let boost = s.forces.gravity.length() * dt;
         let mut best = SubstepAdvice {
             needed: 1,
-            configured: s.solver.substeps,
+            configured: self.substeps(),
             particle: None,
             speed: 0.0,
             radius: 0.0,

@@ -17,6 +17,10 @@ pub struct Capabilities {
     pub orders: Vec<Order>,
     /// Supported grid strategies.
     pub strategies: Vec<GridStrategy>,
+    /// The strategy this backend runs for [`GridStrategy::Auto`]: the one
+    /// measured fastest on its kind of hardware
+    /// ([`crate::advice::auto_grid`]); it must be in `strategies`.
+    pub auto_grid: GridStrategy,
     /// Whether it runs on more than one core or on a device.
     pub parallel: bool,
 }
@@ -29,6 +33,7 @@ impl Capabilities {
             precisions: vec![Precision::F32, Precision::F64],
             orders: Order::ALL.to_vec(),
             strategies: GridStrategy::ALL.to_vec(),
+            auto_grid: crate::advice::auto_grid(crate::plan::BackendKind::Cpu),
             parallel,
         }
     }
@@ -44,16 +49,39 @@ impl Capabilities {
             .unwrap_or(Order::Jacobi)
     }
 
-    /// The plan this backend runs: `plan` with [`Order::Auto`] replaced by
-    /// [`Capabilities::auto_order`] (any other order unchanged), after
-    /// [`Capabilities::check`]. A backend's [`Backend::plan`] returns this
-    /// plan, so the resolved order is visible.
-    pub fn resolve(&self, plan: &Plan) -> Result<Plan, BackendError> {
-        let plan = if plan.order() == Order::Auto {
-            plan.with_order(self.auto_order())
+    /// The strategy this backend runs for [`GridStrategy::Auto`]:
+    /// [`Capabilities::auto_grid`] where supported, else the first
+    /// supported strategy.
+    pub fn auto_grid(&self) -> GridStrategy {
+        if self.strategies.contains(&self.auto_grid) {
+            self.auto_grid
         } else {
-            plan.clone()
-        };
+            self.strategies
+                .first()
+                .copied()
+                .unwrap_or(GridStrategy::SortedCells)
+        }
+    }
+
+    /// The plan this backend runs: `plan` with [`Order::Auto`] replaced by
+    /// [`Capabilities::auto_order`] and [`GridStrategy::Auto`] by
+    /// [`Capabilities::auto_grid`] (any other value unchanged), after
+    /// [`Capabilities::check`]. A backend's [`Backend::plan`] returns this
+    /// plan, so what is run is visible ([`Plan::order`], [`Plan::grid`]).
+    pub fn resolve(&self, plan: &Plan) -> Result<Plan, BackendError> {
+        let mut plan = plan.clone();
+        if plan.order() == Order::Auto {
+            let order = self.auto_order();
+            // Counts the scene left unset were chosen for Gauss–Seidel;
+            // another order needs its own (docs/MODEL.md §4.6).
+            if let Some(c) = crate::advice::recount(&plan, order) {
+                plan = plan.with_chosen(c);
+            }
+            plan = plan.with_order(order);
+        }
+        if plan.grid() == GridStrategy::Auto {
+            plan = plan.with_grid(self.auto_grid());
+        }
         self.check(&plan)?;
         Ok(plan)
     }
@@ -86,10 +114,14 @@ impl Capabilities {
                 self.auto_order().name()
             )));
         }
-        if plan.stages().has(Stage::Grid) && !self.strategies.contains(&s.collisions.strategy) {
+        let grid = plan.grid();
+        if plan.stages().has(Stage::Grid)
+            && grid != GridStrategy::Auto
+            && !self.strategies.contains(&grid)
+        {
             return Err(unsupported(format!(
-                "grid strategy {:?} (backend `{}` runs {}: set `collisions.strategy` in the scene or `--grid` on the command line)",
-                s.collisions.strategy,
+                "grid strategy {:?} (backend `{}` runs {} and auto: set `collisions.strategy` in the scene or `--grid` on the command line)",
+                grid,
                 self.backend,
                 self.strategies
                     .iter()

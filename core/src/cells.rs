@@ -265,7 +265,8 @@ impl<R: Real> Grid<R> {
                 hi: vec![R::V::ZERO; n],
                 scratch: Vec::with_capacity(n),
             }),
-            GridStrategy::SortedCells => Grid::Sorted(Sorted {
+            // Auto never reaches a grid (backends resolve it, Plan::grid).
+            GridStrategy::SortedCells | GridStrategy::Auto => Grid::Sorted(Sorted {
                 inv_cell,
                 layout: Layout::Hashed { mask },
                 start: Vec::new(),

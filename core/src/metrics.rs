@@ -26,9 +26,12 @@ pub struct Metrics {
     pub penetration_mean: f64,
     /// Largest collider violation (m): how far a particle is inside a collider.
     pub collider_violation_max: f64,
-    /// Kinetic energy Σ ½ m |d/h|² over free particles (J).
+    /// Kinetic energy Σ ½ m |d/h|² over free particles (J): at the half
+    /// substep t − h/2, where d/h is the velocity (docs/MODEL.md §2.1).
     pub kinetic: f64,
-    /// Potential energy Σ −m g·x over free particles (J).
+    /// Potential energy Σ −m g·(x − d/2) over free particles (J): at the
+    /// same half substep as [`Metrics::kinetic`], so that their sum is
+    /// constant for exact free fall (docs/MODEL.md §2.3).
     pub potential: f64,
     /// Momentum Σ m d/h over free particles (kg·m/s).
     pub momentum: DVec3,
@@ -184,7 +187,8 @@ pub fn measure(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Result<Metrics, SceneEr
             let mass = 1.0 / w;
             let v = d[i] / h;
             m.kinetic += 0.5 * mass * v.length_squared();
-            m.potential -= mass * s.forces.gravity.dot(x[i]);
+            // At t − h/2, the time of the velocity d/h (docs/MODEL.md §2.3).
+            m.potential -= mass * s.forces.gravity.dot(x[i] - 0.5 * d[i]);
             m.momentum += v * mass;
             m.max_speed = m.max_speed.max(v.length());
         }
@@ -263,19 +267,30 @@ pub struct Summary {
     pub samples: usize,
     /// Largest bar strain over samples.
     pub strain_max: f64,
+    /// Bar strain of the last sample.
+    pub strain_final: f64,
     /// Largest RMS bar strain over samples.
     pub strain_rms: f64,
     /// Largest anchor or guide error over samples (m).
     pub anchor_error_max: f64,
     /// Largest penetration (overlap / smaller radius) over samples.
     pub penetration_max: f64,
+    /// Largest penetration of the last sample.
+    pub penetration_final: f64,
     /// Mean over samples of the mean penetration of overlapping pairs.
     pub penetration_mean: f64,
     /// Largest collider violation over samples (m).
     pub collider_violation_max: f64,
-    /// Energy change (E − E₀) per unit free mass at the last sample (J/kg);
-    /// negative is dissipation.
+    /// Energy change (E − E₀) per unit free mass at the last sample (J/kg),
+    /// E at the half substep ([`Metrics::energy`], docs/MODEL.md §2.3):
+    /// independent of where the origin is, zero for exact free fall up to
+    /// rounding; negative is dissipation.
     pub energy_drift: f64,
+    /// [`Summary::energy_drift`] relative to the energy the run had to
+    /// exchange: per unit mass, |g|·H₀ (H₀ the free particles' initial
+    /// extent along gravity) plus the largest kinetic energy over the
+    /// samples (docs/MODEL.md §2.3); 0 when both are 0.
+    pub energy_drift_relative: f64,
     /// Momentum change not due to gravity, |P − P₀ − M g t| / M, at the last
     /// sample (m/s): the impulse the solver added (pins and colliders add
     /// some by design).
@@ -301,6 +316,10 @@ pub struct Tracker {
     speed_limit: f64,
     boil_speed: f64,
     at_rest: bool,
+    /// |g|·H₀ per unit mass (J/kg), see [`Summary::energy_drift_relative`].
+    fall_energy: f64,
+    /// Largest kinetic energy per unit mass over samples (J/kg).
+    kinetic_max: f64,
     summary: Summary,
     penetration_mean_sum: f64,
     last_rms_speed: f64,
@@ -311,8 +330,7 @@ impl Tracker {
     /// `at_rest`, the scene should come to rest (a pile) and an RMS speed
     /// above [`Tracker::boil_speed`] at the end is [`Stability::Boiling`].
     pub fn new(plan: &Plan, at_rest: bool) -> Result<Self, SceneError> {
-        let s = plan.scene();
-        let p = &s.particles;
+        let p = &plan.scene().particles;
         let h = plan.h();
         let x0 = &p.positions;
         let d0: Vec<DVec3> = if p.velocities.is_empty() {
@@ -320,7 +338,22 @@ impl Tracker {
         } else {
             p.velocities.iter().map(|v| *v * h).collect()
         };
-        let initial = measure(plan, x0, &d0)?;
+        Self::from_state(plan, at_rest, x0, &d0)
+    }
+
+    /// Starts tracking a run of `plan` from the state `x0`, `d0` (as read
+    /// from a backend: a resumed run starts from its saved state, not from
+    /// the scene's); otherwise as [`Tracker::new`].
+    pub fn from_state(
+        plan: &Plan,
+        at_rest: bool,
+        x0: &[DVec3],
+        d0: &[DVec3],
+    ) -> Result<Self, SceneError> {
+        let s = plan.scene();
+        let p = &s.particles;
+        let h = plan.h();
+        let initial = measure(plan, x0, d0)?;
         let mass: f64 = (0..p.len())
             .map(|i| p.inv_mass.get(i))
             .filter(|w| *w > 0.0)
@@ -335,7 +368,7 @@ impl Tracker {
             |(lo, hi), x| (lo.min(*x), hi.max(*x)),
         );
         let extent = if x0.is_empty() { 0.0 } else { lo.distance(hi) };
-        let v0 = p.velocities.iter().map(|v| v.length()).fold(0.0, f64::max);
+        let v0 = d0.iter().map(|d| d.length() / h).fold(0.0, f64::max);
         // A passive scene's fastest particle has at most its initial speed
         // plus the free-fall speed √(2 g H) over the scene's extent H
         // (energy conservation, plus one step g·dt of Verlet lag); ten times
@@ -349,6 +382,23 @@ impl Tracker {
         let r = (0..p.len())
             .map(|i| p.radius.get(i))
             .fold(f64::INFINITY, f64::min);
+        // The free particles' initial extent along gravity.
+        let (mut lo_g, mut hi_g) = (f64::INFINITY, f64::NEG_INFINITY);
+        if g > 0.0 {
+            let down = s.forces.gravity / g;
+            for (i, x) in x0.iter().enumerate() {
+                if p.inv_mass.get(i) > 0.0 {
+                    lo_g = lo_g.min(x.dot(down));
+                    hi_g = hi_g.max(x.dot(down));
+                }
+            }
+        }
+        let fall_energy = if hi_g >= lo_g { g * (hi_g - lo_g) } else { 0.0 };
+        let kinetic_max = if mass > 0.0 {
+            initial.kinetic / mass
+        } else {
+            0.0
+        };
         let boil_speed = if r.is_finite() {
             0.1 * (2.0 * g * r).sqrt()
         } else {
@@ -361,15 +411,20 @@ impl Tracker {
             speed_limit,
             boil_speed,
             at_rest,
+            fall_energy,
+            kinetic_max,
             summary: Summary {
                 samples: 0,
                 strain_max: 0.0,
+                strain_final: 0.0,
                 strain_rms: 0.0,
                 anchor_error_max: 0.0,
                 penetration_max: 0.0,
+                penetration_final: 0.0,
                 penetration_mean: 0.0,
                 collider_violation_max: 0.0,
                 energy_drift: 0.0,
+                energy_drift_relative: 0.0,
                 momentum_drift: 0.0,
                 residual_speed: 0.0,
                 max_speed: 0.0,
@@ -426,6 +481,8 @@ impl Tracker {
             return Ok(());
         }
         s.strain_max = s.strain_max.max(m.bar_strain_max);
+        s.strain_final = m.bar_strain_max;
+        s.penetration_final = m.penetration_max;
         s.strain_rms = s.strain_rms.max(m.bar_strain_rms);
         s.anchor_error_max = s
             .anchor_error_max
@@ -438,6 +495,13 @@ impl Tracker {
         s.max_speed = s.max_speed.max(m.max_speed);
         if self.mass > 0.0 {
             s.energy_drift = (m.energy() - self.initial.energy()) / self.mass;
+            self.kinetic_max = self.kinetic_max.max(m.kinetic / self.mass);
+            let scale = self.fall_energy + self.kinetic_max;
+            s.energy_drift_relative = if scale > 0.0 {
+                s.energy_drift / scale
+            } else {
+                0.0
+            };
             let impulse = self.gravity * (self.mass * t);
             s.momentum_drift = (m.momentum - self.initial.momentum - impulse).length() / self.mass;
             // Σ m v² = 2 KE, so the mass-weighted RMS speed is √(2 KE / M).

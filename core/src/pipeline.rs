@@ -33,7 +33,7 @@ pub const RELAXATION: [Stage; 5] = [
 /// backends' `Backend::step` is this loop.
 pub fn run_steps(plan: &Plan, steps: u32, mut substep: impl FnMut(&mut StepStats)) -> StepStats {
     let start = std::time::Instant::now();
-    let substeps = plan.scene().solver.substeps;
+    let substeps = plan.substeps();
     let mut stats = StepStats::default();
     for _ in 0..steps {
         for _ in 0..substeps {

@@ -190,6 +190,14 @@ pub struct Plan {
     /// The relaxation order the backend runs: the scene's, or what a
     /// backend resolved [`Order::Auto`] to ([`Plan::with_order`]).
     order: Order,
+    /// The grid strategy the backend runs: the scene's, or what a backend
+    /// resolved [`GridStrategy::Auto`] to ([`Plan::with_grid`]).
+    grid: GridStrategy,
+    /// Substeps and iterations run: the scene's, or chosen
+    /// ([`Plan::chosen`]).
+    counts: (u32, u32),
+    /// What was chosen for unset counts, and why.
+    chosen: Arc<crate::advice::Chosen>,
 }
 
 #[derive(Debug, PartialEq)]
@@ -246,28 +254,62 @@ impl Plan {
     pub fn is_empty(&self) -> bool {
         self.data.scene.is_empty()
     }
-    /// The integration step h = dt / substeps.
+    /// The integration step h = dt / substeps ([`Plan::substeps`]).
     pub fn h(&self) -> f64 {
-        self.data.scene.solver.h()
+        self.data.scene.solver.dt / self.substeps() as f64
+    }
+    /// Substeps per step: the scene's, or, where it left them unset, what
+    /// validation chose from the scene ([`Plan::chosen`], docs/MODEL.md
+    /// §4.6). The plan's scene holds the same value.
+    pub fn substeps(&self) -> u32 {
+        self.counts.0
+    }
+    /// Relaxation iterations per substep: the scene's, or what validation
+    /// chose where it left them unset ([`Plan::chosen`]).
+    pub fn iterations(&self) -> u32 {
+        self.counts.1
+    }
+    /// What was chosen for the counts the scene left unset, and why
+    /// (docs/MODEL.md §4.6): by validation, for the scene's order
+    /// ([`Order::Auto`] as Gauss–Seidel), and again by a backend that
+    /// resolves `Auto` to another order ([`Plan::with_chosen`]). The plan's
+    /// scene holds validation's choice; what runs is [`Plan::substeps`] and
+    /// [`Plan::iterations`].
+    pub fn chosen(&self) -> &crate::advice::Chosen {
+        &self.chosen
+    }
+    /// This plan with the unset counts chosen as `chosen` says (how a
+    /// backend that resolves [`Order::Auto`] chooses them for its order,
+    /// [`crate::advice::recount`]); counts the scene set are kept. More
+    /// substeps only shorten h, which every rule of validation on h
+    /// (v·h, g·h² within the length range) still meets.
+    pub fn with_chosen(&self, chosen: crate::advice::Chosen) -> Plan {
+        let mut p = self.clone();
+        if let Some(c) = &chosen.substeps {
+            p.counts.0 = c.value;
+        }
+        if let Some(c) = &chosen.iterations {
+            p.counts.1 = c.value;
+        }
+        p.chosen = Arc::new(chosen);
+        p
     }
     /// The damping factor applied per substep, δ_h = δ^(h/dt) (docs/MODEL.md
     /// §2): the scene's δ is per base step dt, so s substeps of δ_h damp
     /// exactly as one step of δ and the substep count — a speed/accuracy
     /// knob — does not change the model. δ = 0 and δ = 1 are kept exactly.
     pub fn damping_per_substep(&self) -> f64 {
-        self.data
-            .scene
-            .forces
-            .damping_per_substep(self.data.scene.solver.substeps)
+        self.data.scene.forces.damping_per_substep(self.substeps())
     }
     /// Bytes this plan and each backend kind need for it (see
     /// [`MemoryEstimate`]); computed from the scene's counts before
     /// validation allocated anything.
     pub fn memory_estimate(&self) -> MemoryEstimate {
-        if self.order == self.data.scene.solver.order {
+        let s = &self.data.scene;
+        if self.order == s.solver.order && self.grid == s.collisions.strategy {
             self.data.memory
         } else {
-            MemoryEstimate::for_order(&self.data.scene, self.order)
+            MemoryEstimate::for_settings(s, self.order, self.grid)
         }
     }
     /// This plan with the relaxation order `order` (how a backend resolves
@@ -276,9 +318,23 @@ impl Plan {
     /// computed for that order.
     pub fn with_order(&self, order: Order) -> Plan {
         Plan {
-            data: Arc::clone(&self.data),
             order,
+            ..self.clone()
         }
+    }
+    /// This plan with the grid strategy `grid` (how a backend resolves
+    /// [`GridStrategy::Auto`]), as [`Plan::with_order`].
+    pub fn with_grid(&self, grid: GridStrategy) -> Plan {
+        Plan {
+            grid,
+            ..self.clone()
+        }
+    }
+    /// The grid strategy this plan runs: the scene's
+    /// `collisions.strategy`, or, on a plan a backend resolved, what
+    /// [`GridStrategy::Auto`] became there ([`Plan::with_grid`]).
+    pub fn grid(&self) -> GridStrategy {
+        self.grid
     }
     /// The relaxation order this plan runs: the scene's `solver.order`, or,
     /// on a plan a backend resolved, what [`Order::Auto`] became there
@@ -424,12 +480,19 @@ impl MemoryEstimate {
     /// The estimate for a scene, from its counts only (nothing is
     /// allocated): every term is a count times the bytes of one entry.
     pub fn of(scene: &Scene) -> Self {
-        Self::for_order(scene, scene.solver.order)
+        Self::for_settings(scene, scene.solver.order, scene.collisions.strategy)
     }
 
     /// The estimate for a scene run in relaxation order `order` (what a
-    /// backend resolved [`Order::Auto`] to).
+    /// backend resolved [`Order::Auto`] to) with the scene's grid strategy.
     pub fn for_order(scene: &Scene, order: Order) -> Self {
+        Self::for_settings(scene, order, scene.collisions.strategy)
+    }
+
+    /// The estimate for a scene run in `order` with grid strategy `grid`;
+    /// [`GridStrategy::Auto`] counts, for each backend kind, the strategy
+    /// that kind resolves it to ([`crate::advice::auto_grid`]).
+    pub fn for_settings(scene: &Scene, order: Order, strategy: GridStrategy) -> Self {
         let p = &scene.particles;
         let n = p.len() as u64;
         let pp = |a: &Attribute| u64::from(!a.is_uniform());
@@ -470,7 +533,11 @@ impl MemoryEstimate {
         // Multi-cell inserts a particle in every cell its box touches: at
         // most 8 with the cell at least a diameter (docs/MODEL.md §5).
         const CELLS: u64 = 8;
-        let strategy = scene.collisions.strategy;
+        let asked = strategy;
+        let strategy = match asked {
+            GridStrategy::Auto => crate::advice::auto_grid(BackendKind::Cpu),
+            g => g,
+        };
         // Particle state x, d and the attributes (docs/MODEL.md §1).
         let state = n * (2 * v + s * pp(&p.radius) + s * pp(&p.inv_mass));
         // The model: bars (a, b, rest), anchors (particle, point, distance),
@@ -505,7 +572,9 @@ impl MemoryEstimate {
                         + v
                         + s * u64::from(pp(&p.radius) + pp(&p.inv_mass) > 0))
             }
-            GridStrategy::MultiCell => 4 * (m + 1) + n * (CELLS * (16 + 20) + 2 * v),
+            GridStrategy::MultiCell | GridStrategy::Auto => {
+                4 * (m + 1) + n * (CELLS * (16 + 20) + 2 * v)
+            }
         };
         // The Jacobi contact gather (core::contact): a correction per
         // particle, counts with averaging, and with the sorted grid the
@@ -543,11 +612,15 @@ impl MemoryEstimate {
         // strategy, bars 16 B (+ adjacency 4 B per end and per particle for
         // Jacobi), anchors 16 B + a row, guides 64 B + a row, polyline
         // points 16 B, colliders 48 B, 64 B of parameters.
-        let gpu_grid = match strategy {
+        let gpu_strategy = match asked {
+            GridStrategy::Auto => crate::advice::auto_grid(BackendKind::Gpu),
+            g => g,
+        };
+        let gpu_grid = match gpu_strategy {
             _ if !contacts => 0,
             GridStrategy::LinkedCells => 4 * m + 16 * n,
             GridStrategy::SortedCells => 4 * (2 * m + m / 64 + 1) + 48 * n,
-            GridStrategy::MultiCell => 4 * m + n * (CELLS * 16 + 32),
+            GridStrategy::MultiCell | GridStrategy::Auto => 4 * m + n * (CELLS * 16 + 32),
         };
         let gpu = 64
             + n * (3 * 16 + 8)
@@ -848,6 +921,7 @@ struct Checked {
     cell_size: Option<f64>,
     max_radius: f64,
     memory: MemoryEstimate,
+    chosen: crate::advice::Chosen,
 }
 
 /// The size checks: counts against `limits`, then the memory estimate —
@@ -921,24 +995,25 @@ fn check_solver(scene: &Scene) -> Result<(), SceneError> {
     if !(sv.dt.is_finite() && sv.dt > 0.0) {
         return Err(s.err("dt", sv.dt, "must be finite and > 0"));
     }
-    if sv.substeps == 0 {
-        return Err(s.err("substeps", sv.substeps, "must be >= 1"));
+    // Unset counts were chosen before these checks (crate::advice::choose).
+    let (substeps, iterations) = (sv.substeps.unwrap_or(1), sv.iterations.unwrap_or(0));
+    if substeps == 0 {
+        return Err(s.err("substeps", substeps, "must be >= 1"));
     }
-    if u64::from(sv.substeps) > MAX_SWEEPS_PER_STEP {
+    if u64::from(substeps) > MAX_SWEEPS_PER_STEP {
         return Err(s.err(
             "substeps",
-            sv.substeps,
+            substeps,
             &format!("must be at most {MAX_SWEEPS_PER_STEP} (MAX_SWEEPS_PER_STEP)"),
         ));
     }
-    let sweeps = u64::from(sv.substeps) * u64::from(sv.iterations);
+    let sweeps = u64::from(substeps) * u64::from(iterations);
     if sweeps > MAX_SWEEPS_PER_STEP {
         return Err(s.err(
             "iterations",
-            sv.iterations,
+            iterations,
             &format!(
-                "substeps × iterations = {} × {} = {sweeps} relaxation sweeps per step; at most {MAX_SWEEPS_PER_STEP} (MAX_SWEEPS_PER_STEP)",
-                sv.substeps, sv.iterations
+                "substeps × iterations = {substeps} × {iterations} = {sweeps} relaxation sweeps per step; at most {MAX_SWEEPS_PER_STEP} (MAX_SWEEPS_PER_STEP)"
             ),
         ));
     }
@@ -1028,31 +1103,37 @@ impl Scene {
 
     /// [`Scene::validate`] with explicit size limits.
     pub fn validate_with(&self, limits: &Limits) -> Result<Plan, SceneError> {
-        let checked = self.check(limits)?;
-        Ok(Plan::assemble(self.clone(), checked))
+        self.clone().into_plan_with(limits)
     }
 
     /// Validates with the default [`Limits`] and moves the scene into the
     /// plan without copying it. On error the scene is dropped; use
     /// [`Scene::validate`] to keep it.
     pub fn into_plan(self) -> Result<Plan, SceneError> {
-        let checked = self.check(&Limits::default())?;
+        self.into_plan_with(&Limits::default())
+    }
+
+    fn into_plan_with(mut self, limits: &Limits) -> Result<Plan, SceneError> {
+        let checked = self.check(limits)?;
         Ok(Plan::assemble(self, checked))
     }
 
     /// Every rule, in order: builder errors, sizes (before any allocation),
-    /// solver, forces, particles, items, collisions, stages.
+    /// then the substeps and iterations the scene left unset are chosen
+    /// ([`crate::advice::choose`], written into this copy of the scene),
+    /// then solver, forces, particles, items, collisions, stages.
     ///
     /// Values are checked in the scene's precision (docs/MODEL.md §7): every
     /// point and displacement within ±[`Precision::max_length`], radii in
     /// [[`Precision::min_length`], `max_length`], inverse masses 0 or within
     /// [MIN_POSITIVE, MAX / 4], h² normal and finite, a·h² and v·h within
     /// the length range, normals of reasonable length.
-    fn check(&self, limits: &Limits) -> Result<Checked, SceneError> {
+    fn check(&mut self, limits: &Limits) -> Result<Checked, SceneError> {
         if let Some(e) = self.builder_error() {
             return Err(e.clone());
         }
         let memory = check_size(self, limits)?;
+        let chosen = crate::advice::choose(self);
         check_solver(self)?;
         check_forces(self)?;
         self.check_particles()?;
@@ -1067,6 +1148,7 @@ impl Scene {
             cell_size,
             max_radius,
             memory,
+            chosen,
         })
     }
 
@@ -1226,7 +1308,7 @@ impl Scene {
             stages.insert(Stage::Contacts);
             cell_size = Some(cell);
         }
-        if stages.relaxes() && self.solver.iterations == 0 {
+        if stages.relaxes() && self.solver.iterations == Some(0) {
             return Err(V::at(Item::Solver, None, prec).err(
                 "iterations",
                 0,
@@ -1243,6 +1325,12 @@ impl Plan {
         let origin = scene_origin(&scene.particles.positions, c.max_radius);
         Plan {
             order: scene.solver.order,
+            grid: scene.collisions.strategy,
+            counts: (
+                scene.solver.substeps.unwrap_or(1),
+                scene.solver.iterations.unwrap_or(0),
+            ),
+            chosen: Arc::new(c.chosen),
             data: Arc::new(PlanData {
                 scene,
                 stages: c.stages,

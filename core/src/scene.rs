@@ -299,15 +299,39 @@ pub enum GridStrategy {
     MultiCell,
     /// Counting sort of particles by cell into start/count arrays.
     SortedCells,
+    /// The default: each backend resolves it when it is created to the
+    /// strategy measured fastest there ([`crate::Capabilities::auto_grid`]:
+    /// `SortedCells` on the CPU backends, `LinkedCells` on the GPU). The
+    /// backend's [`crate::Backend::plan`] holds the resolved strategy
+    /// ([`crate::Plan::grid`]); a scene that names a strategy gets exactly
+    /// that one or an `Unsupported` error.
+    Auto,
+}
+
+impl Default for GridStrategy {
+    /// [`GridStrategy::Auto`].
+    fn default() -> Self {
+        GridStrategy::Auto
+    }
 }
 
 impl GridStrategy {
-    /// All strategies.
+    /// The concrete strategies (every one but [`GridStrategy::Auto`]).
     pub const ALL: [GridStrategy; 3] = [
         GridStrategy::LinkedCells,
         GridStrategy::MultiCell,
         GridStrategy::SortedCells,
     ];
+    /// The name used in scene files (`linked_cells`, `multi_cell`,
+    /// `sorted_cells`, `auto`).
+    pub fn name(self) -> &'static str {
+        match self {
+            GridStrategy::LinkedCells => "linked_cells",
+            GridStrategy::MultiCell => "multi_cell",
+            GridStrategy::SortedCells => "sorted_cells",
+            GridStrategy::Auto => "auto",
+        }
+    }
 }
 
 /// Grid cell edge length.
@@ -326,7 +350,8 @@ pub enum CellSize {
 pub struct Collisions {
     /// Whether particles collide with each other. Off: no grid is built.
     pub enabled: bool,
-    /// The grid strategy.
+    /// The grid strategy (a file without the field: [`GridStrategy::Auto`]).
+    #[serde(default)]
     pub strategy: GridStrategy,
     /// The cell edge.
     pub cell_size: CellSize,
@@ -344,7 +369,7 @@ impl Default for Collisions {
     fn default() -> Self {
         Collisions {
             enabled: false,
-            strategy: GridStrategy::SortedCells,
+            strategy: GridStrategy::Auto,
             cell_size: CellSize::Auto,
             max_depenetration_speed: None,
         }
@@ -443,9 +468,15 @@ pub struct Solver {
     /// Time step of one `step` (s), > 0.
     pub dt: f64,
     /// Substeps per step (>= 1); each integrates with h = dt / substeps.
-    pub substeps: u32,
-    /// Relaxation iterations per substep (>= 1 when there is anything to relax).
-    pub iterations: u32,
+    /// `None` (the default, a file without the field): chosen from the
+    /// scene at validation ([`crate::Plan::substeps`], docs/MODEL.md §4.6).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub substeps: Option<u32>,
+    /// Relaxation iterations per substep (>= 1 when there is anything to
+    /// relax). `None` (the default): chosen from the scene at validation
+    /// ([`crate::Plan::iterations`], docs/MODEL.md §4.6).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<u32>,
     /// Relaxation order.
     pub order: Order,
     /// Relaxation factor ω for Jacobi stages, in (0, 2].
@@ -463,8 +494,8 @@ impl Default for Solver {
     fn default() -> Self {
         Solver {
             dt: 1.0 / 60.0,
-            substeps: 1,
-            iterations: 8,
+            substeps: None,
+            iterations: None,
             order: Order::Auto,
             omega: 1.0,
             averaging: true,
@@ -474,9 +505,11 @@ impl Default for Solver {
 }
 
 impl Solver {
-    /// The integration step h = dt / substeps.
+    /// The integration step h = dt / substeps of the substeps set here
+    /// (`None`: dt, one substep). What runs is [`crate::Plan::h`], from the
+    /// substeps validation chose when they are unset.
     pub fn h(&self) -> f64 {
-        self.dt / self.substeps.max(1) as f64
+        self.dt / self.substeps.unwrap_or(1).max(1) as f64
     }
 }
 

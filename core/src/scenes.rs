@@ -46,8 +46,8 @@ pub fn granular_box(n: u32, strategy: GridStrategy) -> Scene {
     b.collisions(strategy);
     let s = b.solver();
     s.dt = 1.0 / 60.0;
-    s.substeps = 4;
-    s.iterations = 2;
+    s.substeps = Some(4);
+    s.iterations = Some(2);
     s.order = Order::Jacobi;
     b.build()
 }
@@ -70,7 +70,7 @@ pub fn cloth(n: u32) -> Scene {
     b.pin(r.start);
     b.pin(r.start + n - 1);
     let s = b.solver();
-    s.iterations = 16;
+    s.iterations = Some(16);
     s.order = Order::Jacobi;
     b.build()
 }
@@ -88,7 +88,7 @@ pub fn rope(links: u32, iterations: u32) -> Scene {
         1.0,
         true,
     );
-    b.solver().iterations = iterations;
+    b.solver().iterations = Some(iterations);
     b.build()
 }
 
@@ -154,11 +154,11 @@ pub fn demo() -> Scene {
         b: DVec3::new(7.0, 1.0, 5.8),
         radius: 0.3,
     });
-    b.collisions(GridStrategy::LinkedCells);
+    b.collisions(GridStrategy::Auto);
     b.damping(0.999);
     let s = b.solver();
-    s.substeps = 2;
-    s.iterations = 8;
+    s.substeps = Some(2);
+    s.iterations = Some(8);
     b.build()
 }
 
@@ -217,8 +217,8 @@ pub fn cloth_sphere(n: u32) -> Scene {
     b.collisions(GridStrategy::SortedCells);
     b.damping(0.995);
     let s = b.solver();
-    s.substeps = 2;
-    s.iterations = 12;
+    s.substeps = Some(2);
+    s.iterations = Some(12);
     b.build()
 }
 
@@ -267,8 +267,8 @@ pub fn rope_bridge(links: u32) -> Scene {
     b.collisions(GridStrategy::LinkedCells);
     b.damping(0.995);
     let s = b.solver();
-    s.substeps = 2;
-    s.iterations = 16;
+    s.substeps = Some(2);
+    s.iterations = Some(16);
     b.build()
 }
 
@@ -325,8 +325,8 @@ pub fn hourglass(grains: u32) -> Scene {
     });
     b.collisions(GridStrategy::SortedCells);
     let s = b.solver();
-    s.substeps = 4;
-    s.iterations = 4;
+    s.substeps = Some(4);
+    s.iterations = Some(4);
     b.build()
 }
 
@@ -353,8 +353,8 @@ pub fn bead_wire(beads: u32) -> Scene {
     }
     b.collisions(GridStrategy::LinkedCells);
     let s = b.solver();
-    s.substeps = 4;
-    s.iterations = 8;
+    s.substeps = Some(4);
+    s.iterations = Some(8);
     b.build()
 }
 
@@ -377,8 +377,8 @@ pub fn pendulum_chain(chains: u32, links: u32) -> Scene {
     });
     b.collisions(GridStrategy::LinkedCells);
     let s = b.solver();
-    s.substeps = 2;
-    s.iterations = 16;
+    s.substeps = Some(2);
+    s.iterations = Some(16);
     b.build()
 }
 

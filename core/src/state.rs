@@ -243,8 +243,8 @@ impl<R: Real> Model<R> {
             omega: R::from_f64(s.solver.omega),
             averaging: s.solver.averaging,
             order: plan.order(),
-            iterations: s.solver.iterations,
-            substeps: s.solver.substeps,
+            iterations: plan.iterations(),
+            substeps: plan.substeps(),
             cell: plan.cell_size().map(R::from_f64),
             max_separation: R::from_f64(
                 s.collisions

@@ -165,8 +165,8 @@ impl Settings {
     /// `scene` with these settings.
     pub fn apply(&self, scene: &Scene) -> Scene {
         let mut s = scene.clone();
-        s.solver.substeps = self.substeps;
-        s.solver.iterations = self.iterations;
+        s.solver.substeps = Some(self.substeps);
+        s.solver.iterations = Some(self.iterations);
         s.solver.order = self.order;
         s.solver.averaging = self.averaging;
         s

@@ -220,7 +220,7 @@ fn values_the_precision_cannot_carry_are_refused() {
         (
             "substeps u32::MAX",
             F32,
-            |s| s.solver.substeps = u32::MAX,
+            |s| s.solver.substeps = Some(u32::MAX),
             Item::Solver,
             None,
             "substeps",
@@ -228,7 +228,7 @@ fn values_the_precision_cannot_carry_are_refused() {
         (
             "iterations u32::MAX",
             F32,
-            |s| s.solver.iterations = u32::MAX,
+            |s| s.solver.iterations = Some(u32::MAX),
             Item::Solver,
             None,
             "iterations",
@@ -237,8 +237,8 @@ fn values_the_precision_cannot_carry_are_refused() {
             "substeps × iterations above the limit",
             F32,
             |s| {
-                s.solver.substeps = 2048;
-                s.solver.iterations = 1024;
+                s.solver.substeps = Some(2048);
+                s.solver.iterations = Some(1024);
             },
             Item::Solver,
             None,
@@ -329,8 +329,8 @@ fn bounds_sit_at_the_precision_limits() {
     assert!(within(n, 1e-12, Precision::F32) && within(n, 1e12, Precision::F32));
     assert!(!within(n, 0.9e-12, Precision::F32) && !within(n, 1.1e12, Precision::F32));
     let sweeps: fn(&mut Scene, f64) = |s, v| {
-        s.solver.substeps = 1024;
-        s.solver.iterations = v as u32;
+        s.solver.substeps = Some(1024);
+        s.solver.iterations = Some(v as u32);
     };
     assert_eq!(MAX_SWEEPS_PER_STEP, 1024 * 1024);
     assert!(within(sweeps, 1024.0, Precision::F32));

@@ -87,8 +87,8 @@ fn solver() -> impl Strategy<Value = Solver> {
         .prop_map(
             |(dt, substeps, iterations, order, omega, averaging, precision)| Solver {
                 dt,
-                substeps,
-                iterations,
+                substeps: Some(substeps),
+                iterations: Some(iterations),
                 order,
                 omega,
                 averaging,

@@ -82,7 +82,10 @@ fn unknown_names_are_refused_with_the_nearest_known_one() {
     let solver = r#""solver": {"dt": 0.01, "substeps": 4, "iterations": 2, "order": "jacobi",
         "omega": 1, "averaging": true, "precision": "f32"}"#;
     let text = format!("{{{PARTICLES}, {solver}}}");
-    assert_eq!(Scene::from_json_str(&text).unwrap().solver.substeps, 4);
+    assert_eq!(
+        Scene::from_json_str(&text).unwrap().solver.substeps,
+        Some(4)
+    );
 }
 
 #[test]

@@ -288,7 +288,7 @@ fn every_rule_names_item_index_and_field() {
         ),
         (
             "substeps zero",
-            |s| s.solver.substeps = 0,
+            |s| s.solver.substeps = Some(0),
             Item::Solver,
             None,
             "substeps",
@@ -309,7 +309,7 @@ fn every_rule_names_item_index_and_field() {
         ),
         (
             "iterations zero with constraints",
-            |s| s.solver.iterations = 0,
+            |s| s.solver.iterations = Some(0),
             Item::Solver,
             None,
             "iterations",
@@ -382,7 +382,7 @@ fn plan_has_only_the_stages_the_scene_needs() {
 
     // iterations 0 is fine when nothing relaxes.
     let mut s = b.build();
-    s.solver.iterations = 0;
+    s.solver.iterations = Some(0);
     assert!(s.validate().is_ok());
 
     // Everything pinned: no integration.

@@ -198,10 +198,10 @@ impl Settings {
             s.solver.dt = dt;
         }
         if let Some(v) = self.substeps {
-            s.solver.substeps = v;
+            s.solver.substeps = Some(v);
         }
         if let Some(v) = self.iterations {
-            s.solver.iterations = v;
+            s.solver.iterations = Some(v);
         }
         if let Some(o) = self.order {
             s.solver.order = match o {
@@ -443,7 +443,12 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         });
     }
     let (x0, d0) = read_state(sim)?;
-    let m0 = particula::measure(&job.plan, &x0, &d0)?;
+    // The summary's figures: the library's, over the states sampled at
+    // every progress tick (maxima over the run and final values).
+    // (The backend's plan: its h is that of the counts it runs.)
+    let ran = sim.plan().clone();
+    let mut tracker = particula::metrics::Tracker::from_state(&ran, false, &x0, &d0)?;
+    let t0 = sim.time();
     if !out.json {
         report::header(&job.label, &job.plan, sim);
     }
@@ -475,6 +480,8 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         sim.step((next - done) as u32)?;
         add_stats(&mut acc, &sim.read_stats()?);
         done = next;
+        let (x, d) = read_state(sim)?;
+        tracker.add(&ran, sim.time() - t0, &x, &d, None)?;
         if let Some(p) = pictures.as_mut() {
             if done % every == 0 {
                 p.frame(&job.plan, sim)?;
@@ -484,7 +491,7 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
     }
     bar.finish_and_clear();
     let (x, d) = read_state(sim)?;
-    let m1 = particula::measure(&job.plan, &x, &d)?;
+    let run = tracker.finish();
     if let Some(path) = &out.picture {
         particula::render::render(&job.plan, &x, &cam).write_png(path)?;
     }
@@ -498,8 +505,8 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         plan: &job.plan,
         sim,
         stats: &acc,
-        start: &m0,
-        end: &m1,
+        summary: &run,
+        sample_every: tick,
         hash: state_hash(&x, &d),
         total_steps: job.first_step + steps,
     });
@@ -528,7 +535,7 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
             println!("wrote {}", wrote.join(", "));
         }
     }
-    if m1.finite {
+    if run.stability != particula::Stability::NonFinite {
         Ok(ExitCode::SUCCESS)
     } else {
         Err(

@@ -1,6 +1,6 @@
 //! The summary table and JSON of a run, and the comparison table.
 
-use particula::{Backend, Metrics, Order, Plan, Stage, StepStats};
+use particula::{Backend, Order, Plan, Stage, StepStats};
 use serde_json::json;
 use std::fmt::Write;
 
@@ -10,8 +10,12 @@ pub struct Run<'a> {
     pub plan: &'a Plan,
     pub sim: &'a mut dyn Backend,
     pub stats: &'a StepStats,
-    pub start: &'a Metrics,
-    pub end: &'a Metrics,
+    /// The library's summary of the run's sampled states
+    /// (`particula::metrics::Tracker`): the same figures, under the same
+    /// names, as a library user gets.
+    pub summary: &'a particula::Summary,
+    /// Steps between the sampled states.
+    pub sample_every: u64,
     pub hash: u64,
     pub total_steps: u64,
 }
@@ -27,6 +31,28 @@ fn order_text(plan: &Plan, sim: &dyn Backend) -> String {
     }
 }
 
+/// The grid strategy a scene asked for and the one the backend runs.
+fn grid_text(plan: &Plan, sim: &dyn Backend) -> String {
+    let asked = plan.scene().collisions.strategy;
+    let ran = sim.plan().grid();
+    if !plan.stages().has(Stage::Grid) {
+        format!("{} (no collisions: none built)", asked.name())
+    } else if asked == ran {
+        ran.name().to_string()
+    } else {
+        format!("{} → {}", asked.name(), ran.name())
+    }
+}
+
+/// Substeps or iterations: the number, or `auto → n (why)` where the scene
+/// left it unset.
+fn count_text(n: u32, chosen: Option<&particula::advice::Choice>) -> String {
+    match chosen {
+        Some(c) => format!("auto → {} ({})", c.value, c.why),
+        None => n.to_string(),
+    }
+}
+
 /// The lines printed before a run.
 pub fn header(label: &str, plan: &Plan, sim: &dyn Backend) {
     let s = plan.scene();
@@ -39,13 +65,17 @@ pub fn header(label: &str, plan: &Plan, sim: &dyn Backend) {
         s.guides.len(),
         s.colliders.len()
     );
+    // What the backend runs: its plan has the resolved order and grid, and
+    // the counts chosen for that order.
+    let ran = sim.plan();
+    let c = ran.chosen();
     println!(
-        "  dt {} s, {} substeps, {} iterations, order {}, grid {:?}, {}",
+        "  dt {} s, substeps {}, iterations {}, order {}, grid {}, {}",
         s.solver.dt,
-        s.solver.substeps,
-        s.solver.iterations,
+        count_text(ran.substeps(), c.substeps.as_ref()),
+        count_text(ran.iterations(), c.iterations.as_ref()),
         order_text(plan, sim),
-        s.collisions.strategy,
+        grid_text(plan, sim),
         s.solver.precision.name()
     );
 }
@@ -54,15 +84,6 @@ pub fn header(label: &str, plan: &Plan, sim: &dyn Backend) {
 pub struct Summary {
     rows: Vec<(String, String)>,
     json: serde_json::Value,
-}
-
-/// Relative energy change (E_end − E_start) / |E_start| (absolute when E_start = 0).
-fn drift(a: f64, b: f64) -> f64 {
-    if a == 0.0 {
-        b - a
-    } else {
-        (b - a) / a.abs()
-    }
 }
 
 impl Summary {
@@ -80,8 +101,10 @@ impl Summary {
         } else {
             0.0
         };
-        let energy_drift = drift(r.start.energy(), r.end.energy());
+        let m = r.summary;
         let s = r.plan.scene();
+        let ran_plan = r.sim.plan().clone();
+        let chosen = ran_plan.chosen();
         let mut rows = vec![
             ("scene".to_string(), r.label.to_string()),
             ("backend".into(), r.sim.name().to_string()),
@@ -91,7 +114,16 @@ impl Summary {
                 format!("{} (total {})", st.steps, r.total_steps),
             ),
             ("simulated time".into(), format!("{:.3} s", r.sim.time())),
+            (
+                "substeps".into(),
+                count_text(ran_plan.substeps(), chosen.substeps.as_ref()),
+            ),
+            (
+                "iterations".into(),
+                count_text(ran_plan.iterations(), chosen.iterations.as_ref()),
+            ),
             ("order".into(), order_text(r.plan, r.sim)),
+            ("grid".into(), grid_text(r.plan, r.sim)),
             ("precision".into(), s.solver.precision.name().to_string()),
             ("ms/step".into(), format!("{:.3}", secs * 1e3 / steps)),
         ];
@@ -108,23 +140,34 @@ impl Summary {
                 "not timed by this backend".into()
             },
         ));
+        let over = format!(
+            "max over {} states (every {} steps) / final",
+            m.samples, r.sample_every
+        );
         rows.extend([
             ("pair tests/s".into(), format!("{pair_rate:.3e}")),
             (
-                "max strain".into(),
-                format!("{:.3} %", 100.0 * r.end.bar_strain_max),
+                "strain".into(),
+                format!(
+                    "{:.3} % / {:.3} % ({over})",
+                    100.0 * m.strain_max,
+                    100.0 * m.strain_final
+                ),
             ),
             (
-                "max penetration".into(),
-                format!("{:.3} % of a radius", 100.0 * r.end.penetration_max),
+                "penetration".into(),
+                format!(
+                    "{:.3} % / {:.3} % of a radius ({over})",
+                    100.0 * m.penetration_max,
+                    100.0 * m.penetration_final
+                ),
             ),
             (
                 "energy drift".into(),
                 format!(
-                    "{:+.3} % ({:.4e} → {:.4e} J)",
-                    100.0 * energy_drift,
-                    r.start.energy(),
-                    r.end.energy()
+                    "{:+.4e} J/kg, {:+.3} % of the energy exchanged (docs/MODEL.md §2.3)",
+                    m.energy_drift,
+                    100.0 * m.energy_drift_relative
                 ),
             ),
             (
@@ -133,6 +176,9 @@ impl Summary {
             ),
             ("state hash".into(), format!("{:016x}", r.hash)),
         ]);
+        let choice = |c: Option<&particula::advice::Choice>| {
+            c.map(|c| json!({"value": c.value, "why": c.why}))
+        };
         let json = json!({
             "scene": r.label,
             "backend": r.sim.name(),
@@ -140,22 +186,30 @@ impl Summary {
             "steps": st.steps,
             "total_steps": r.total_steps,
             "time": r.sim.time(),
+            "substeps": ran_plan.substeps(),
+            "substeps_auto": choice(chosen.substeps.as_ref()),
+            "iterations": ran_plan.iterations(),
+            "iterations_auto": choice(chosen.iterations.as_ref()),
             "order": s.solver.order.name(),
             "order_run": r.sim.plan().order().name(),
+            "grid": s.collisions.strategy.name(),
+            "grid_run": r.sim.plan().grid().name(),
             "precision": s.solver.precision.name(),
-            "grid": format!("{:?}", s.collisions.strategy),
             "ms_per_step": secs * 1e3 / steps,
             "ms_per_step_by_stage": stage_ms.iter().map(|(s, ms)| (s.name().to_string(), json!(ms))).collect::<serde_json::Map<_, _>>(),
             "pair_tests": st.pair_tests,
             "pair_tests_per_s": pair_rate,
             "contacts": st.contacts,
-            "max_strain": r.end.bar_strain_max,
-            "max_penetration": r.end.penetration_max,
-            "energy_start": r.start.energy(),
-            "energy_end": r.end.energy(),
-            "energy_drift": energy_drift,
+            "samples": m.samples,
+            "sample_every": r.sample_every,
+            "strain_max": m.strain_max,
+            "strain_final": m.strain_final,
+            "penetration_max": m.penetration_max,
+            "penetration_final": m.penetration_final,
+            "energy_drift": m.energy_drift,
+            "energy_drift_relative": m.energy_drift_relative,
             "stages_run": ran.iter().map(|s| s.name()).collect::<Vec<_>>(),
-            "finite": r.end.finite,
+            "finite": m.stability != particula::Stability::NonFinite,
             "state_hash": format!("{:016x}", r.hash),
         });
         Summary { rows, json }

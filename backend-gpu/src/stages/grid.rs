@@ -123,7 +123,9 @@ const MULTI: Strategy = Strategy {
 
 fn strategy(s: GridStrategy) -> &'static Strategy {
     match s {
-        GridStrategy::LinkedCells => &LINKED,
+        // Auto is resolved before a setup is made (Capabilities::resolve);
+        // it would be the GPU's auto strategy, linked cells.
+        GridStrategy::LinkedCells | GridStrategy::Auto => &LINKED,
         GridStrategy::SortedCells => &SORTED,
         GridStrategy::MultiCell => &MULTI,
     }
@@ -138,7 +140,7 @@ pub(crate) fn buffers(setup: &Setup) -> Vec<BufferPlan> {
     let (n, t) = (setup.n as u64, setup.table as u64);
     let blocks = setup.table.div_ceil(SCAN_BLOCK) as u64;
     let sizes: [u64; 3] = match st {
-        GridStrategy::LinkedCells => [4 * t, 16 * n, 0],
+        GridStrategy::LinkedCells | GridStrategy::Auto => [4 * t, 16 * n, 0],
         GridStrategy::SortedCells => [4 * (2 * t + blocks), 16 * n, 32 * n],
         GridStrategy::MultiCell => [4 * t, 16 * 8 * n, 32 * n],
     };

@@ -67,9 +67,7 @@ impl<'a> Setup<'a> {
         let model = Model::<f32>::new(plan);
         let state = State::<f32>::new(plan);
         let stages = plan.stages();
-        let strategy = stages
-            .has(Stage::Grid)
-            .then_some(plan.scene().collisions.strategy);
+        let strategy = stages.has(Stage::Grid).then_some(plan.grid());
         let contact_counts = model.averaging && strategy.is_some() && stages.has(Stage::Contacts);
         let colours = (stages.has(Stage::Bars) && model.order == Order::Coloured)
             .then(|| colour_bars(plan.len(), &model.bar_pairs()));

@@ -85,8 +85,8 @@ impl Knobs {
         let mut s = scene.clone();
         let v = &mut s.solver;
         v.order = self.order;
-        v.substeps = self.substeps;
-        v.iterations = self.iterations;
+        v.substeps = Some(self.substeps);
+        v.iterations = Some(self.iterations);
         v.omega = self.omega;
         v.averaging = self.averaging;
         v.precision = self.precision;
@@ -107,6 +107,7 @@ pub fn strategy_name(s: GridStrategy) -> &'static str {
         GridStrategy::LinkedCells => "linked",
         GridStrategy::MultiCell => "multi",
         GridStrategy::SortedCells => "sorted",
+        GridStrategy::Auto => "auto",
     }
 }
 

@@ -21,8 +21,8 @@ pub(super) fn bead_circle_scene() -> Scene {
     );
     jacobi(&mut b);
     let s = b.solver();
-    s.substeps = 8;
-    s.iterations = 1;
+    s.substeps = Some(8);
+    s.iterations = Some(1);
     b.build()
 }
 
@@ -71,7 +71,7 @@ pub fn bead_circle_reference(x0: DVec3, v0: DVec3, g: DVec3, h: f64, n: u64) -> 
 pub(super) fn bead_circle(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = bead_circle_scene();
     let mut run = scene.clone();
-    run.solver.substeps = ctx.pick(8, 1);
+    run.solver.substeps = Some(ctx.pick(8, 1));
     let mut sim = ctx.sim(&run)?;
     // Velocity is d / h of the run; the reference uses the scene's own h.
     let h_run = run.solver.h();
@@ -100,7 +100,7 @@ pub(super) fn bead_circle(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         max_speed = max_speed.max(speed);
     }
     let t = ctx.scenario.steps as f64 * scene.solver.dt;
-    let n = ctx.scenario.steps as u64 * scene.solver.substeps as u64;
+    let n = ctx.scenario.steps as u64 * super::counts(&scene).0 as u64;
     let x0 = rounded(&scene, scene.particles.positions[0]);
     let xr = bead_circle_reference(x0, DVec3::new(0.0, 0.0, BEAD_V), scene.forces.gravity, h, n);
     let x = sim.positions()?[0];

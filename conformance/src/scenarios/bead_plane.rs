@@ -17,7 +17,7 @@ pub(super) fn bead_plane_scene() -> Scene {
         0.0,
     );
     jacobi(&mut b);
-    b.solver().iterations = 1;
+    b.solver().iterations = Some(1);
     b.build()
 }
 
@@ -30,7 +30,7 @@ pub(super) fn bead_plane_scene() -> Scene {
 pub(super) fn bead_plane(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = bead_plane_scene();
     let mut run = scene.clone();
-    run.solver.substeps += u32::from(ctx.degraded);
+    run.solver.substeps = Some(super::counts(&run).0 + u32::from(ctx.degraded));
     let mut sim = ctx.sim(&run)?;
     let h = scene.solver.h();
     let e = eps(sim.plan());

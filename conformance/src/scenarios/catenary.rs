@@ -32,8 +32,8 @@ pub fn catenary_scene() -> Scene {
     b.damping(0.96f64.powi(4));
     jacobi(&mut b);
     let s = b.solver();
-    s.substeps = 4;
-    s.iterations = 30;
+    s.substeps = Some(4);
+    s.iterations = Some(30);
     b.build()
 }
 
@@ -77,7 +77,7 @@ pub fn bar_stretch(g_h2: f64, load: f64, c: f64, bars: f64, omega: f64, k: u32, 
 ///   initial ≈ 3 m/s).
 pub(super) fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut scene = catenary_scene();
-    scene.solver.iterations = ctx.pick(30, 15);
+    scene.solver.iterations = Some(ctx.pick(30, 15));
     let mut sim = ctx.sim(&scene)?;
     sim.step(ctx.scenario.steps)?;
     let m = sim.metrics()?;
@@ -107,7 +107,7 @@ pub(super) fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
             2.0,
             1.0,
             sv.omega,
-            sv.iterations,
+            super::counts(&primary).1,
             links,
         );
     let stretched =

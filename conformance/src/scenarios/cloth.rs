@@ -5,7 +5,7 @@ use super::*;
 /// The cloth scenario's scene (`scenes::cloth(8)` with 4 substeps).
 pub fn cloth_scene() -> Scene {
     let mut s = scenes::cloth(8);
-    s.solver.substeps = 4;
+    s.solver.substeps = Some(4);
     s
 }
 
@@ -30,7 +30,7 @@ pub fn cloth_scene() -> Scene {
 pub(super) fn cloth(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut scene = cloth_scene();
     if ctx.degraded {
-        scene.solver.iterations /= 2;
+        scene.solver.iterations = Some(super::counts(&scene).1 / 2);
     }
     let mut sim = ctx.sim(&scene)?;
     let mut c = Checks::new();
@@ -59,7 +59,7 @@ pub(super) fn cloth(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
             8.0,
             3.0,
             sv.omega,
-            sv.iterations,
+            super::counts(&scene).1,
             0.1,
         );
     c.le("max bar strain", smax, bound);

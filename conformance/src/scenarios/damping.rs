@@ -29,7 +29,7 @@ pub(super) fn damping(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut worst = ballistic(ctx, &scene, &[10, 60], &mut c)?;
     // The ratio, on particle 0 after 60 steps (the twin: one more substep).
     let mut run = scene.clone();
-    run.solver.substeps += u32::from(ctx.degraded);
+    run.solver.substeps = Some(super::counts(&run).0 + u32::from(ctx.degraded));
     let mut sim = ctx.sim(&run)?;
     sim.step(60)?;
     let d = sim.displacements()?[0];
@@ -46,7 +46,7 @@ pub(super) fn damping(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     g.forces.gravity = DVec3::new(0.0, -9.81, 0.0);
     worst = worst.max(ballistic(ctx, &g, &[60, 300], &mut c)?);
     let mut run = g.clone();
-    run.solver.substeps += u32::from(ctx.degraded);
+    run.solver.substeps = Some(super::counts(&run).0 + u32::from(ctx.degraded));
     let mut sim = ctx.sim(&run)?;
     sim.step(300)?;
     let h = g.solver.h();

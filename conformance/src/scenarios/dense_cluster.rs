@@ -22,8 +22,8 @@ pub fn dense_cluster_scene() -> Scene {
     b.collisions(GridStrategy::MultiCell);
     jacobi(&mut b);
     let s = b.solver();
-    s.substeps = 2;
-    s.iterations = 8;
+    s.substeps = Some(2);
+    s.iterations = Some(8);
     b.build()
 }
 

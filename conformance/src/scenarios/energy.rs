@@ -38,8 +38,8 @@ pub fn scene(omega: f64, averaging: bool) -> Scene {
     s.order = Order::Jacobi;
     s.omega = omega;
     s.averaging = averaging;
-    s.substeps = 2;
-    s.iterations = 16;
+    s.substeps = Some(2);
+    s.iterations = Some(16);
     b.build()
 }
 
@@ -70,8 +70,8 @@ pub fn check(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         let scene = scene(omega, averaging);
         let mut sim = ctx.sim(&scene)?;
         let e = eps(sim.plan());
-        let s = &scene.solver;
-        let rel = 2.0 * (s.substeps * s.iterations) as f64 * e;
+        let (substeps, iterations) = super::counts(&scene);
+        let rel = 2.0 * (substeps * iterations) as f64 * e;
         let e0 = sim.metrics()?.kinetic;
         let mut prev = e0;
         let mut contacts = 0;

@@ -144,7 +144,7 @@ fn packed(r: f64, iterations: u32) -> Scene {
     b.block(DVec3::ZERO, UVec3::splat(3), 1.9 * r, r, 1.0);
     b.gravity(DVec3::ZERO).collisions(GridStrategy::LinkedCells);
     jacobi(&mut b);
-    b.solver().iterations = iterations;
+    b.solver().iterations = Some(iterations);
     b.build()
 }
 
@@ -167,7 +167,7 @@ fn mixed(iterations: u32) -> Scene {
     }
     b.gravity(DVec3::ZERO).collisions(GridStrategy::LinkedCells);
     jacobi(&mut b);
-    b.solver().iterations = iterations;
+    b.solver().iterations = Some(iterations);
     b.solver().precision = Precision::F32;
     b.build()
 }
@@ -240,7 +240,8 @@ pub(super) fn overlapped_start(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = overlapped(ctx.pick(Some(1.0), None));
     let steps = 30;
     let (_, m, _) = before_after(ctx, &scene, steps, &mut c, "r 1e3")?;
-    let passes = (steps * scene.solver.substeps * scene.solver.iterations) as f64;
+    let (substeps, iterations) = super::counts(&scene);
+    let passes = (steps * substeps * iterations) as f64;
     c.le("max speed (m/s)", m.max_speed, passes.sqrt() * 1.0);
     c.le("penetration / r", m.penetration_max, 0.01);
     c.key(m.max_speed);
@@ -319,7 +320,7 @@ fn crowd(n: u32, spread: f64, cap: Option<f64>) -> Scene {
     b.random_fill(DVec3::ZERO, DVec3::splat(spread), n, (0.5, 0.5), 1.0, 3);
     b.gravity(DVec3::ZERO).collisions(GridStrategy::SortedCells);
     jacobi(&mut b);
-    b.solver().iterations = 1;
+    b.solver().iterations = Some(1);
     b.solver().averaging = false;
     let mut s = b.build();
     s.collisions.max_depenetration_speed = cap;
@@ -496,7 +497,7 @@ fn thin_wall_scene_with(advised: bool) -> Scene {
     jacobi(&mut b);
     let mut s = b.build();
     if advised {
-        s.solver.substeps = s.validate().map_or(1, |p| p.substep_advice().needed);
+        s.solver.substeps = Some(s.validate().map_or(1, |p| p.substep_advice().needed));
     }
     s
 }

@@ -21,7 +21,7 @@ pub(super) fn far_scene(far: f64, anchor_at_zero: bool) -> Scene {
         b.pin(pin);
     }
     jacobi(&mut b);
-    b.solver().substeps = SUBSTEPS;
+    b.solver().substeps = Some(SUBSTEPS);
     b.build()
 }
 

@@ -23,7 +23,7 @@ pub fn scene(strategy: GridStrategy, iterations: u32) -> Scene {
     b.collisions(strategy);
     let s = b.solver();
     s.order = Order::Jacobi;
-    s.iterations = iterations;
+    s.iterations = Some(iterations);
     b.build()
 }
 

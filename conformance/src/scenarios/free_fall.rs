@@ -24,7 +24,7 @@ pub(super) fn free_fall(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let worst = ballistic(ctx, &scene, &[10, 60], &mut c)?;
     // The O(h) offset from the continuous solution, on particle 0.
     let mut run = scene.clone();
-    run.solver.substeps += u32::from(ctx.degraded);
+    run.solver.substeps = Some(super::counts(&run).0 + u32::from(ctx.degraded));
     let mut sim = ctx.sim(&run)?;
     sim.step(60)?;
     let y = sim.positions()?[0].y;

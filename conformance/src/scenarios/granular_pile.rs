@@ -22,8 +22,8 @@ pub fn granular_pile_scene() -> Scene {
     });
     s.collisions.enabled = true;
     s.collisions.strategy = GridStrategy::SortedCells;
-    s.solver.substeps = 4;
-    s.solver.iterations = 2;
+    s.solver.substeps = Some(4);
+    s.solver.iterations = Some(2);
     s.solver.order = Order::Jacobi;
     s
 }
@@ -76,7 +76,7 @@ pub fn column_overlap(
 pub(super) fn granular_pile(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let scene = granular_pile_scene();
     let mut run = scene.clone();
-    run.solver.iterations = ctx.pick(2, 1);
+    run.solver.iterations = Some(ctx.pick(2, 1));
     let mut sim = ctx.sim(&run)?;
     let e0 = sim.metrics()?.energy();
     sim.step(ctx.scenario.steps)?;
@@ -96,7 +96,7 @@ pub(super) fn granular_pile(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
             s.h(),
             PILE_LAYERS,
             s.omega,
-            s.iterations,
+            super::counts(&scene).1,
             r,
             // A jittered cubic lattice settles into stacked columns.
             2.0,

@@ -12,7 +12,7 @@ pub(super) fn grid_scene_with(strategy: GridStrategy) -> Scene {
     b.damping(0.0);
     b.collisions(strategy);
     jacobi(&mut b);
-    b.solver().iterations = 1;
+    b.solver().iterations = Some(1);
     b.build()
 }
 

@@ -18,7 +18,7 @@ pub(super) fn head_on_scene() -> Scene {
     b.gravity(DVec3::ZERO);
     b.collisions(GridStrategy::LinkedCells);
     jacobi(&mut b);
-    b.solver().iterations = 4;
+    b.solver().iterations = Some(4);
     b.build()
 }
 

@@ -27,7 +27,7 @@ pub(super) fn in_box_scene() -> Scene {
         side: Side::Inside,
     });
     jacobi(&mut b);
-    b.solver().iterations = 1;
+    b.solver().iterations = Some(1);
     b.build()
 }
 

@@ -43,8 +43,8 @@ pub fn scene(order: Order, averaging: bool, unequal: bool) -> Scene {
     let s = b.solver();
     s.order = order;
     s.averaging = averaging;
-    s.substeps = 2;
-    s.iterations = 4;
+    s.substeps = Some(2);
+    s.iterations = Some(4);
     b.build()
 }
 
@@ -106,7 +106,8 @@ pub fn check(ctx: &mut Ctx<'_>, order: Order) -> Result<Checks, Stop> {
             let mut d_max = d0.iter().map(|d| d.length()).fold(0.0, f64::max);
             let mut x_max = 0.0f64;
             let bars = scene.bars.len() as u64;
-            let per_step_bars = bars * (scene.solver.iterations * scene.solver.substeps) as u64;
+            let (substeps, iterations) = super::counts(&scene);
+            let per_step_bars = bars * (iterations * substeps) as u64;
             for _ in 0..STEPS {
                 sim.step(1)?;
                 corrections += sim.read_stats()?.contacts + per_step_bars;
@@ -120,7 +121,7 @@ pub fn check(ctx: &mut Ctx<'_>, order: Order) -> Result<Checks, Stop> {
             let (x, d) = sim.state()?;
             let (p, com) = measure(&x, &d);
             let t = STEPS as f64 * scene.solver.dt;
-            let n = (STEPS * scene.solver.substeps) as f64;
+            let n = (STEPS * super::counts(&scene).0) as f64;
             let bound_p = 4.0 * e * m_max * corrections as f64 * (2.0 * R + d_max) / h;
             let bound_x = n * spacing(e, x_max) + bound_p * t / total;
             let dp = (p - p0).length();

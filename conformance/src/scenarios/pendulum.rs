@@ -12,8 +12,8 @@ pub(super) fn pendulum_scene() -> Scene {
     b.anchor(i, DVec3::ZERO);
     jacobi(&mut b);
     let sv = b.solver();
-    sv.substeps = 32;
-    sv.iterations = 1;
+    sv.substeps = Some(32);
+    sv.iterations = Some(1);
     b.build()
 }
 
@@ -48,7 +48,7 @@ pub(super) fn pendulum(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut scene = pendulum_scene();
     if ctx.degraded {
         // Twin: 4 substeps (period error ≈ −1.6%, beyond the 0.6% bound).
-        scene.solver.substeps = 4;
+        scene.solver.substeps = Some(4);
     }
     let mut sim = ctx.sim(&scene)?;
     let dt = scene.solver.dt;
@@ -80,7 +80,7 @@ pub(super) fn pendulum(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let th0 = PENDULUM_THETA0;
     let v_max = (2.0 * g * PENDULUM_L * (1.0 - th0.cos())).sqrt();
     let theta = v_max * h / PENDULUM_L;
-    let n = (steps * primary.solver.substeps) as f64;
+    let n = (steps * super::counts(&primary).0) as f64;
     let energy_loss = 2.0 * n * theta * theta;
     let amplitude_loss = energy_loss * (1.0 - th0.cos()) / (th0 * th0.sin());
     let slope = {

@@ -13,7 +13,7 @@ pub(super) fn projectile_scene() -> Scene {
         b.velocity(i, v);
     }
     jacobi(&mut b);
-    b.solver().substeps = 3;
+    b.solver().substeps = Some(3);
     b.build()
 }
 

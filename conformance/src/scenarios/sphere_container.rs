@@ -23,8 +23,8 @@ pub fn sphere_container_scene() -> Scene {
     b.collisions(GridStrategy::SortedCells);
     jacobi(&mut b);
     let s = b.solver();
-    s.substeps = 2;
-    s.iterations = 4;
+    s.substeps = Some(2);
+    s.iterations = Some(4);
     b.build()
 }
 
@@ -48,7 +48,7 @@ pub fn sphere_container_scene() -> Scene {
 ///   than by the static load the estimate models.)
 pub(super) fn sphere_container(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut scene = sphere_container_scene();
-    scene.solver.substeps = ctx.pick(2, 1);
+    scene.solver.substeps = Some(ctx.pick(2, 1));
     let mut sim = ctx.sim(&scene)?;
     sim.step(ctx.scenario.steps)?;
     let m = sim.metrics()?;
@@ -68,7 +68,7 @@ pub(super) fn sphere_container(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
             sv.h(),
             3.0,
             sv.omega,
-            sv.iterations,
+            super::counts(&scene).1,
             0.15,
             // Random spheres nest in the hollows of the ones below.
             4.0,

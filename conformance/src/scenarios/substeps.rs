@@ -28,7 +28,7 @@ pub fn scene(substeps: u32, damping: f64) -> Scene {
     b.damping(damping);
     let s = b.solver();
     s.order = Order::Jacobi;
-    s.substeps = substeps;
+    s.substeps = Some(substeps);
     b.build()
 }
 

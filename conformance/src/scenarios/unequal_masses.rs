@@ -14,7 +14,7 @@ pub(super) fn unequal_masses_scene() -> Scene {
     b.gravity(DVec3::ZERO);
     b.collisions(GridStrategy::SortedCells);
     jacobi(&mut b);
-    b.solver().iterations = 1;
+    b.solver().iterations = Some(1);
     let mut s = b.build();
     s.bars[0].length = Some(1.5);
     s
