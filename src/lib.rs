@@ -43,13 +43,18 @@ pub fn compiled_backends() -> Vec<&'static str> {
         .collect()
 }
 
-/// The default backend of a program: the fastest compiled in on a CPU
-/// machine — `rayon` (every core), else `cpu`, else `gpu`. The GPU backend
-/// is chosen only by name: on a machine without a GPU its adapter is a
-/// software one, slower than the CPU backends.
+/// The default backend of a program: `cpu` (serial, Gauss–Seidel) where it
+/// is compiled in, else `rayon`, else `gpu`. On the demo, side by side on
+/// the 2-core development machine (TRADE.md, "The defaults"), the serial
+/// backend's Gauss–Seidel reaches about a tenth of the penetration the
+/// parallel backends' coloured order does (9.8 % against 100 % of a radius
+/// at 2 × 8) at a similar cost per step, and rayon's two threads do not buy
+/// that back; a user with many cores asks for `rayon` by name. The GPU
+/// backend is chosen only by name: on a machine without a GPU its adapter
+/// is a software one, slower than the CPU backends.
 pub fn default_backend() -> &'static str {
     let c = compiled_backends();
-    ["rayon", "cpu", "gpu"]
+    ["cpu", "rayon", "gpu"]
         .into_iter()
         .find(|b| c.contains(b))
         .unwrap_or("cpu")

@@ -55,8 +55,8 @@ struct RunArgs {
     /// A built-in scene (`particula scenes` lists them) or a scene file.
     #[arg(default_value = "demo")]
     scene: String,
-    /// The backend: cpu, rayon or gpu (those compiled in); default the
-    /// fastest compiled CPU backend.
+    /// The backend: cpu, rayon or gpu (those compiled in); default cpu
+    /// (serial Gauss–Seidel: the most accurate per unit of work).
     #[arg(long)]
     backend: Option<String>,
     #[command(flatten)]
