@@ -112,9 +112,10 @@ pub const STACK_MIN_ITERATIONS: u32 = 2;
 /// The stack rule's constant c for Gauss–Seidel: L²·|g|·h²/k ≤ c·r
 /// (docs/MODEL.md §4.6, (E18a)). Measured on a 3 × 3 column of 50 layers
 /// (r = 0.5, 60 Hz, 1 s from rest, `tests/defaults.rs`): s²k = 128 (8 × 2,
-/// 4 × 8) stays at rest, s²k ≤ 64 (4 × 4, 2 × 16 at the edge, 2 × 8, 1 × 32)
-/// boils: the boundary is c ≈ 0.1–0.2; at 22 layers every setting from 1 × 8
-/// up stays at rest, as the rule says (s²k ≥ 26 there).
+/// 4 × 8) stays at rest, at s²k = 64 4 × 4 boils and 2 × 16 only just
+/// rests, below it (2 × 8, 1 × 32, 4 × 2) every setting boils: the boundary
+/// is c ≈ 0.1–0.2; at 22 layers every setting from 1 × 8 up stays at rest
+/// (the rule asks s²k ≥ 26 there).
 pub const STACK_C_GAUSS_SEIDEL: f64 = 0.1;
 
 /// The stack rule's constant for the Jacobi and coloured orders (contacts
@@ -337,11 +338,11 @@ pub fn counts(needs: &Needs, order: Order) -> Chosen {
         }
     };
     Chosen {
-        substeps: n.set.0.is_none().then(|| Choice {
+        substeps: n.set.0.is_none().then_some(Choice {
             value: s,
             why: why_s,
         }),
-        iterations: n.set.1.is_none().then(|| Choice {
+        iterations: n.set.1.is_none().then_some(Choice {
             value: k,
             why: why_k,
         }),
