@@ -202,29 +202,53 @@ pub fn stack_layers(scene: &Scene) -> (u32, f64) {
     if !scene.collisions.enabled || n < 2 || !g.is_finite() || g.length() == 0.0 {
         return (0, 0.0);
     }
-    let d = 2.0 * (0..n).map(|i| p.radius.get(i)).fold(0.0f64, f64::max);
+    // An attribute shorter than the positions (validation refuses it) is
+    // read as absent, never out of range.
+    let radius = |i| attribute(&p.radius, i).unwrap_or(f64::NAN);
+    let free = |i| attribute(&p.inv_mass, i).is_some_and(|w| w != 0.0);
+    let d = 2.0
+        * (0..n)
+            .map(radius)
+            .filter(|r| r.is_finite())
+            .fold(0.0f64, f64::max);
     if !(d.is_finite() && d > 0.0) {
         return (0, 0.0);
     }
+    // Column axes in the plane normal to gravity, along the world's axes
+    // where gravity is (the coordinate axis least aligned with it,
+    // projected into the plane).
     let down = g.normalize();
-    let u = down.any_orthonormal_vector();
+    let axis = [DVec3::X, DVec3::Y, DVec3::Z]
+        .into_iter()
+        .min_by(|a, b| a.dot(down).abs().total_cmp(&b.dot(down).abs()))
+        .unwrap_or(DVec3::X);
+    let u = (axis - axis.dot(down) * down).normalize();
     let w = down.cross(u);
     // Per column: the count and the smallest radius.
     let mut columns: HashMap<(i64, i64), (u32, f64)> = HashMap::new();
     let mut most = (0, 0.0);
     for (i, x) in p.positions.iter().enumerate() {
-        if !x.is_finite() || p.inv_mass.get(i) == 0.0 {
+        if !x.is_finite() || !free(i) || !radius(i).is_finite() {
             continue;
         }
         let key = ((x.dot(u) / d).floor() as i64, (x.dot(w) / d).floor() as i64);
         let c = columns.entry(key).or_insert((0, f64::INFINITY));
         c.0 += 1;
-        c.1 = c.1.min(p.radius.get(i));
+        c.1 = c.1.min(radius(i));
         if c.0 > most.0 {
             most = *c;
         }
     }
     most
+}
+
+/// Particle `i`'s value of an attribute, `None` past the end of a
+/// per-particle list (an unvalidated scene).
+fn attribute(a: &crate::scene::Attribute, i: usize) -> Option<f64> {
+    match a {
+        crate::scene::Attribute::Uniform(v) => Some(*v),
+        crate::scene::Attribute::PerParticle(v) => v.get(i).copied(),
+    }
 }
 
 /// What `scene` needs ([`Needs`]): speeds and stacks. Never fails:
@@ -237,11 +261,13 @@ pub fn needs(scene: &Scene) -> Needs {
     let mut speed = (1u32, String::from("base"));
     let mut worst = -1.0f64;
     for i in 0..p.positions.len() {
-        if p.inv_mass.get(i) == 0.0 {
+        let (Some(w), Some(r)) = (attribute(&p.inv_mass, i), attribute(&p.radius, i)) else {
+            continue;
+        };
+        if w == 0.0 {
             continue;
         }
         let v = p.velocities.get(i).map_or(0.0, |v| v.length()) + boost;
-        let r = p.radius.get(i);
         let ratio = v / r;
         if ratio.is_finite() && ratio > worst {
             worst = ratio;
@@ -336,6 +362,19 @@ pub fn counts(needs: &Needs, order: Order) -> Chosen {
                 (best.0, best.1, why, stack_why)
             }
         }
+    };
+    // Never beyond what validation accepts (MAX_SWEEPS_PER_STEP): a scene
+    // that would need more is refused for what it is (a dt or speed the
+    // precision cannot carry), not for a count it did not set.
+    let limit = crate::plan::MAX_SWEEPS_PER_STEP as u32;
+    let k = k.min(limit);
+    let (s, why_s) = if n.set.0.is_none() && u64::from(s) * u64::from(k.max(1)) > u64::from(limit) {
+        (
+            limit / k.max(1),
+            format!("{why_s}, capped at MAX_SWEEPS_PER_STEP"),
+        )
+    } else {
+        (s, why_s)
     };
     Chosen {
         substeps: n.set.0.is_none().then_some(Choice {
@@ -464,13 +503,43 @@ mod tests {
         let mut b = SceneBuilder::new();
         let i = b.particle(DVec3::ZERO, 0.1, 1.0);
         b.velocity(i, DVec3::new(10.0, 0.0, 0.0));
-        let plan = b.build().validate().unwrap();
+        let mut scene = b.build();
+        scene.solver.substeps = Some(1);
+        let plan = scene.validate().unwrap();
         let a = plan.substep_advice();
         assert_eq!(a.needed, 4);
         assert!(!a.sufficient());
         let dt = plan.scene().solver.dt;
         assert!(a.speed * dt / 4.0 <= MAX_MOVE_FRACTION * 0.1);
         assert!(a.speed * dt / 3.0 > MAX_MOVE_FRACTION * 0.1);
+        // Substeps left unset: validation chooses the advice, for this
+        // speed; the iterations (nothing to relax, no stack) the base.
+        scene.solver.substeps = None;
+        let plan = scene.validate().unwrap();
+        assert_eq!(plan.substeps(), 4);
+        assert!(plan.substep_advice().sufficient());
+        let c = plan.chosen();
+        assert!(c.substeps.as_ref().unwrap().why.starts_with("speed"));
+        assert_eq!(plan.iterations(), BASE_ITERATIONS);
+    }
+
+    #[test]
+    fn stack_layers_counts_the_deepest_column_along_gravity() {
+        // A 2 × 5 × 3 block (5 layers along y) and a loose particle on top
+        // of one column: 6 in that column. Gravity along x instead: the
+        // columns run along x, 2 deep. Pinned particles do not count.
+        let mut b = SceneBuilder::new();
+        b.block(DVec3::ZERO, glam::UVec3::new(2, 5, 3), 1.0, 0.5, 1.0);
+        b.particle(DVec3::new(0.0, 9.0, 0.0), 0.25, 1.0);
+        let pinned = b.particle(DVec3::new(1.0, 20.0, 2.0), 0.5, 1.0);
+        b.pin(pinned);
+        b.collisions(GridStrategy::Auto);
+        let mut scene = b.build();
+        assert_eq!(stack_layers(&scene), (6, 0.25));
+        scene.forces.gravity = DVec3::new(-9.81, 0.0, 0.0);
+        assert_eq!(stack_layers(&scene).0, 2);
+        scene.collisions.enabled = false;
+        assert_eq!(stack_layers(&scene).0, 0);
     }
 
     #[test]

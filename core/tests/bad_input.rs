@@ -28,6 +28,10 @@ fn base(precision: Precision) -> Scene {
         normal: DVec3::Y,
     });
     b.solver().precision = precision;
+    // One substep, as set: left unset, validation would choose the
+    // substeps a huge dt's speed g·dt needs and the rule broken would be
+    // g·h², not h² (docs/MODEL.md §4.6).
+    b.solver().substeps = Some(1);
     b.build()
 }
 
