@@ -78,8 +78,8 @@ fn reference(name: &str) -> Scene {
             });
             b.collider(floor());
             b.collisions(on).damping(0.995);
-            b.solver().substeps = 2;
-            b.solver().iterations = 12;
+            b.solver().substeps = Some(2);
+            b.solver().iterations = Some(12);
         }
         "chain_from_anchor" => {
             // Default radius: 0.4 × the 0.1 m link.
@@ -94,8 +94,8 @@ fn reference(name: &str) -> Scene {
             b.anchor(r.start, DVec3::new(0.0, 2.2, 0.0));
             b.collider(floor());
             b.collisions(on);
-            b.solver().substeps = 2;
-            b.solver().iterations = 16;
+            b.solver().substeps = Some(2);
+            b.solver().iterations = Some(16);
         }
         "bead_on_guide" => {
             let a = b.particle(DVec3::new(1.0, 1.2, 0.0), 0.1, 1.0);
@@ -117,7 +117,7 @@ fn reference(name: &str) -> Scene {
                 },
                 0.0,
             );
-            b.solver().substeps = 4;
+            b.solver().substeps = Some(4);
         }
         "kinematic_paddle" => {
             // The paddle: radius half the spacing, pinned.
@@ -143,7 +143,7 @@ fn reference(name: &str) -> Scene {
                 }
             }
             b.collisions(on);
-            b.solver().substeps = 2;
+            b.solver().substeps = Some(2);
         }
         other => panic!("docs/SCENES.md has an example `{other}` this test does not know"),
     }

@@ -323,7 +323,7 @@ pub fn rest_substep(plan: &particula_core::Plan, x: &[DVec3]) -> Result<Vec<DVec
     } else {
         Vec::new()
     };
-    for _ in 0..s.solver.iterations {
+    for _ in 0..plan.iterations() {
         if !bars.is_empty() {
             jacobi(&mut y, &bars, false);
         }
@@ -484,7 +484,7 @@ mod tests {
             let s = b.solver();
             s.order = particula_core::Order::Jacobi;
             s.omega = 0.5;
-            s.iterations = 3;
+            s.iterations = Some(3);
             let plan = b.build().validate().unwrap();
             let gh2 = 9.81 * plan.h() * plan.h();
             let q = 0.5f64.powi(3);

@@ -355,7 +355,7 @@ impl Default for Forces {
 }
 
 /// How the uniform grid (docs/MODEL.md §5) is built and searched. Named
-/// `linked`, `multi` and `sorted` in scene files, on the command line and
+/// `linked`, `multi`, `sorted` and `auto` (the default) in scene files, on the command line and
 /// in messages ([`GridStrategy::name`]); `linked_cells`, `linked-cells`
 /// and `LinkedCells` (likewise for the others) are read as aliases.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -388,6 +388,20 @@ pub enum GridStrategy {
         alias = "SortedCells"
     )]
     SortedCells,
+    /// The default: each backend resolves it when it is created to the
+    /// strategy measured fastest there ([`crate::Capabilities::auto_grid`]:
+    /// `SortedCells` on the CPU backends, `LinkedCells` on the GPU). The
+    /// backend's [`crate::Backend::plan`] holds the resolved strategy
+    /// ([`crate::Plan::grid`]); a scene that names a strategy gets exactly
+    /// that one or an `Unsupported` error.
+    Auto,
+}
+
+impl Default for GridStrategy {
+    /// [`GridStrategy::Auto`].
+    fn default() -> Self {
+        GridStrategy::Auto
+    }
 }
 
 impl GridStrategy {
@@ -397,6 +411,7 @@ impl GridStrategy {
             GridStrategy::LinkedCells => "linked",
             GridStrategy::MultiCell => "multi",
             GridStrategy::SortedCells => "sorted",
+            GridStrategy::Auto => "auto",
         }
     }
 }
@@ -408,7 +423,7 @@ impl std::fmt::Display for GridStrategy {
 }
 
 impl GridStrategy {
-    /// All strategies.
+    /// The concrete strategies (every one but [`GridStrategy::Auto`]).
     pub const ALL: [GridStrategy; 3] = [
         GridStrategy::LinkedCells,
         GridStrategy::MultiCell,
@@ -483,7 +498,8 @@ impl<'de> Deserialize<'de> for CellSize {
 pub struct Collisions {
     /// Whether particles collide with each other. Off: no grid is built.
     pub enabled: bool,
-    /// The grid strategy.
+    /// The grid strategy (a file without the field: [`GridStrategy::Auto`]).
+    #[serde(default)]
     pub strategy: GridStrategy,
     /// The cell edge.
     pub cell_size: CellSize,
@@ -501,7 +517,7 @@ impl Default for Collisions {
     fn default() -> Self {
         Collisions {
             enabled: false,
-            strategy: GridStrategy::SortedCells,
+            strategy: GridStrategy::Auto,
             cell_size: CellSize::Auto,
             max_depenetration_speed: None,
         }
@@ -631,9 +647,15 @@ pub struct Solver {
     /// Time step of one `step` (s), > 0.
     pub dt: f64,
     /// Substeps per step (>= 1); each integrates with h = dt / substeps.
-    pub substeps: u32,
-    /// Relaxation iterations per substep (>= 1 when there is anything to relax).
-    pub iterations: u32,
+    /// `None` (the default, a file without the field): chosen from the
+    /// scene at validation ([`crate::Plan::substeps`], docs/MODEL.md §4.6).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub substeps: Option<u32>,
+    /// Relaxation iterations per substep (>= 1 when there is anything to
+    /// relax). `None` (the default): chosen from the scene at validation
+    /// ([`crate::Plan::iterations`], docs/MODEL.md §4.6).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<u32>,
     /// Relaxation order.
     pub order: Order,
     /// Relaxation factor ω for Jacobi stages, in (0, 2].
@@ -651,8 +673,8 @@ impl Default for Solver {
     fn default() -> Self {
         Solver {
             dt: 1.0 / 60.0,
-            substeps: 1,
-            iterations: 8,
+            substeps: None,
+            iterations: None,
             order: Order::Auto,
             omega: 1.0,
             averaging: true,
@@ -662,9 +684,11 @@ impl Default for Solver {
 }
 
 impl Solver {
-    /// The integration step h = dt / substeps.
+    /// The integration step h = dt / substeps of the substeps set here
+    /// (`None`: dt, one substep). What runs is [`crate::Plan::h`], from the
+    /// substeps validation chose when they are unset.
     pub fn h(&self) -> f64 {
-        self.dt / self.substeps.max(1) as f64
+        self.dt / self.substeps.unwrap_or(1).max(1) as f64
     }
 }
 

@@ -23,8 +23,8 @@ fn contacts(strategy: GridStrategy) -> Collisions {
 /// Solver settings at 60 Hz with `substeps` and `iterations`, the rest default.
 fn solver(substeps: u32, iterations: u32) -> Solver {
     Solver {
-        substeps,
-        iterations,
+        substeps: Some(substeps),
+        iterations: Some(iterations),
         ..Solver::default()
     }
 }
@@ -233,7 +233,7 @@ fn demo_file() -> SceneFile {
             damping: 0.999,
             ..Forces::default()
         },
-        collisions: contacts(GridStrategy::LinkedCells),
+        collisions: contacts(GridStrategy::Auto),
         solver: solver(2, 8),
         ..SceneFile::default()
     }

@@ -82,7 +82,10 @@ fn unknown_names_are_refused_with_the_nearest_known_one() {
     let solver = r#""solver": {"dt": 0.01, "substeps": 4, "iterations": 2, "order": "jacobi",
         "omega": 1, "averaging": true, "precision": "f32"}"#;
     let text = format!("{{{PARTICLES}, {solver}}}");
-    assert_eq!(Scene::from_json_str(&text).unwrap().solver.substeps, 4);
+    assert_eq!(
+        Scene::from_json_str(&text).unwrap().solver.substeps,
+        Some(4)
+    );
 }
 
 #[test]
@@ -360,7 +363,7 @@ fn partial_sections_and_bare_values_take_the_documented_defaults() {
     ));
     assert!(s.collisions.enabled);
     assert_eq!(s.collisions.cell_size, CellSize::Fixed(2.0));
-    assert_eq!(s.solver.substeps, 4);
+    assert_eq!(s.solver.substeps, Some(4));
     assert_eq!(s.solver.iterations, Solver::default().iterations);
     // A wrong type says what was expected.
     let e = Scene::from_json_str(r#"{"particles": {"positions": [], "radius": "big"}}"#)

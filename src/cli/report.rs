@@ -1,6 +1,6 @@
 //! The summary table and JSON of a run, and the comparison table.
 
-use particula::{Backend, Metrics, Order, Plan, Stage, StepStats};
+use particula::{Backend, Order, Plan, Stage, StepStats};
 use serde_json::json;
 use std::fmt::Write;
 
@@ -10,8 +10,12 @@ pub struct Run<'a> {
     pub plan: &'a Plan,
     pub sim: &'a mut dyn Backend,
     pub stats: &'a StepStats,
-    pub start: &'a Metrics,
-    pub end: &'a Metrics,
+    /// The library's summary of the run's sampled states
+    /// (`particula::metrics::Tracker`): the same figures, under the same
+    /// names, as a library user gets.
+    pub summary: &'a particula::Summary,
+    /// Steps between the sampled states.
+    pub sample_every: u64,
     pub hash: u64,
     pub total_steps: u64,
 }
@@ -71,7 +75,7 @@ pub fn account(plan: &Plan, resolved: Option<(&str, &Plan)>) -> String {
     let stages: Vec<&str> = plan.stages().iter().map(|st| st.name()).collect();
     let contacts = if plan.stages().has(Stage::Contacts) {
         let grid = s.collisions.strategy;
-        match resolved.map(|(_, p)| p.scene().collisions.strategy) {
+        match resolved.map(|(_, p)| p.grid()) {
             Some(g) if g != grid => format!("contacts on (grid {grid} → {g})"),
             _ => format!("contacts on (grid {grid})"),
         }
@@ -86,13 +90,17 @@ pub fn account(plan: &Plan, resolved: Option<(&str, &Plan)>) -> String {
         _ => format!("order {asked}"),
     };
     let on = resolved.map_or(String::new(), |(name, _)| format!(" on backend {name}"));
+    // The counts the backend runs (chosen again for its order) or, without
+    // one, what validation chose.
+    let ran = resolved.map_or(plan, |(_, p)| p);
+    let c = ran.chosen();
     format!(
         "{}; stages {}; {contacts}; {order}{on}; dt {} s, {}, {}, {}",
         parts(plan),
         stages.join(", "),
         num(s.solver.dt),
-        count(s.solver.substeps as usize, "substep"),
-        count(s.solver.iterations as usize, "iteration"),
+        count_text(ran.substeps(), c.substeps.as_ref(), "substep"),
+        count_text(ran.iterations(), c.iterations.as_ref(), "iteration"),
         s.solver.precision
     )
 }
@@ -108,6 +116,36 @@ fn order_text(plan: &Plan, sim: &dyn Backend) -> String {
     }
 }
 
+/// The grid strategy a scene asked for and the one the backend runs.
+fn grid_text(plan: &Plan, sim: &dyn Backend) -> String {
+    let asked = plan.scene().collisions.strategy;
+    let ran = sim.plan().grid();
+    if !plan.stages().has(Stage::Grid) {
+        "contacts off".to_string()
+    } else if asked == ran {
+        format!("grid {ran}")
+    } else {
+        format!("grid {asked} → {ran}")
+    }
+}
+
+/// Substeps or iterations: `2 substeps`, or `substeps auto → 4 (why)`
+/// where the scene left them unset.
+fn count_text(n: u32, chosen: Option<&particula::advice::Choice>, noun: &str) -> String {
+    match chosen {
+        Some(_) => format!("{noun}s {}", count_value(n, chosen)),
+        None => count(n as usize, noun),
+    }
+}
+
+/// The value alone: `2`, or `auto → 4 (why)`.
+fn count_value(n: u32, chosen: Option<&particula::advice::Choice>) -> String {
+    match chosen {
+        Some(c) => format!("auto → {} ({})", c.value, c.why),
+        None => n.to_string(),
+    }
+}
+
 /// The lines printed before a run.
 pub fn header(label: &str, plan: &Plan, sim: &dyn Backend) {
     let s = plan.scene();
@@ -116,17 +154,17 @@ pub fn header(label: &str, plan: &Plan, sim: &dyn Backend) {
         sim.name(),
         parts(plan)
     );
-    let grid = if plan.stages().has(Stage::Contacts) {
-        format!("grid {}", sim.plan().scene().collisions.strategy)
-    } else {
-        "contacts off".to_string()
-    };
+    // What the backend runs: its plan has the resolved order and grid, and
+    // the counts chosen for that order.
+    let ran = sim.plan();
+    let c = ran.chosen();
     println!(
-        "  dt {} s, {}, {}, order {}, {grid}, {}",
+        "  dt {} s, {}, {}, order {}, {}, {}",
         num(s.solver.dt),
-        count(s.solver.substeps as usize, "substep"),
-        count(s.solver.iterations as usize, "iteration"),
+        count_text(ran.substeps(), c.substeps.as_ref(), "substep"),
+        count_text(ran.iterations(), c.iterations.as_ref(), "iteration"),
         order_text(plan, sim),
+        grid_text(plan, sim),
         s.solver.precision
     );
 }
@@ -135,15 +173,6 @@ pub fn header(label: &str, plan: &Plan, sim: &dyn Backend) {
 pub struct Summary {
     rows: Vec<(String, String)>,
     json: serde_json::Value,
-}
-
-/// Relative energy change (E_end − E_start) / |E_start| (absolute when E_start = 0).
-fn drift(a: f64, b: f64) -> f64 {
-    if a == 0.0 {
-        b - a
-    } else {
-        (b - a) / a.abs()
-    }
 }
 
 impl Summary {
@@ -161,8 +190,10 @@ impl Summary {
         } else {
             0.0
         };
-        let energy_drift = drift(r.start.energy(), r.end.energy());
+        let m = r.summary;
         let s = r.plan.scene();
+        let ran_plan = r.sim.plan().clone();
+        let chosen = ran_plan.chosen();
         let mut rows = vec![
             ("scene".to_string(), r.label.to_string()),
             ("backend".into(), r.sim.name().to_string()),
@@ -172,7 +203,16 @@ impl Summary {
                 format!("{} (total {})", st.steps, r.total_steps),
             ),
             ("simulated time".into(), format!("{:.3} s", r.sim.time())),
+            (
+                "substeps".into(),
+                count_value(ran_plan.substeps(), chosen.substeps.as_ref()),
+            ),
+            (
+                "iterations".into(),
+                count_value(ran_plan.iterations(), chosen.iterations.as_ref()),
+            ),
             ("order".into(), order_text(r.plan, r.sim)),
+            ("grid".into(), grid_text(r.plan, r.sim)),
             ("precision".into(), s.solver.precision.name().to_string()),
             ("ms/step".into(), format!("{:.3}", secs * 1e3 / steps)),
         ];
@@ -189,23 +229,34 @@ impl Summary {
                 "not timed by this backend".into()
             },
         ));
+        let over = format!(
+            "max over {} states (every {} steps) / final",
+            m.samples, r.sample_every
+        );
         rows.extend([
             ("pair tests/s".into(), format!("{pair_rate:.3e}")),
             (
-                "max strain".into(),
-                format!("{:.3} %", 100.0 * r.end.bar_strain_max),
+                "strain".into(),
+                format!(
+                    "{:.3} % / {:.3} % ({over})",
+                    100.0 * m.strain_max,
+                    100.0 * m.strain_final
+                ),
             ),
             (
-                "max penetration".into(),
-                format!("{:.3} % of a radius", 100.0 * r.end.penetration_max),
+                "penetration".into(),
+                format!(
+                    "{:.3} % / {:.3} % of a radius ({over})",
+                    100.0 * m.penetration_max,
+                    100.0 * m.penetration_final
+                ),
             ),
             (
                 "energy drift".into(),
                 format!(
-                    "{:+.3} % ({:.4e} → {:.4e} J)",
-                    100.0 * energy_drift,
-                    r.start.energy(),
-                    r.end.energy()
+                    "{:+.4e} J/kg, {:+.3} % of the energy exchanged (docs/MODEL.md §2.3)",
+                    m.energy_drift,
+                    100.0 * m.energy_drift_relative
                 ),
             ),
             (
@@ -214,6 +265,9 @@ impl Summary {
             ),
             ("state hash".into(), format!("{:016x}", r.hash)),
         ]);
+        let choice = |c: Option<&particula::advice::Choice>| {
+            c.map(|c| json!({"value": c.value, "why": c.why}))
+        };
         let json = json!({
             "scene": r.label,
             "backend": r.sim.name(),
@@ -221,22 +275,30 @@ impl Summary {
             "steps": st.steps,
             "total_steps": r.total_steps,
             "time": r.sim.time(),
+            "substeps": ran_plan.substeps(),
+            "substeps_auto": choice(chosen.substeps.as_ref()),
+            "iterations": ran_plan.iterations(),
+            "iterations_auto": choice(chosen.iterations.as_ref()),
             "order": s.solver.order.name(),
             "order_run": r.sim.plan().order().name(),
-            "precision": s.solver.precision.name(),
             "grid": s.collisions.strategy.name(),
+            "grid_run": r.sim.plan().grid().name(),
+            "precision": s.solver.precision.name(),
             "ms_per_step": secs * 1e3 / steps,
             "ms_per_step_by_stage": stage_ms.iter().map(|(s, ms)| (s.name().to_string(), json!(ms))).collect::<serde_json::Map<_, _>>(),
             "pair_tests": st.pair_tests,
             "pair_tests_per_s": pair_rate,
             "contacts": st.contacts,
-            "max_strain": r.end.bar_strain_max,
-            "max_penetration": r.end.penetration_max,
-            "energy_start": r.start.energy(),
-            "energy_end": r.end.energy(),
-            "energy_drift": energy_drift,
+            "samples": m.samples,
+            "sample_every": r.sample_every,
+            "strain_max": m.strain_max,
+            "strain_final": m.strain_final,
+            "penetration_max": m.penetration_max,
+            "penetration_final": m.penetration_final,
+            "energy_drift": m.energy_drift,
+            "energy_drift_relative": m.energy_drift_relative,
             "stages_run": ran.iter().map(|s| s.name()).collect::<Vec<_>>(),
-            "finite": r.end.finite,
+            "finite": m.stability != particula::Stability::NonFinite,
             "state_hash": format!("{:016x}", r.hash),
         });
         Summary { rows, json }

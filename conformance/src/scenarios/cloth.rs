@@ -17,7 +17,7 @@ pub fn cloth_scene() -> Scene {
     for p in &mut s.particles.positions {
         *p = DVec3::new(p.x, -p.z, 0.0);
     }
-    s.solver.substeps = 4;
+    s.solver.substeps = Some(4);
     s.forces.damping = CLOTH_DAMPING;
     s
 }
@@ -59,7 +59,7 @@ pub fn cloth_scene() -> Scene {
 pub(super) fn cloth(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut scene = cloth_scene();
     if ctx.degraded {
-        scene.solver.iterations /= 2;
+        scene.solver.iterations = Some(super::counts(&scene).1 / 2);
     }
     let mut sim = ctx.sim(&scene)?;
     let mut c = Checks::new();
@@ -77,7 +77,7 @@ pub(super) fn cloth(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let primary = cloth_scene();
     let plan = primary.validate()?;
     let sv = &primary.solver;
-    let (h, k, omega, l, bars_c) = (sv.h(), sv.iterations as f64, sv.omega, 0.1, 8.0);
+    let (h, k, omega, l, bars_c) = (plan.h(), plan.iterations() as f64, sv.omega, 0.1, 8.0);
     let spacing = f32::EPSILON as f64; // spacing of |x| ≤ 1 m
     let tol_s = 2.0
         * (2.0 * bars_c * spacing / (omega * l) + 2.0 * bars_c * m.max_speed * h / (omega * k * l));

@@ -38,8 +38,8 @@ pub fn scene(omega: f64, averaging: bool) -> Scene {
     s.order = Order::Jacobi;
     s.omega = omega;
     s.averaging = averaging;
-    s.substeps = 2;
-    s.iterations = 16;
+    s.substeps = Some(2);
+    s.iterations = Some(16);
     b.build()
 }
 
@@ -84,8 +84,8 @@ pub fn pairs_scene(omega: f64, averaging: bool, seed: u64) -> Scene {
     s.order = Order::Jacobi;
     s.omega = omega;
     s.averaging = averaging;
-    s.substeps = 2;
-    s.iterations = 16;
+    s.substeps = Some(2);
+    s.iterations = Some(16);
     b.build()
 }
 
@@ -151,8 +151,8 @@ pub fn check(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         let scene = scene(omega, averaging);
         let mut sim = ctx.sim(&scene)?;
         let e = eps(sim.plan());
-        let s = &scene.solver;
-        let rel = 2.0 * (s.substeps * s.iterations) as f64 * e;
+        let (substeps, iterations) = super::counts(&scene);
+        let rel = 2.0 * (substeps * iterations) as f64 * e;
         let e0 = sim.metrics()?.kinetic;
         let mut prev = e0;
         let mut contacts = 0;
@@ -212,12 +212,12 @@ pub fn pairs_checks(
     let scene = pairs_scene(omega, averaging, seed);
     let mut sim = ctx.sim(&scene)?;
     let e = eps(sim.plan());
-    let s = &scene.solver;
+    
     let e0 = sim.metrics()?.kinetic;
     sim.step(STEPS)?;
     let m = sim.metrics()?;
     let expected = pairs_inelastic_energy(&scene);
-    let tol = STEPS as f64 * 2.0 * (s.substeps * s.iterations) as f64 * e * e0;
+    let tol = STEPS as f64 * 2.0 * (sim.plan().substeps() * sim.plan().iterations()) as f64 * e * e0;
     c.that(&format!("{label}: pairs finite"), m.finite, || {
         "NaN or infinity in the state".into()
     });
