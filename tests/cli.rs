@@ -393,3 +393,316 @@ fn compare_runs_every_compiled_backend_side_by_side() {
         }
     }
 }
+
+/// A column of 3 × 3 grains, `layers` high, resting in a box (radius
+/// 5 cm, 0.1 % gaps), as a scene file.
+fn column(d: &Path, layers: u32) -> PathBuf {
+    use particula::glam::{DVec3, UVec3};
+    let mut b = particula::SceneBuilder::new();
+    let (r, gap) = (0.05, 0.1001);
+    b.block(DVec3::splat(r), UVec3::new(3, layers, 3), gap, r, 1.0);
+    b.collider(particula::Collider::Box {
+        min: DVec3::ZERO,
+        max: DVec3::new(
+            3.0 * gap + 0.001,
+            2.0 * layers as f64 * gap,
+            3.0 * gap + 0.001,
+        ),
+        side: particula::Side::Inside,
+    });
+    b.collisions(particula::GridStrategy::SortedCells);
+    let f = d.join(format!("column{layers}.json"));
+    std::fs::write(&f, b.build().to_json().unwrap()).unwrap();
+    f
+}
+
+#[test]
+fn a_deep_column_with_one_substep_is_reported_unstable_with_advice_and_strict_fails() {
+    let d = dir("column");
+    let f = column(&d, 40);
+    let f = f.to_str().unwrap();
+    // 40 layers, one Jacobi substep of 8 iterations: the corrections do
+    // not reach down the stack within a step (docs/MODEL.md §4.6) and the
+    // grains sink through each other.
+    let few = [
+        "run",
+        f,
+        "--backend",
+        "cpu",
+        "--order",
+        "jacobi",
+        "--substeps",
+        "1",
+        "--iterations",
+        "8",
+        "--steps",
+        "60",
+    ];
+    let mut strict = few.to_vec();
+    strict.push("--strict");
+    let err = refused(&strict);
+    assert!(
+        err.contains("--strict")
+            && err.contains("collapse at step")
+            && err.contains("--substeps 4"),
+        "{err}"
+    );
+    // Without --strict it is a result, with the class and the step in JSON.
+    let mut j = few.to_vec();
+    j.push("--json");
+    let v = json(&j);
+    assert_eq!(v["stability"], "collapse", "{v}");
+    let step = v["stability_event"]["step"].as_u64().unwrap();
+    assert!(step > 0 && step <= 60, "{v}");
+    assert_eq!(v["stability_event"]["substeps_advised"], 4);
+    // The advice followed: stable, and --strict passes.
+    let mut ok = few.to_vec();
+    ok[7] = "4";
+    ok.extend(["--strict", "--json"]);
+    let v = json(&ok);
+    assert_eq!(v["stability"], "stable", "{v}");
+    assert!(v["stability_event"].is_null());
+    // A calm scene is stable.
+    let v = json(&[
+        "run",
+        "bead_wire",
+        "--steps",
+        "60",
+        "--backend",
+        "cpu",
+        "--strict",
+        "--json",
+    ]);
+    assert_eq!(v["stability"], "stable", "{v}");
+}
+
+#[test]
+fn a_bad_output_path_fails_before_the_first_step() {
+    let d = dir("outputs");
+    let missing = d.join("no").join("such").join("x.out");
+    let missing = missing.to_str().unwrap();
+    // So many steps that a run reaching the first step would not end.
+    for flag in ["--save", "--picture", "--gif"] {
+        let o = run(&[
+            "run",
+            "granular_box",
+            "--steps",
+            "100000000",
+            "--no-progress",
+            flag,
+            missing,
+        ]);
+        let (out, err) = text(&o);
+        assert!(!o.status.success());
+        assert!(
+            err.contains(flag) && err.contains(missing) && err.contains("does not exist"),
+            "{err}"
+        );
+        // Nothing ran: not even the header before the first step.
+        assert!(out.is_empty(), "{out}");
+    }
+    // Frames into a folder under a file.
+    let file = d.join("a_file");
+    std::fs::write(&file, b"x").unwrap();
+    let under = file.join("frames");
+    let o = run(&[
+        "run",
+        "granular_box",
+        "--steps",
+        "100000000",
+        "--frames",
+        under.to_str().unwrap(),
+    ]);
+    let (out, err) = text(&o);
+    assert!(!o.status.success() && out.is_empty(), "{out}");
+    assert!(
+        err.contains("--frames") && err.contains(under.to_str().unwrap()),
+        "{err}"
+    );
+    // An existing output is not overwritten without --force.
+    let save = d.join("s.state");
+    std::fs::write(&save, b"an earlier run").unwrap();
+    let args = [
+        "run",
+        "bead_wire",
+        "--steps",
+        "5",
+        "--backend",
+        "cpu",
+        "--save",
+        save.to_str().unwrap(),
+    ];
+    let err = refused(&args);
+    assert!(
+        err.contains("--force") && err.contains(save.to_str().unwrap()),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&save).unwrap(), b"an earlier run");
+    let mut forced = args.to_vec();
+    forced.push("--force");
+    let o = run(&forced);
+    assert!(o.status.success(), "{}", text(&o).1);
+    assert_ne!(std::fs::read(&save).unwrap(), b"an earlier run");
+}
+
+#[test]
+fn a_run_beyond_the_memory_is_refused_with_the_figures() {
+    // 1 MB for a 4096-grain box: refused before the backend is created.
+    let o = bin()
+        .args([
+            "run",
+            "granular_box",
+            "--steps",
+            "100000000",
+            "--no-progress",
+        ])
+        .env("PARTICULA_MAX_MEMORY", "1000000")
+        .output()
+        .unwrap();
+    let (out, err) = text(&o);
+    assert!(!o.status.success() && out.is_empty(), "{out}");
+    assert!(
+        err.contains("not enough memory") && err.contains("GiB") && err.contains("--force"),
+        "{err}"
+    );
+    // With enough it runs.
+    let o = bin()
+        .args([
+            "run",
+            "granular_box",
+            "--steps",
+            "2",
+            "--no-progress",
+            "--backend",
+            "cpu",
+        ])
+        .env("PARTICULA_MAX_MEMORY", "100000000000")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o).1);
+}
+
+#[test]
+fn suspicious_starts_are_warnings_and_strict_makes_them_errors() {
+    let d = dir("suspicious");
+    let f = d.join("overlap.json");
+    // Particles 0 and 1 overlap by half a radius.
+    std::fs::write(
+        &f,
+        r#"{"particles": {"positions": [[0, 1, 0], [0.15, 1, 0], [2, 1, 0]], "radius": {"uniform": 0.1}, "inv_mass": {"uniform": 1}},
+            "collisions": {"enabled": true, "strategy": "sorted_cells", "cell_size": "auto"}}"#,
+    )
+    .unwrap();
+    let f = f.to_str().unwrap();
+    let o = run(&["validate", f]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("valid"), "{out}");
+    assert!(
+        err.contains("warning") && err.contains("particles 0 and 1 overlap by 50.0 %"),
+        "{err}"
+    );
+    let err = refused(&["validate", f, "--strict"]);
+    assert!(
+        err.contains("--strict") && err.contains("particle 0"),
+        "{err}"
+    );
+    let o = run(&[
+        "run",
+        f,
+        "--steps",
+        "100000000",
+        "--strict",
+        "--backend",
+        "cpu",
+    ]);
+    let (out, err) = text(&o);
+    assert!(
+        !o.status.success() && out.is_empty() && err.contains("--strict"),
+        "{err}"
+    );
+    // Not changed: the run without --strict starts from the file's state.
+    let v = json(&["run", f, "--steps", "1", "--backend", "cpu", "--json"]);
+    assert_eq!(v["particles"], 3);
+}
+
+/// Largest bar strain over `steps` steps of `scene` on the serial backend.
+fn strain_over(scene: &particula::Scene, steps: u32) -> f64 {
+    let plan = scene.validate().unwrap();
+    let mut sim = particula::backend("cpu", &plan).unwrap();
+    let options = particula::RunOptions {
+        steps,
+        sample_every: 1,
+        at_rest: false,
+        keep: false,
+    };
+    let r = particula::run_measured(sim.as_mut(), &options, None).unwrap();
+    r.summary.strain_max
+}
+
+#[test]
+fn tune_chooses_settings_and_writes_the_scene_and_run_target_tunes_first() {
+    let d = dir("tune");
+    let out = d.join("tuned.json");
+    let o = run(&[
+        "tune",
+        "pendulum_chain",
+        "--max-strain",
+        "1%",
+        "--duration",
+        "0.5",
+        "--backend",
+        "cpu",
+        "--no-progress",
+        "--write",
+        out.to_str().unwrap(),
+    ]);
+    let (text_out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        text_out.contains("substeps") && text_out.contains("max strain"),
+        "{text_out}"
+    );
+    // The tuned scene meets the target when run for the calibration's time.
+    let tuned = particula::Scene::from_json_file(&out).unwrap();
+    let steps = (0.5 / tuned.solver.dt).ceil() as u32;
+    let strain = strain_over(&tuned, steps);
+    assert!(strain <= 0.01, "{strain}");
+    // The built-in's own settings miss it (else the test shows nothing).
+    let own = particula::scenes::builtin("pendulum_chain").unwrap();
+    let strain = strain_over(&own, steps);
+    assert!(strain > 0.01, "{strain}");
+    // --write does not overwrite without --force.
+    let err = refused(&[
+        "tune",
+        "pendulum_chain",
+        "--max-strain",
+        "1%",
+        "--write",
+        out.to_str().unwrap(),
+    ]);
+    assert!(err.contains("--force"), "{err}");
+    // No target: an error that says what to give.
+    let err = refused(&["tune", "pendulum_chain"]);
+    assert!(err.contains("--max-strain"), "{err}");
+    // run --target tunes, says so, then runs the tuned settings.
+    let o = run(&[
+        "run",
+        "pendulum_chain",
+        "--target",
+        "strain=1%,duration=0.5",
+        "--backend",
+        "cpu",
+        "--steps",
+        "5",
+        "--no-progress",
+    ]);
+    let (stdout, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("tuned (strain ≤ 1.00 %"), "{err}");
+    let header = format!(
+        "{} substeps, {} iterations",
+        tuned.solver.substeps, tuned.solver.iterations
+    );
+    assert!(stdout.contains(&header), "{header}: {stdout}");
+}

@@ -37,6 +37,8 @@ pub mod scene;
 pub mod scenes;
 pub mod state;
 pub mod tune;
+pub mod warnings;
+pub mod watch;
 
 pub use advice::{SubstepAdvice, SubstepMotion, MAX_MOVE_FRACTION};
 pub use backend::{Backend, BackendError, Capabilities, StepStats};
@@ -49,3 +51,4 @@ pub use plan::{
 pub use real::{Real, Vector};
 pub use scene::*;
 pub use tune::{tune, Target, Tuned};
+pub use watch::Watch;

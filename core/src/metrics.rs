@@ -237,16 +237,21 @@ pub enum Stability {
     /// A scene that should come to rest still has an RMS speed above
     /// [`Tracker::boil_speed`] at the end.
     Boiling,
+    /// A contact overlaps by more than the smaller radius (a centre inside
+    /// the other particle): particles passed through each other, a pile
+    /// collapsed into itself ([`crate::watch::Watch`] reports it).
+    Collapse,
 }
 
 impl Stability {
-    /// Lower-case name (`stable`, `nan`, `blow-up`, `boiling`).
+    /// Lower-case name (`stable`, `nan`, `blow-up`, `boiling`, `collapse`).
     pub fn name(self) -> &'static str {
         match self {
             Stability::Stable => "stable",
             Stability::NonFinite => "nan",
             Stability::BlowUp => "blow-up",
             Stability::Boiling => "boiling",
+            Stability::Collapse => "collapse",
         }
     }
     /// Whether the run is [`Stability::Stable`].
@@ -292,6 +297,20 @@ pub struct Summary {
     pub stability: Stability,
 }
 
+/// Extent of a scene in state `x`: the diagonal of the bounding box of the
+/// particles and the anchor points (a pendulum falls by its anchor's
+/// distance); 0 without particles.
+pub(crate) fn extent(s: &crate::scene::Scene, x: &[DVec3]) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    let (lo, hi) = x.iter().chain(s.anchors.iter().map(|a| &a.point)).fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), x| (lo.min(*x), hi.max(*x)),
+    );
+    lo.distance(hi)
+}
+
 /// Accumulates [`Summary`] figures over the states of one run.
 #[derive(Clone, Debug)]
 pub struct Tracker {
@@ -311,31 +330,35 @@ impl Tracker {
     /// `at_rest`, the scene should come to rest (a pile) and an RMS speed
     /// above [`Tracker::boil_speed`] at the end is [`Stability::Boiling`].
     pub fn new(plan: &Plan, at_rest: bool) -> Result<Self, SceneError> {
-        let s = plan.scene();
-        let p = &s.particles;
+        let p = &plan.scene().particles;
         let h = plan.h();
-        let x0 = &p.positions;
         let d0: Vec<DVec3> = if p.velocities.is_empty() {
-            vec![DVec3::ZERO; x0.len()]
+            vec![DVec3::ZERO; p.positions.len()]
         } else {
             p.velocities.iter().map(|v| *v * h).collect()
         };
-        let initial = measure(plan, x0, &d0)?;
+        Self::from_state(plan, at_rest, &p.positions, &d0)
+    }
+
+    /// Starts tracking a run of `plan` from the state `x0`, `d0` (a resumed
+    /// run's, read back from a backend) instead of the scene's initial one.
+    pub fn from_state(
+        plan: &Plan,
+        at_rest: bool,
+        x0: &[DVec3],
+        d0: &[DVec3],
+    ) -> Result<Self, SceneError> {
+        let s = plan.scene();
+        let p = &s.particles;
+        let initial = measure(plan, x0, d0)?;
         let mass: f64 = (0..p.len())
             .map(|i| p.inv_mass.get(i))
             .filter(|w| *w > 0.0)
             .map(|w| 1.0 / w)
             .sum();
         let g = s.forces.gravity.length();
-        // Extent of the scene: the diagonal of the initial bounding box of
-        // the particles and the anchor points (a pendulum falls by its
-        // anchor's distance).
-        let (lo, hi) = x0.iter().chain(s.anchors.iter().map(|a| &a.point)).fold(
-            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-            |(lo, hi), x| (lo.min(*x), hi.max(*x)),
-        );
-        let extent = if x0.is_empty() { 0.0 } else { lo.distance(hi) };
-        let v0 = p.velocities.iter().map(|v| v.length()).fold(0.0, f64::max);
+        let extent = extent(s, x0);
+        let v0 = d0.iter().map(|d| d.length() / plan.h()).fold(0.0, f64::max);
         // A passive scene's fastest particle has at most its initial speed
         // plus the free-fall speed √(2 g H) over the scene's extent H
         // (energy conservation, plus one step g·dt of Verlet lag); ten times
@@ -390,6 +413,17 @@ impl Tracker {
     /// [`Stability::Boiling`].
     pub fn boil_speed(&self) -> f64 {
         self.boil_speed
+    }
+
+    /// The figures so far (stability as classified so far, without the
+    /// end-of-run [`Stability::Boiling`] check of [`Tracker::finish`]).
+    pub fn summary(&self) -> &Summary {
+        &self.summary
+    }
+
+    /// The measures of the initial state.
+    pub fn initial(&self) -> &Metrics {
+        &self.initial
     }
 
     /// Whether the run already failed (NaN or blow-up): further samples
@@ -600,12 +634,12 @@ pub fn run_measured(
 }
 
 #[cfg(test)]
-mod run_tests {
+pub(crate) mod run_tests {
     use super::*;
     use crate::SceneBuilder;
 
     /// Two free particles 2 m apart, unit mass, no items.
-    fn pair() -> Plan {
+    pub(crate) fn pair() -> Plan {
         let mut b = SceneBuilder::new();
         b.particle(DVec3::ZERO, 0.1, 1.0);
         b.particle(DVec3::new(2.0, 0.0, 0.0), 0.1, 1.0);

@@ -108,6 +108,53 @@ impl Target {
         )
     }
 
+    /// Whether figures so far already exceed a bound that can only grow
+    /// (the maxima; the residual speed is an end-of-run figure).
+    fn exceeded(&self, s: &crate::metrics::Summary) -> bool {
+        s.strain_max > self.max_strain
+            || s.penetration_max > self.max_penetration
+            || s.collider_violation_max > self.max_collider_violation
+            || s.anchor_error_max > self.max_anchor_error
+    }
+
+    /// One calibration run of [`tune`]: as [`Target::run`] over
+    /// [`Target::duration`], stopped the step the run fails or exceeds a
+    /// bound ([`Summary::samples`](crate::metrics::Summary::samples) says
+    /// how far it went).
+    fn calibrate(
+        &self,
+        scene: &Scene,
+        settings: &Settings,
+        backend: &BackendFactory,
+    ) -> Result<RunResult, BackendError> {
+        use crate::metrics::{Cost, Tracker};
+        let plan = settings.apply(scene).validate()?;
+        let steps = (self.duration / plan.scene().solver.dt).ceil().max(1.0) as u32;
+        let mut b = backend(&plan)?;
+        let mut tracker = Tracker::new(&plan, self.max_residual_speed.is_finite())?;
+        let mut cost = Cost::default();
+        let n = plan.len();
+        let (mut x, mut d) = (vec![glam::DVec3::ZERO; n], vec![glam::DVec3::ZERO; n]);
+        let t0 = b.time();
+        for _ in 0..steps {
+            let clock = std::time::Instant::now();
+            b.step(1)?;
+            b.read_positions(&mut x)?;
+            b.read_displacements(&mut d)?;
+            cost.compute_ms += clock.elapsed().as_secs_f64() * 1e3;
+            cost.add(&plan, &b.read_stats()?);
+            tracker.add(&plan, b.time() - t0, &x, &d, None)?;
+            if tracker.failed() || self.exceeded(tracker.summary()) {
+                break;
+            }
+        }
+        Ok(RunResult {
+            summary: tracker.finish(),
+            cost,
+            trajectory: Vec::new(),
+        })
+    }
+
     fn check(&self) -> Result<(), SceneError> {
         let fields = [
             ("max_strain", self.max_strain),
@@ -285,56 +332,142 @@ pub fn boxed<B: Backend + 'static>(plan: &Plan) -> Result<Box<dyn Backend>, Back
     Ok(Box::new(B::new(plan)?))
 }
 
+/// How [`tune_with`] runs its calibration.
+#[derive(Clone, Copy)]
+pub struct Tuning<'a> {
+    /// Calibration runs at a time, each on its own thread with its own
+    /// backend (1: one after another). More than one only pays with a
+    /// backend that uses one core (`cpu`); a parallel backend already uses
+    /// them all.
+    pub threads: usize,
+    /// Called after every calibration run with (runs finished, candidates
+    /// in all); the search usually stops long before the last candidate.
+    pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+}
+
+impl Default for Tuning<'_> {
+    fn default() -> Self {
+        Tuning {
+            threads: 1,
+            progress: None,
+        }
+    }
+}
+
 /// Runs a calibration of `scene` (its dt, ω, precision, forces and items
 /// kept) on backends made by `backend` and returns the settings of least
 /// machine-independent work per simulated second that meet `target` over
 /// [`Target::duration`] simulated seconds, with the measured figures.
 /// Candidates the backend does not support ([`BackendError::Unsupported`])
-/// are skipped and listed; other backend errors are returned.
+/// are skipped and listed; other backend errors are returned. One
+/// calibration run at a time: [`tune_with`] runs several in parallel.
 pub fn tune<F>(scene: &Scene, target: &Target, backend: F) -> Result<Tuned, TuneError>
 where
-    F: Fn(&Plan) -> Result<Box<dyn Backend>, BackendError>,
+    F: Fn(&Plan) -> Result<Box<dyn Backend>, BackendError> + Sync,
 {
+    tune_with(scene, target, backend, &Tuning::default())
+}
+
+/// [`tune`] with [`Tuning`] options. Each calibration run stops the step
+/// it exceeds a bound of the target (the maxima over a run only grow, so
+/// it cannot meet the target later), so only candidates that keep passing
+/// run the whole [`Target::duration`]. With several threads, candidates
+/// are taken in the same ascending order of [`Settings::work_bound`] and
+/// each checks the stop rule against the best found so far; the answer is
+/// the same as with one (the measured work of given settings is
+/// deterministic, ties go to the earlier candidate), only more candidates
+/// past the stop may have been run.
+pub fn tune_with<F>(
+    scene: &Scene,
+    target: &Target,
+    backend: F,
+    tuning: &Tuning,
+) -> Result<Tuned, TuneError>
+where
+    F: Fn(&Plan) -> Result<Box<dyn Backend>, BackendError> + Sync,
+{
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
     target.check()?;
     scene.validate()?;
     let mut candidates = Settings::candidates(scene);
     // Stable sort: ties keep fewer substeps first, Gauss–Seidel first.
     candidates.sort_by(|a, b| a.work_bound(scene).total_cmp(&b.work_bound(scene)));
-    let mut trials: Vec<Trial> = Vec::new();
-    let mut best: Option<usize> = None;
-    for settings in candidates {
-        if let Some(i) = best {
-            let w = trials[i].outcome.as_ref().map(|r| r.cost.work_per_s());
-            if w.is_ok_and(|w| settings.work_bound(scene) >= w) {
-                break;
-            }
+    let total = candidates.len();
+    let next = AtomicUsize::new(0);
+    let finished = AtomicUsize::new(0);
+    // The best met (work per s, candidate index), and every run's result.
+    let best: Mutex<Option<(f64, usize)>> = Mutex::new(None);
+    let results: Mutex<Vec<(usize, Trial)>> = Mutex::new(Vec::new());
+    let failure: Mutex<Option<BackendError>> = Mutex::new(None);
+    let worker = || loop {
+        if failure.lock().expect("not poisoned").is_some() {
+            return;
         }
-        match target.run(scene, &settings, target.duration, &backend) {
+        let k = next.fetch_add(1, Ordering::SeqCst);
+        let Some(settings) = candidates.get(k).copied() else {
+            return;
+        };
+        let bound = settings.work_bound(scene);
+        if best
+            .lock()
+            .expect("not poisoned")
+            .is_some_and(|(w, _)| bound >= w)
+        {
+            // Candidates are in ascending bound: every later one is
+            // no cheaper either.
+            return;
+        }
+        let trial = match target.calibrate(scene, &settings, &backend) {
             Ok(r) => {
                 let met = target.met_by(&r);
-                let better = best.is_none_or(|i| {
-                    trials[i]
-                        .outcome
-                        .as_ref()
-                        .is_ok_and(|b| r.cost.work_per_s() < b.cost.work_per_s())
-                });
-                if met && better {
-                    best = Some(trials.len());
+                if met {
+                    let w = r.cost.work_per_s();
+                    let mut b = best.lock().expect("not poisoned");
+                    if b.is_none_or(|(bw, bk)| (w, k) < (bw, bk)) {
+                        *b = Some((w, k));
+                    }
                 }
-                trials.push(Trial {
+                Trial {
                     settings,
                     outcome: Ok(r),
                     met,
-                });
+                }
             }
-            Err(BackendError::Unsupported { option, .. }) => trials.push(Trial {
+            Err(BackendError::Unsupported { option, .. }) => Trial {
                 settings,
                 outcome: Err(format!("not run: unsupported {option}")),
                 met: false,
-            }),
-            Err(e) => return Err(e.into()),
+            },
+            Err(e) => {
+                *failure.lock().expect("not poisoned") = Some(e);
+                return;
+            }
+        };
+        results.lock().expect("not poisoned").push((k, trial));
+        let done = finished.fetch_add(1, Ordering::SeqCst) + 1;
+        if let Some(p) = tuning.progress {
+            p(done, total);
         }
+    };
+    let threads = tuning.threads.max(1);
+    if threads == 1 {
+        worker();
+    } else {
+        std::thread::scope(|s| {
+            for _ in 0..threads {
+                s.spawn(worker);
+            }
+        });
     }
+    if let Some(e) = failure.into_inner().expect("not poisoned") {
+        return Err(e.into());
+    }
+    let mut results = results.into_inner().expect("not poisoned");
+    results.sort_by_key(|(k, _)| *k);
+    let best_k = best.into_inner().expect("not poisoned").map(|(_, k)| k);
+    let best = best_k.and_then(|bk| results.iter().position(|(k, _)| *k == bk));
+    let trials: Vec<Trial> = results.into_iter().map(|(_, t)| t).collect();
     match best {
         Some(i) => {
             let t = &trials[i];

@@ -1,6 +1,8 @@
 //! The command line: arguments (clap), the subcommands and their output.
 
+mod preflight;
 mod report;
+mod tune;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use particula::render::{Camera, GifWriter, Projection};
@@ -39,7 +41,14 @@ enum Cmd {
     Validate {
         /// The scene file (JSON), or a built-in name.
         file: String,
+        /// Suspicious starts (overlaps, particles inside colliders) are
+        /// errors, not warnings.
+        #[arg(long)]
+        strict: bool,
     },
+    /// Finds the cheapest settings that meet an accuracy target on a
+    /// backend, by short calibration runs of the scene itself.
+    Tune(TuneArgs),
     /// Runs a scene on several backends side by side.
     Compare(CompareArgs),
     /// Lists the built-in scenes, or writes them as scene files.
@@ -61,8 +70,45 @@ struct RunArgs {
     backend: Option<String>,
     #[command(flatten)]
     settings: Settings,
+    /// Tunes first to this accuracy target, then runs with the settings
+    /// found: `strain=1%,penetration=5%` (keys strain, penetration,
+    /// duration in s of the calibration, default 1).
+    #[arg(long, value_name = "SPEC", value_parser = tune::parse_target)]
+    target: Option<particula::Target>,
     #[command(flatten)]
     out: Output,
+}
+
+#[derive(Args, Debug, Clone)]
+struct TuneArgs {
+    /// A built-in scene or a scene file.
+    #[arg(default_value = "demo")]
+    scene: String,
+    /// The backend to tune for (default the fastest compiled CPU backend).
+    #[arg(long)]
+    backend: Option<String>,
+    /// Largest bar strain over the calibration, e.g. `1%` or `0.01`.
+    #[arg(long, value_parser = tune::parse_fraction)]
+    max_strain: Option<f64>,
+    /// Largest penetration (overlap / smaller radius), e.g. `5%`.
+    #[arg(long, value_parser = tune::parse_fraction)]
+    max_penetration: Option<f64>,
+    /// Simulated seconds of each calibration run: it should contain the
+    /// scene's worst moment.
+    #[arg(long, default_value_t = 1.0)]
+    duration: f64,
+    /// Time step of one step (s).
+    #[arg(long)]
+    dt: Option<f64>,
+    /// Writes the scene with the settings found.
+    #[arg(long, value_name = "FILE")]
+    write: Option<PathBuf>,
+    /// Overwrites an existing `--write` file.
+    #[arg(long)]
+    force: bool,
+    /// No progress bar.
+    #[arg(long)]
+    no_progress: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -126,9 +172,18 @@ struct Output {
     /// Prints the summary as one JSON object (with the state's hash).
     #[arg(long)]
     json: bool,
-    /// No progress bar.
+    /// No progress bar (a line on stderr still says what runs when a step
+    /// takes long).
     #[arg(long)]
     no_progress: bool,
+    /// Exits non-zero unless the run is stable (and makes suspicious
+    /// starts errors).
+    #[arg(long)]
+    strict: bool,
+    /// Overwrites existing output files and frames, and runs even when the
+    /// memory estimate exceeds what the machine has available.
+    #[arg(long)]
+    force: bool,
     /// Writes PNG frames DIR/frame_00000.png, … every `--every` steps.
     #[arg(long, value_name = "DIR")]
     frames: Option<PathBuf>,
@@ -234,13 +289,16 @@ pub fn main(cli: Cli, bare: bool) -> Result<ExitCode, Error> {
         None => {
             let mut run = cli.run;
             if bare {
+                // The bare demo's own picture is rewritten on every run.
                 run.out.picture = Some(PathBuf::from("particula-demo.png"));
+                run.out.force = true;
             }
             cmd_run(run)
         }
         Some(Cmd::Run(run)) => cmd_run(run),
         Some(Cmd::Resume(r)) => cmd_resume(r),
-        Some(Cmd::Validate { file }) => cmd_validate(&file),
+        Some(Cmd::Validate { file, strict }) => cmd_validate(&file, strict),
+        Some(Cmd::Tune(t)) => cmd_tune(t),
         Some(Cmd::Compare(c)) => cmd_compare(c),
         Some(Cmd::Scenes { write }) => cmd_scenes(write.as_deref()),
     }
@@ -294,9 +352,34 @@ fn validate(scene: Scene, origin: &str) -> Result<Plan, Error> {
         .map_err(|e| format!("{origin}: invalid scene: {e}").into())
 }
 
-fn cmd_validate(file: &str) -> Result<ExitCode, Error> {
+/// Prints the suspicious things of a start on stderr
+/// ([`particula::core::warnings`]); with `strict` they are an error.
+fn warn_start(plan: &Plan, origin: &str, strict: bool) -> Result<(), Error> {
+    const SHOWN: usize = 5;
+    let (list, total) = particula::core::warnings::start_warnings(plan, SHOWN)?;
+    for w in &list {
+        eprintln!("warning: {origin}: {w}");
+    }
+    if total > list.len() {
+        eprintln!(
+            "warning: {origin}: … and {} more suspicious pairs or particles",
+            total - list.len()
+        );
+    }
+    if strict && total > 0 {
+        return Err(format!(
+            "{origin}: --strict: the start is suspicious ({total} warning(s) above; the first: {})",
+            particula::core::warnings::as_error(&list[0])
+        )
+        .into());
+    }
+    Ok(())
+}
+
+fn cmd_validate(file: &str, strict: bool) -> Result<ExitCode, Error> {
     let scene = load_scene(file)?;
     let plan = validate(scene, file)?;
+    warn_start(&plan, file, strict)?;
     let s = plan.scene();
     println!(
         "{file}: valid — {} particles, {} bars, {} anchors, {} guides, {} colliders; stages {}",
@@ -333,11 +416,29 @@ fn cmd_scenes(write: Option<&Path>) -> Result<ExitCode, Error> {
 }
 
 fn cmd_run(a: RunArgs) -> Result<ExitCode, Error> {
-    let scene = a.settings.apply(load_scene(&a.scene)?);
-    let plan = validate(scene.clone(), &a.scene)?;
+    check_outputs(&a.out)?;
+    let beat = preflight::Heartbeat::start(a.out.no_progress || a.out.json);
+    beat.set(format!("loading and validating {}", a.scene));
+    let mut scene = a.settings.apply(load_scene(&a.scene)?);
+    let mut plan = validate(scene.clone(), &a.scene)?;
+    warn_start(&plan, &a.scene, a.out.strict)?;
     let name = a.backend.as_deref().unwrap_or(particula::default_backend());
+    if let Some(target) = &a.target {
+        beat.set("tuning");
+        let quiet = a.out.no_progress || a.out.json;
+        let (tuned, secs) = tune::run_tune(&scene, target, name, quiet)?;
+        eprint!("{}", tune::describe(&tuned, target, secs));
+        scene = tuned.scene;
+        plan = validate(scene.clone(), &a.scene)?;
+    }
+    preflight::memory(&plan, name, a.out.force)?;
+    beat.set(format!(
+        "creating backend `{name}` for {} particles",
+        plan.len()
+    ));
     let sim = particula::backend(name, &plan)?;
     execute(Job {
+        beat,
         label: a.scene.clone(),
         scene,
         plan,
@@ -349,13 +450,19 @@ fn cmd_run(a: RunArgs) -> Result<ExitCode, Error> {
 }
 
 fn cmd_resume(a: ResumeArgs) -> Result<ExitCode, Error> {
+    check_outputs(&a.out)?;
+    let beat = preflight::Heartbeat::start(a.out.no_progress || a.out.json);
+    beat.set(format!("reading {}", a.file.display()));
     let snap = Snapshot::read(&a.file)?;
     let origin = a.file.display().to_string();
     let plan = validate(snap.scene.clone(), &origin)?;
     let name = a.backend.as_deref().unwrap_or(&snap.backend);
+    preflight::memory(&plan, name, a.out.force)?;
+    beat.set(format!("creating backend `{name}`"));
     let mut sim = particula::backend(name, &plan)?;
     snap.restore(sim.as_mut())?;
     execute(Job {
+        beat,
         label: format!("{origin} (from step {})", snap.steps),
         scene: snap.scene,
         plan,
@@ -366,7 +473,29 @@ fn cmd_resume(a: ResumeArgs) -> Result<ExitCode, Error> {
     })
 }
 
+/// Every output path of a run checked before any work ([`preflight`]).
+fn check_outputs(out: &Output) -> Result<(), Error> {
+    if out.every == 0 {
+        return Err("--every must be at least 1 (steps between frames)".into());
+    }
+    let files = [
+        ("--save", &out.save),
+        ("--picture", &out.picture),
+        ("--gif", &out.gif),
+    ];
+    for (flag, path) in files {
+        if let Some(p) = path {
+            preflight::output_file(flag, p, out.force)?;
+        }
+    }
+    if let Some(dir) = &out.frames {
+        preflight::frames_folder(dir, out.force)?;
+    }
+    Ok(())
+}
+
 struct Job {
+    beat: preflight::Heartbeat,
     label: String,
     scene: Scene,
     plan: Plan,
@@ -416,9 +545,6 @@ impl Pictures {
 fn execute(mut job: Job) -> Result<ExitCode, Error> {
     let out = &job.out;
     let sim = job.sim.as_mut();
-    if out.every == 0 {
-        return Err("--every must be at least 1 (steps between frames)".into());
-    }
     let (w, h) = out.size;
     let projection = match out.camera {
         CameraArg::Orthographic => Projection::Orthographic,
@@ -444,6 +570,7 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
     }
     let (x0, d0) = read_state(sim)?;
     let m0 = particula::measure(&job.plan, &x0, &d0)?;
+    let mut watch = particula::Watch::start(sim)?;
     if !out.json {
         report::header(&job.label, &job.plan, sim);
     }
@@ -461,6 +588,7 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
             )
             .expect("a valid template"),
         );
+        b.enable_steady_tick(Duration::from_millis(500));
         b
     };
     let tick = (steps / 100).max(1);
@@ -472,9 +600,22 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         if pictures.is_some() {
             next = next.min((done / every + 1) * every);
         }
+        if done == 0 {
+            // The first step alone: its time gives the run's estimate.
+            next = 1;
+        }
+        job.beat
+            .set(format!("running steps {}–{next} of {steps}", done + 1));
+        let clock = std::time::Instant::now();
         sim.step((next - done) as u32)?;
         add_stats(&mut acc, &sim.read_stats()?);
+        if done == 0 && steps > 1 {
+            preflight::time_estimate(clock.elapsed(), steps);
+        }
         done = next;
+        if let Some(e) = watch.observe(sim, done)? {
+            bar.suspend(|| eprintln!("particula: unstable: {}", cli_advice(&e)));
+        }
         if let Some(p) = pictures.as_mut() {
             if done % every == 0 {
                 p.frame(&job.plan, sim)?;
@@ -483,6 +624,7 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         bar.set_position(done);
     }
     bar.finish_and_clear();
+    job.beat.set("writing the outputs");
     let (x, d) = read_state(sim)?;
     let m1 = particula::measure(&job.plan, &x, &d)?;
     if let Some(path) = &out.picture {
@@ -493,6 +635,7 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         let snap = Snapshot::capture(sim, &job.scene, job.first_step + steps)?;
         snap.write(path)?;
     }
+    let event = watch.event().cloned();
     let summary = Summary::new(Run {
         label: &job.label,
         plan: &job.plan,
@@ -502,7 +645,11 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         end: &m1,
         hash: state_hash(&x, &d),
         total_steps: job.first_step + steps,
-    });
+    })
+    .with_stability(
+        watch.stability(),
+        event.as_ref().map(|e| (e, cli_advice(e))),
+    );
     if out.json {
         println!("{}", summary.json());
     } else {
@@ -528,14 +675,67 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
             println!("wrote {}", wrote.join(", "));
         }
     }
-    if m1.finite {
-        Ok(ExitCode::SUCCESS)
-    } else {
-        Err(
+    if !m1.finite {
+        return Err(
             "the simulation produced a NaN or infinity (try more substeps or a smaller --dt)"
                 .into(),
-        )
+        );
     }
+    match &event {
+        Some(e) if out.strict => {
+            Err(format!("--strict: the run was not stable: {}", cli_advice(e)).into())
+        }
+        _ => Ok(ExitCode::SUCCESS),
+    }
+}
+
+/// A watch event with the advice in this program's flags.
+fn cli_advice(e: &particula::core::watch::Event) -> String {
+    format!(
+        "{} at step {} (t = {:.3} s): {}; add substeps: --substeps {} (or a smaller --dt)",
+        e.stability.name(),
+        e.step,
+        e.time,
+        e.detail,
+        e.substeps
+    )
+}
+
+fn cmd_tune(a: TuneArgs) -> Result<ExitCode, Error> {
+    if let Some(p) = &a.write {
+        preflight::output_file("--write", p, a.force)?;
+    }
+    let mut scene = load_scene(&a.scene)?;
+    if let Some(dt) = a.dt {
+        scene.solver.dt = dt;
+    }
+    let plan = validate(scene.clone(), &a.scene)?;
+    warn_start(&plan, &a.scene, false)?;
+    if a.max_strain.is_none() && a.max_penetration.is_none() {
+        return Err(
+            "tune needs a target: --max-strain (e.g. 1%) and/or --max-penetration (e.g. 5%)".into(),
+        );
+    }
+    let target = particula::Target {
+        max_strain: a.max_strain.unwrap_or(f64::INFINITY),
+        max_penetration: a.max_penetration.unwrap_or(f64::INFINITY),
+        duration: a.duration,
+        ..particula::Target::default()
+    };
+    let name = a.backend.as_deref().unwrap_or(particula::default_backend());
+    println!("particula: tuning {} on backend {name}", a.scene);
+    let (tuned, secs) = tune::run_tune(&scene, &target, name, a.no_progress)?;
+    print!("{}", tune::describe(&tuned, &target, secs));
+    if let Some(p) = &a.write {
+        std::fs::write(p, tuned.scene.to_json()?)
+            .map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+        println!(
+            "wrote {} (run it with `particula run {}`)",
+            p.display(),
+            p.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn cmd_compare(a: CompareArgs) -> Result<ExitCode, Error> {

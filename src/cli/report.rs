@@ -161,6 +161,34 @@ impl Summary {
         Summary { rows, json }
     }
 
+    /// Adds the run's stability class (and, when not stable, what the
+    /// watch saw, the step, and what to change: `advice`, in the program's
+    /// flags) to the table and the JSON.
+    pub fn with_stability(
+        mut self,
+        class: particula::Stability,
+        event: Option<(&particula::core::watch::Event, String)>,
+    ) -> Self {
+        let text = match &event {
+            Some((_, advice)) => advice.clone(),
+            None => class.name().to_string(),
+        };
+        self.rows.push(("stability".into(), text));
+        self.json["stability"] = json!(class.name());
+        self.json["stability_event"] = match event {
+            Some((e, advice)) => json!({
+                "class": e.stability.name(),
+                "step": e.step,
+                "time": e.time,
+                "detail": e.detail,
+                "substeps_advised": e.substeps,
+                "message": advice,
+            }),
+            None => serde_json::Value::Null,
+        };
+        self
+    }
+
     /// A two-column text table.
     pub fn table(&self) -> String {
         let w = self.rows.iter().map(|r| r.0.len()).max().unwrap_or(0);
