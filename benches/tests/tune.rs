@@ -97,3 +97,48 @@ fn unreachable_and_invalid_targets_are_errors() {
         "{e}"
     );
 }
+
+#[test]
+fn parallel_tuning_gives_the_serial_answer_and_failing_trials_stop_early() {
+    use particula_core::tune::{tune_with, Tuning};
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let mut rope = scenes::rope(20, 8);
+    rope.forces.damping = 0.98;
+    let target = Target {
+        max_strain: 0.01,
+        ..Target::default()
+    };
+    let one = tune(&rope, &target, boxed::<CpuBackend>).unwrap();
+    let calls = AtomicUsize::new(0);
+    let count = |_: usize, _: usize| {
+        calls.fetch_add(1, Ordering::SeqCst);
+    };
+    let two = tune_with(
+        &rope,
+        &target,
+        boxed::<CpuBackend>,
+        &Tuning {
+            threads: 2,
+            progress: Some(&count),
+        },
+    )
+    .unwrap();
+    assert_eq!(one.settings, two.settings);
+    assert_eq!(one.figures.cost.work(), two.figures.cost.work());
+    assert_eq!(calls.load(Ordering::SeqCst), two.trials.len());
+    // The chosen settings ran the whole window; trials that missed stopped
+    // the step they exceeded the strain, short of it.
+    let full = (target.duration / rope.solver.dt).ceil() as usize;
+    assert_eq!(one.figures.summary.samples, full);
+    let missed: Vec<_> = one
+        .trials
+        .iter()
+        .filter(|t| !t.met)
+        .filter_map(|t| t.outcome.as_ref().ok())
+        .collect();
+    assert!(!missed.is_empty());
+    for r in &missed {
+        assert!(r.summary.strain_max > target.max_strain, "{:?}", r.summary);
+        assert!(r.summary.samples < full, "{:?}", r.summary);
+    }
+}

@@ -571,6 +571,8 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
     let (x0, d0) = read_state(sim)?;
     let m0 = particula::measure(&job.plan, &x0, &d0)?;
     let mut watch = particula::Watch::start(sim)?;
+    // Time spent reading the state back and checking it (not in ms/step).
+    let mut watch_time = Duration::ZERO;
     if !out.json {
         report::header(&job.label, &job.plan, sim);
     }
@@ -613,7 +615,10 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
             preflight::time_estimate(clock.elapsed(), steps);
         }
         done = next;
-        if let Some(e) = watch.observe(sim, done)? {
+        let watching = std::time::Instant::now();
+        let seen = watch.observe(sim, done)?;
+        watch_time += watching.elapsed();
+        if let Some(e) = seen {
             bar.suspend(|| eprintln!("particula: unstable: {}", cli_advice(&e)));
         }
         if let Some(p) = pictures.as_mut() {
@@ -649,6 +654,7 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
     .with_stability(
         watch.stability(),
         event.as_ref().map(|e| (e, cli_advice(e))),
+        watch_time,
     );
     if out.json {
         println!("{}", summary.json());

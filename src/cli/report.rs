@@ -163,18 +163,24 @@ impl Summary {
 
     /// Adds the run's stability class (and, when not stable, what the
     /// watch saw, the step, and what to change: `advice`, in the program's
-    /// flags) to the table and the JSON.
+    /// flags) to the table and the JSON, with the time the watch took.
     pub fn with_stability(
         mut self,
         class: particula::Stability,
         event: Option<(&particula::core::watch::Event, String)>,
+        watch_time: std::time::Duration,
     ) -> Self {
         let text = match &event {
             Some((_, advice)) => advice.clone(),
             None => class.name().to_string(),
         };
-        self.rows.push(("stability".into(), text));
+        let ms = watch_time.as_secs_f64() * 1e3;
+        self.rows.push((
+            "stability".into(),
+            format!("{text} (watch: {ms:.1} ms in all)"),
+        ));
         self.json["stability"] = json!(class.name());
+        self.json["watch_ms"] = json!(ms);
         self.json["stability_event"] = match event {
             Some((e, advice)) => json!({
                 "class": e.stability.name(),
