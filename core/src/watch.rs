@@ -87,7 +87,10 @@ impl fmt::Display for Event {
     }
 }
 
-/// The live watch over one run; see the module documentation.
+/// The live watch over one run; see the module documentation. Its energy
+/// bound is for a passive scene: pinned particles moved by
+/// [`Backend::set_kinematic`] do work on the others, which it would call a
+/// blow-up.
 #[derive(Clone, Debug)]
 pub struct Watch {
     plan: Plan,
