@@ -573,6 +573,7 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
     let mut watch = particula::Watch::start(sim)?;
     // Time spent reading the state back and checking it (not in ms/step).
     let mut watch_time = Duration::ZERO;
+    let mut stepping = Duration::ZERO;
     if !out.json {
         report::header(&job.label, &job.plan, sim);
     }
@@ -615,9 +616,19 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
             preflight::time_estimate(clock.elapsed(), steps);
         }
         done = next;
-        let watching = std::time::Instant::now();
-        let seen = watch.observe(sim, done)?;
-        watch_time += watching.elapsed();
+        stepping += clock.elapsed();
+        // The watch reads the state back and measures it (a contact
+        // search): at most WATCH_SHARE of the stepping time, and always at
+        // the end.
+        let due = done == steps || watch_time.as_secs_f64() <= WATCH_SHARE * stepping.as_secs_f64();
+        let seen = if due {
+            let watching = std::time::Instant::now();
+            let seen = watch.observe(sim, done)?;
+            watch_time += watching.elapsed();
+            seen
+        } else {
+            None
+        };
         if let Some(e) = seen {
             bar.suspend(|| eprintln!("particula: unstable: {}", cli_advice(&e)));
         }
@@ -694,6 +705,9 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         _ => Ok(ExitCode::SUCCESS),
     }
 }
+
+/// Largest share of a run's stepping time the stability watch may take.
+const WATCH_SHARE: f64 = 0.05;
 
 /// A watch event with the advice in this program's flags.
 fn cli_advice(e: &particula::core::watch::Event) -> String {
