@@ -38,6 +38,8 @@ pub mod scene_file;
 pub mod scenes;
 pub mod state;
 pub mod tune;
+pub mod warnings;
+pub mod watch;
 
 pub use advice::{SubstepAdvice, SubstepMotion, MAX_MOVE_FRACTION};
 pub use backend::{Backend, BackendError, Capabilities, StepStats};
@@ -51,3 +53,4 @@ pub use real::{Real, Vector};
 pub use scene::*;
 pub use scene_file::{Assign, Generator, Region, SceneFile, Select, Selector};
 pub use tune::{tune, Target, Tuned};
+pub use watch::Watch;

@@ -14,7 +14,7 @@ pub struct Run<'a> {
     /// (`particula::metrics::Tracker`): the same figures, under the same
     /// names, as a library user gets.
     pub summary: &'a particula::Summary,
-    /// Steps between the sampled states.
+    /// Steps between the sampled states (on average).
     pub sample_every: u64,
     pub hash: u64,
     pub total_steps: u64,
@@ -230,7 +230,7 @@ impl Summary {
             },
         ));
         let over = format!(
-            "max over {} states (every {} steps) / final",
+            "max over {} states (about every {} steps) / final",
             m.samples, r.sample_every
         );
         rows.extend([
@@ -302,6 +302,40 @@ impl Summary {
             "state_hash": format!("{:016x}", r.hash),
         });
         Summary { rows, json }
+    }
+
+    /// Adds the run's stability class (and, when not stable, what the
+    /// watch saw, the step, and what to change: `advice`, in the program's
+    /// flags) to the table and the JSON, with the time the watch took.
+    pub fn with_stability(
+        mut self,
+        class: particula::Stability,
+        event: Option<(&particula::core::watch::Event, String)>,
+        watch_time: std::time::Duration,
+    ) -> Self {
+        let text = match &event {
+            Some((_, advice)) => advice.clone(),
+            None => class.name().to_string(),
+        };
+        let ms = watch_time.as_secs_f64() * 1e3;
+        self.rows.push((
+            "stability".into(),
+            format!("{text} (watch: {ms:.1} ms in all)"),
+        ));
+        self.json["stability"] = json!(class.name());
+        self.json["watch_ms"] = json!(ms);
+        self.json["stability_event"] = match event {
+            Some((e, advice)) => json!({
+                "class": e.stability.name(),
+                "step": e.step,
+                "time": e.time,
+                "detail": e.detail,
+                "substeps_advised": e.substeps,
+                "message": advice,
+            }),
+            None => serde_json::Value::Null,
+        };
+        self
     }
 
     /// A two-column text table.
