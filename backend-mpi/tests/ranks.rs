@@ -458,7 +458,7 @@ fn main() {
         let mut col = jacobi(scenes::cloth(4));
         col.solver.order = Order::Coloured;
         let multi = scenes::granular_box(50, GridStrategy::MultiCell);
-        for (s, option) in [(gs, "order"), (col, "order"), (multi, "MultiCell")] {
+        for (s, option) in [(gs, "order"), (col, "order"), (multi, "strategy multi")] {
             match MpiBackend::new(&s.validate().map_err(|e| e.to_string())?) {
                 Err(BackendError::Unsupported { option: o, .. }) if o.contains(option) => {
                     refused.push(o)

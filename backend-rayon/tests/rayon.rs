@@ -197,7 +197,7 @@ fn gauss_seidel_is_unsupported_when_anything_relaxes() {
     match RayonBackend::new(&p) {
         Err(BackendError::Unsupported { backend, option }) => {
             assert_eq!(backend, "rayon");
-            assert!(option.contains("GaussSeidel"), "{option}");
+            assert!(option.contains("gauss-seidel"), "{option}");
         }
         other => panic!("expected Unsupported, got {other:?}"),
     }
