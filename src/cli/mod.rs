@@ -234,6 +234,8 @@ enum GridArg {
     Multi,
     #[value(alias = "sorted_cells", alias = "sorted-cells", alias = "SortedCells")]
     Sorted,
+    /// The backend chooses (`GridStrategy::Auto`).
+    Auto,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug)]
@@ -265,6 +267,7 @@ impl GridArg {
             GridArg::Linked => GridStrategy::LinkedCells,
             GridArg::Multi => GridStrategy::MultiCell,
             GridArg::Sorted => GridStrategy::SortedCells,
+            GridArg::Auto => GridStrategy::Auto,
         }
     }
 }
