@@ -10,7 +10,7 @@
 //! Each case is first run for a warm-up (the pile falls and settles:
 //! `warm_steps(N)`), then timed; serial and rayon run the same plan from
 //! the same start, alternately, best of `PARTICULA_BENCH_REPS` (default 1).
-//! Knobs: `PARTICULA_BENCH_MAX_N` (default 10⁶), `PARTICULA_BENCH_MIN_N`
+//! Sizes 10³, 10⁴, 5·10⁴, 10⁵, 10⁶; knobs: `PARTICULA_BENCH_MAX_N` (default 10⁶), `PARTICULA_BENCH_MIN_N`
 //! (default 10³), `PARTICULA_BENCH_K` (e.g. `2` or `1,2,4`, the default),
 //! `PARTICULA_BENCH_WARM` (warm-up steps, overriding the default policy);
 //! `PARTICULA_BENCH_ONE_CELL=1` runs only the 10⁴-particles-in-one-cell
@@ -148,7 +148,7 @@ fn main() {
     );
     println!("| N | k | backend | ms/step | ns/particle-step | pair tests/s/core | max penetration (of r) | bytes/particle |");
     println!("|---:|---:|---|---:|---:|---:|---:|---:|");
-    for n in [1_000usize, 10_000, 100_000, 1_000_000] {
+    for n in [1_000usize, 10_000, 50_000, 100_000, 1_000_000] {
         if n < min_n || n > max_n {
             continue;
         }

@@ -14,7 +14,8 @@
 //! the serial backend, chunks on the rayon pool, own and ghost runs on an
 //! MPI rank.
 
-use crate::cells::{Grid, Sorted};
+use crate::cells::{Grid, Layout, Sorted};
+use crate::lanes::{fill, Isa, LaneBuffers, LanePass};
 use crate::math::{pair_correction_a, PairEnd, PairKind};
 use crate::real::{Real, Vector};
 use crate::scene::Attribute;
@@ -384,7 +385,7 @@ impl<'a, R: Real> ContactPass<'a, R> {
 /// particles of that cell (contiguous in cell order). At most 27 (one per
 /// neighbour cell; the dense layout gives 9 rows).
 #[derive(Default)]
-struct Ranges {
+pub(crate) struct Ranges {
     cell: Option<glam::IVec3>,
     len: usize,
     list: [(u32, u32); 27],
@@ -392,12 +393,12 @@ struct Ranges {
 
 impl Ranges {
     #[inline]
-    fn list(&self) -> &[(u32, u32)] {
+    pub(crate) fn list(&self) -> &[(u32, u32)] {
         &self.list[..self.len]
     }
 
     #[inline]
-    fn update<R: Real>(&mut self, g: &Sorted<R>, i: usize) {
+    pub(crate) fn update<R: Real>(&mut self, g: &Sorted<R>, i: usize) {
         let c = g.cell_of(i);
         if self.cell != Some(c) {
             let mut len = 0;
@@ -589,6 +590,30 @@ impl<R: Real> JacobiBuffers<R> {
             ..
         } = state;
         let n = x.len();
+        if let Grid::Sorted(g) = grid {
+            if matches!(grid.layout(), Some(Layout::Dense { .. })) {
+                let averaging = self.counts.is_some();
+                let pc = lane_pass(
+                    &mut self.lanes,
+                    self.isa,
+                    schedule,
+                    (g, radius, inv_mass, user_of),
+                    (x, disp),
+                    (omega, max_sep, averaging),
+                );
+                // A hashed layout later starts from a fresh list.
+                self.stale = true;
+                stats.pair_tests += pc.tests;
+                stats.contacts += pc.contacts;
+                return;
+            }
+        }
+        if self.dx.len() != n {
+            self.dx.resize(n, R::V::ZERO);
+        }
+        if self.list.is_none() {
+            self.list = self.list_cell.map(|c| NeighbourList::new(n, c));
+        }
         let mut pass = ContactPass {
             grid,
             x,
@@ -672,6 +697,76 @@ impl<R: Real> JacobiBuffers<R> {
     }
 }
 
+/// The Jacobi contact pass in lanes on the dense cell-ordered grid
+/// ([`crate::lanes`]), in three schedule runs: the axis copies of the
+/// previous iterate, the counts c_i (averaging only), and the gather with
+/// the apply fused (it reads only the copies, so it writes `x` and `disp`
+/// of its own slots directly). Returns the own pieces' pair tests and
+/// contacts.
+#[allow(clippy::type_complexity)]
+fn lane_pass<R: Real, S: Schedule>(
+    buf: &mut LaneBuffers<R>,
+    isa: Isa,
+    schedule: &S,
+    (grid, radius, inv_mass, user_of): (&Sorted<R>, &Attribute<R>, &Attribute<R>, Option<&[u32]>),
+    (x, disp): (&mut Vec<R::V>, &mut Vec<R::V>),
+    (omega, max_sep, averaging): (R, R, bool),
+) -> PassCounts {
+    let n = x.len();
+    for v in [&mut buf.x, &mut buf.y, &mut buf.z] {
+        v.resize(n, R::ZERO);
+    }
+    buf.counts.resize(if averaging { n } else { 0 }, R::ZERO);
+    let LaneBuffers {
+        x: xs,
+        y: ys,
+        z: zs,
+        counts,
+    } = buf;
+    let xr = &**x;
+    schedule.run(
+        n,
+        (xs.as_mut_slice(), (ys.as_mut_slice(), zs.as_mut_slice())),
+        |r, (a, (b, c)), _| fill(xr, r.start, a, b, c),
+        |_, _| (),
+        (),
+    );
+    let pass = LanePass {
+        grid,
+        x: xs,
+        y: ys,
+        z: zs,
+        radius,
+        inv_mass,
+        user_of,
+        omega,
+        isa,
+    };
+    if averaging {
+        schedule.run(
+            n,
+            counts.as_mut_slice(),
+            |r, c, _| pass.count(r, c),
+            |_, _| (),
+            (),
+        );
+    }
+    let counts = averaging.then_some(counts.as_slice());
+    schedule.run(
+        n,
+        (x.as_mut_slice(), disp.as_mut_slice()),
+        |r, (x, d), own| {
+            if own {
+                pass.gather_apply(r, counts, x, d, max_sep)
+            } else {
+                PassCounts::default()
+            }
+        },
+        |a, b| a + b,
+        PassCounts::default(),
+    )
+}
+
 /// Adds the corrections of a pass to positions and displacements
 /// (docs/MODEL.md §3: every correction also enters `d`, its separating part
 /// limited to `max_sep` per substep, §4.5 and
@@ -732,30 +827,43 @@ impl<V: Vector> Accum<V> {
 }
 
 /// Buffers of a backend's Jacobi contact stage, kept between passes (no
-/// allocation once warm): one correction per particle, the counts c_i
-/// under averaging, and the candidate list with `SortedCells`. O(N), no
-/// per-contact storage.
+/// allocation once warm). On the dense cell-ordered grid the pass runs in
+/// lanes ([`crate::lanes`]): axis copies of the positions and the counts
+/// c_i as reals. Otherwise one correction per particle, the counts c_i
+/// under averaging, and with `SortedCells` in its hashed layout the
+/// candidate list (allocated on first use). O(N), no per-contact storage.
 #[derive(Debug)]
 pub struct JacobiBuffers<R: Real> {
-    /// Δx per particle of the current pass ([`ContactPass::gather`]).
+    /// Δx per particle of the current pass ([`ContactPass::gather`]; empty
+    /// until a pass outside the dense layout needs it).
     pub dx: Vec<R::V>,
     /// c_i per particle ([`ContactPass::count`]), with averaging only.
     pub counts: Option<Vec<u32>>,
-    /// The substep's candidate list (`SortedCells` only).
+    /// The substep's candidate list (`SortedCells`, hashed layout only).
     pub list: Option<NeighbourList<R>>,
+    /// The cell edge of the list, when the grid is `SortedCells`.
+    list_cell: Option<R>,
     /// The list belongs to an older grid (new slots): rebuild it.
     pub stale: bool,
+    /// The lane pass's buffers (dense `SortedCells`).
+    pub lanes: LaneBuffers<R>,
+    /// Which compiled variant of the lane kernels runs.
+    pub isa: Isa,
 }
 
 impl<R: Real> JacobiBuffers<R> {
     /// Buffers for `n` particles; `list_cell` is the cell edge when the grid
-    /// is `SortedCells` (then a candidate list is kept).
+    /// is `SortedCells` (then a candidate list is kept for its hashed
+    /// layout).
     pub fn new(n: usize, averaging: bool, list_cell: Option<R>) -> Self {
         JacobiBuffers {
-            dx: vec![R::V::ZERO; n],
+            dx: Vec::new(),
             counts: averaging.then(|| vec![0; n]),
-            list: list_cell.map(|c| NeighbourList::new(n, c)),
+            list: None,
+            list_cell,
             stale: true,
+            lanes: LaneBuffers::default(),
+            isa: Isa::default(),
         }
     }
 
@@ -764,6 +872,7 @@ impl<R: Real> JacobiBuffers<R> {
         self.dx.capacity() * std::mem::size_of::<R::V>()
             + self.counts.as_ref().map_or(0, |c| c.capacity() * 4)
             + self.list.as_ref().map_or(0, |l| l.bytes())
+            + self.lanes.bytes()
     }
 }
 

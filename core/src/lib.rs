@@ -27,6 +27,7 @@ pub mod contact;
 pub mod graph;
 pub mod grid;
 pub mod host;
+pub mod lanes;
 pub mod math;
 pub mod metrics;
 pub mod pipeline;

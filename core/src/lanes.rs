@@ -1,0 +1,728 @@
+//! The Jacobi contact pass in lanes on the dense cell-ordered grid
+//! (docs/MODEL.md §4.2, §5.4).
+//!
+//! With [`crate::cells::Layout::Dense`] the state is in cell order, x
+//! fastest, so the 27 neighbour cells of a particle are 9 contiguous slot
+//! ranges (rows of 3 cells along x). This module walks those ranges
+//! directly, [`LANES`] candidates at a time over a structure-of-arrays copy
+//! of the positions ([`LaneBuffers`]), with a mask for a range's tail and
+//! for the particle itself — no per-substep candidate list, no copy per
+//! cell. Each lane keeps its own partial sums; the [`LANES`] partial sums
+//! are reduced once per particle in a fixed tree order, so a particle's
+//! correction depends only on its ranges' contents, not on how the slots
+//! are cut into pieces: the serial, rayon and MPI schedules give the same
+//! bits.
+//!
+//! The pair projection is docs/MODEL.md §3 with one square root and one
+//! division per pair (§5.4):
+//! `Δx_i = δ · w_i·(L − L0)·s / (w_i + w_j)·L`, δ = x_j − x_i, L = |δ|,
+//! s = ω / max(c_i, c_j) under averaging (§4.3) and 1 without (ω then
+//! multiplies the particle's sum). Square root and division are correctly
+//! rounded IEEE operations on every instruction set, and nothing is fused,
+//! so the portable code and every dispatched variant give the same bits.
+//! Coincident pairs (L² ≤ [`Real::TINY_L2`]) take the scalar
+//! [`crate::math::pair_correction_a`] with its hashed normal.
+//!
+//! The kernels are compiled once for the build's baseline (`portable`) and,
+//! through the `multiversion` crate, for AVX-512 and AVX2 on x86-64 (NEON
+//! is aarch64's baseline); [`Isa::Dispatched`] picks the widest the
+//! running CPU has, once per process.
+
+use crate::cells::Sorted;
+use crate::contact::{PassCounts, Ranges};
+use crate::math::{contact_displacement, pair_correction_a, PairEnd, PairKind};
+use crate::real::{Real, Vector};
+use crate::scene::Attribute;
+use multiversion::multiversion;
+use std::ops::Range;
+
+/// Candidates evaluated together: 8 (one AVX2 register of f32, half an
+/// AVX-512 one; a row of 3 cells holds about 4 particles in a settled
+/// pile, so wider lanes would mostly be masked).
+pub const LANES: usize = 8;
+
+/// Which compiled variant of the lane kernels runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Isa {
+    /// The widest variant the running CPU supports (AVX-512, AVX2, else
+    /// the portable code), detected once.
+    #[default]
+    Dispatched,
+    /// The code compiled for the build's baseline target only.
+    Portable,
+}
+
+/// Structure-of-arrays buffers of the lane pass, by state slot: the
+/// positions of the previous iterate per axis and, under averaging, the
+/// counts c_i as reals (small integers, exact).
+#[derive(Debug, Default)]
+pub struct LaneBuffers<R> {
+    /// x coordinates.
+    pub x: Vec<R>,
+    /// y coordinates.
+    pub y: Vec<R>,
+    /// z coordinates.
+    pub z: Vec<R>,
+    /// c_i of docs/MODEL.md §4.3 (averaging only; else empty).
+    pub counts: Vec<R>,
+}
+
+impl<R: Real> LaneBuffers<R> {
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        (self.x.capacity() + self.y.capacity() + self.z.capacity() + self.counts.capacity())
+            * std::mem::size_of::<R>()
+    }
+}
+
+/// Copies `x` (slots `off..off + xs.len()`) into the axis slices.
+pub fn fill<V: Vector>(x: &[V], off: usize, xs: &mut [V::S], ys: &mut [V::S], zs: &mut [V::S]) {
+    for (k, p) in x[off..off + xs.len()].iter().enumerate() {
+        xs[k] = p.get(0);
+        ys[k] = p.get(1);
+        zs[k] = p.get(2);
+    }
+}
+
+/// [`LANES`] consecutive values of `v` from `s`, `pad` past its end.
+#[inline(always)]
+fn load<T: Copy>(v: &[T], s: usize, pad: T) -> [T; LANES] {
+    match v.get(s..s + LANES) {
+        Some(c) => {
+            let mut a = [pad; LANES];
+            a.copy_from_slice(c);
+            a
+        }
+        None => {
+            let mut a = [pad; LANES];
+            let tail = &v[s.min(v.len())..];
+            a[..tail.len()].copy_from_slice(tail);
+            a
+        }
+    }
+}
+
+/// A per-particle attribute as the kernels read it: one value for all
+/// (read once) or one per slot (read as lanes).
+trait Col<R: Real>: Copy + Sync {
+    fn one(self, k: usize) -> R;
+    fn lanes(self, s: usize) -> [R; LANES];
+}
+
+#[derive(Clone, Copy)]
+struct Uniform<R>(R);
+
+impl<R: Real> Col<R> for Uniform<R> {
+    #[inline(always)]
+    fn one(self, _: usize) -> R {
+        self.0
+    }
+    #[inline(always)]
+    fn lanes(self, _: usize) -> [R; LANES] {
+        [self.0; LANES]
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Per<'a, R>(&'a [R]);
+
+impl<R: Real> Col<R> for Per<'_, R> {
+    #[inline(always)]
+    fn one(self, k: usize) -> R {
+        self.0[k]
+    }
+    #[inline(always)]
+    fn lanes(self, s: usize) -> [R; LANES] {
+        load(self.0, s, R::ZERO)
+    }
+}
+
+/// What one lane pass reads: the grid, the axis slices of the previous
+/// iterate, the attributes, the slot → user map and ω.
+#[derive(Clone, Copy, Debug)]
+pub struct LanePass<'a, R: Real> {
+    /// The dense cell-ordered grid of this substep.
+    pub grid: &'a Sorted<R>,
+    /// Positions of the previous iterate, per axis, state order.
+    pub x: &'a [R],
+    /// y.
+    pub y: &'a [R],
+    /// z.
+    pub z: &'a [R],
+    /// Radii, state order.
+    pub radius: &'a Attribute<R>,
+    /// Inverse masses, state order.
+    pub inv_mass: &'a Attribute<R>,
+    /// State index → user index (the coincident-pair normal).
+    pub user_of: Option<&'a [u32]>,
+    /// Relaxation factor ω.
+    pub omega: R,
+    /// The kernel variant.
+    pub isa: Isa,
+}
+
+/// Runs `$body` with `$r` and `$w` bound to the monomorphised attribute
+/// readers (uniform values are read once, per-particle ones as lanes).
+macro_rules! with_cols {
+    ($pass:expr, |$r:ident, $w:ident| $body:expr) => {
+        match ($pass.radius, $pass.inv_mass) {
+            (Attribute::Uniform(a), Attribute::Uniform(b)) => {
+                let ($r, $w) = (Uniform(*a), Uniform(*b));
+                $body
+            }
+            (Attribute::Uniform(a), Attribute::PerParticle(b)) => {
+                let ($r, $w) = (Uniform(*a), Per(b.as_slice()));
+                $body
+            }
+            (Attribute::PerParticle(a), Attribute::Uniform(b)) => {
+                let ($r, $w) = (Per(a.as_slice()), Uniform(*b));
+                $body
+            }
+            (Attribute::PerParticle(a), Attribute::PerParticle(b)) => {
+                let ($r, $w) = (Per(a.as_slice()), Per(b.as_slice()));
+                $body
+            }
+        }
+    };
+}
+
+impl<R: Real> LanePass<'_, R> {
+    /// Writes `out[i − range.start]` = c_i (docs/MODEL.md §4.3) as a real:
+    /// the candidates overlapping particle i (L² < (r_i + r_j)²) with
+    /// w_i + w_j > 0, the same test as [`crate::contact::ContactPass::count`].
+    pub fn count(&self, range: Range<usize>, out: &mut [R]) {
+        with_cols!(self, |r, w| match self.isa {
+            Isa::Portable => count_body(self, range, out, r, w),
+            Isa::Dispatched => count_dispatched(self, range, out, r, w),
+        })
+    }
+
+    /// The Jacobi contact correction of every particle of `range`
+    /// (docs/MODEL.md §4.2), added at once to its position and displacement
+    /// (`x`, `d`: that range's slots; the pass reads only the axis slices,
+    /// so writing the state is safe), the displacement's separating part
+    /// limited to `max_sep` (§4.5). `counts`: c_i of every slot under
+    /// averaging ([`LanePass::count`]). Returns the pair tests and contacts
+    /// counted from the lower slot of each pair.
+    pub fn gather_apply(
+        &self,
+        range: Range<usize>,
+        counts: Option<&[R]>,
+        x: &mut [R::V],
+        d: &mut [R::V],
+        max_sep: R,
+    ) -> PassCounts {
+        let out = Out { x, d, max_sep };
+        with_cols!(self, |r, w| match (self.isa, counts) {
+            (Isa::Portable, None) => gather_body(self, range, NoCounts, out, r, w),
+            (Isa::Portable, Some(c)) => gather_body(self, range, Counts(c), out, r, w),
+            (Isa::Dispatched, None) => gather_dispatched(self, range, NoCounts, out, r, w),
+            (Isa::Dispatched, Some(c)) => gather_dispatched(self, range, Counts(c), out, r, w),
+        })
+    }
+
+    #[inline(always)]
+    fn id(&self, k: usize) -> u32 {
+        self.user_of.map_or(k as u32, |u| u[k])
+    }
+}
+
+/// Where the gather writes: positions and displacements of its range.
+struct Out<'o, V: Vector> {
+    x: &'o mut [V],
+    d: &'o mut [V],
+    max_sep: V::S,
+}
+
+/// The averaging divisor of a pair: none (ω applied to the sum) or
+/// ω / max(c_i, c_j).
+trait Divisor<R: Real>: Copy {
+    const AVERAGING: bool;
+    fn one(self, k: usize) -> R;
+    fn lanes(self, s: usize) -> [R; LANES];
+}
+
+#[derive(Clone, Copy)]
+struct NoCounts;
+
+impl<R: Real> Divisor<R> for NoCounts {
+    const AVERAGING: bool = false;
+    #[inline(always)]
+    fn one(self, _: usize) -> R {
+        R::ONE
+    }
+    #[inline(always)]
+    fn lanes(self, _: usize) -> [R; LANES] {
+        [R::ONE; LANES]
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Counts<'a, R>(&'a [R]);
+
+impl<R: Real> Divisor<R> for Counts<'_, R> {
+    const AVERAGING: bool = true;
+    #[inline(always)]
+    fn one(self, k: usize) -> R {
+        self.0[k]
+    }
+    #[inline(always)]
+    fn lanes(self, s: usize) -> [R; LANES] {
+        load(self.0, s, R::ONE)
+    }
+}
+
+#[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma",))]
+fn count_dispatched<R: Real, A: Col<R>, B: Col<R>>(
+    p: &LanePass<'_, R>,
+    range: Range<usize>,
+    out: &mut [R],
+    rad: A,
+    w: B,
+) {
+    count_body(p, range, out, rad, w)
+}
+
+#[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma",))]
+fn gather_dispatched<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
+    p: &LanePass<'_, R>,
+    range: Range<usize>,
+    cs: C,
+    out: Out<'_, R::V>,
+    rad: A,
+    w: B,
+) -> PassCounts {
+    gather_body(p, range, cs, out, rad, w)
+}
+
+#[inline(always)]
+fn count_body<R: Real, A: Col<R>, B: Col<R>>(
+    p: &LanePass<'_, R>,
+    range: Range<usize>,
+    out: &mut [R],
+    rad: A,
+    w: B,
+) {
+    let (xs, ys, zs) = (p.x, p.y, p.z);
+    let mut ranges = Ranges::default();
+    for (o, i) in out.iter_mut().zip(range) {
+        ranges.update(p.grid, i);
+        let (xi, yi, zi, ri, wi) = (xs[i], ys[i], zs[i], rad.one(i), w.one(i));
+        let mut c = [0u32; LANES];
+        for &(s0, s1) in ranges.list() {
+            let (s0, s1) = (s0 as usize, s1 as usize);
+            let mut s = s0;
+            while s < s1 {
+                let (xj, yj, zj) = (
+                    load(xs, s, R::ZERO),
+                    load(ys, s, R::ZERO),
+                    load(zs, s, R::ZERO),
+                );
+                let (rj, wj) = (rad.lanes(s), w.lanes(s));
+                for l in 0..LANES {
+                    let j = s + l;
+                    let (dx, dy, dz) = (xj[l] - xi, yj[l] - yi, zj[l] - zi);
+                    // The operands of Vector::dot: (x² + y²) + z².
+                    let l2 = dx * dx + dy * dy + dz * dz;
+                    let rest = ri + rj[l];
+                    let hit = (j < s1) & (j != i) & (l2 < rest * rest) & (wi + wj[l] > R::ZERO);
+                    c[l] += hit as u32;
+                }
+                s += LANES;
+            }
+        }
+        *o = R::from_f64(c.iter().sum::<u32>() as f64);
+    }
+}
+
+/// The sum of the lanes in a fixed tree order.
+#[inline(always)]
+fn reduce<R: Real>(v: [R; LANES]) -> R {
+    ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]))
+}
+
+#[inline(always)]
+fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
+    p: &LanePass<'_, R>,
+    range: Range<usize>,
+    cs: C,
+    out: Out<'_, R::V>,
+    rad: A,
+    w: B,
+) -> PassCounts {
+    let (xs, ys, zs) = (p.x, p.y, p.z);
+    let omega = p.omega;
+    let mut ranges = Ranges::default();
+    let mut pc = PassCounts::default();
+    let Out { x, d, max_sep } = out;
+    for (k, i) in range.enumerate() {
+        ranges.update(p.grid, i);
+        let (xi, yi, zi, ri, wi) = (xs[i], ys[i], zs[i], rad.one(i), w.one(i));
+        let ci = cs.one(i);
+        let free = wi > R::ZERO;
+        // ω enters each pair's numerator under averaging, the sum otherwise.
+        let wi_num = if C::AVERAGING { wi * omega } else { wi };
+        let (mut sx, mut sy, mut sz) = ([R::ZERO; LANES], [R::ZERO; LANES], [R::ZERO; LANES]);
+        let mut contacts = [0u32; LANES];
+        let mut extra = R::V::ZERO;
+        for &(s0, s1) in ranges.list() {
+            let (s0, s1) = (s0 as usize, s1 as usize);
+            // Partners after i are the slots after i (cell order).
+            pc.tests += s1.saturating_sub(s0.max(i + 1)) as u64;
+            let mut s = s0;
+            while s < s1 {
+                let (xj, yj, zj) = (
+                    load(xs, s, R::ZERO),
+                    load(ys, s, R::ZERO),
+                    load(zs, s, R::ZERO),
+                );
+                let (rj, wj, cj) = (rad.lanes(s), w.lanes(s), cs.lanes(s));
+                let mut coincident = false;
+                for l in 0..LANES {
+                    let j = s + l;
+                    let (dx, dy, dz) = (xj[l] - xi, yj[l] - yi, zj[l] - zi);
+                    let l2 = dx * dx + dy * dy + dz * dz;
+                    let rest = ri + rj[l];
+                    let ws = wi + wj[l];
+                    let touch = (j < s1) & (j != i) & (l2 < rest * rest) & (ws > R::ZERO);
+                    contacts[l] += (touch & (j > i)) as u32;
+                    let apart = l2 > R::TINY_L2;
+                    coincident |= touch & free & !apart;
+                    // docs/MODEL.md §5.4: w_i(L − L0)s / ((w_i + w_j)L),
+                    // one sqrt and one division; masked lanes may divide
+                    // by zero, and are selected away.
+                    let len = l2.sqrt();
+                    let cmax = if C::AVERAGING { ci.max(cj[l]) } else { R::ONE };
+                    let f = wi_num * (len - rest) / (ws * len * cmax);
+                    let f = if touch & free & apart { f } else { R::ZERO };
+                    sx[l] += dx * f;
+                    sy[l] += dy * f;
+                    sz[l] += dz * f;
+                }
+                if coincident {
+                    extra += coincident_terms(p, i, s, s1, &rad, &w, &cs);
+                }
+                s += LANES;
+            }
+        }
+        pc.contacts += contacts.iter().map(|&c| c as u64).sum::<u64>();
+        let mut c = R::V::new(reduce(sx), reduce(sy), reduce(sz)) + extra;
+        if !C::AVERAGING {
+            c = c * omega;
+        }
+        x[k] += c;
+        d[k] = contact_displacement(d[k], c, max_sep);
+    }
+    pc
+}
+
+/// The coincident pairs of particle `i` among the lanes from slot `s`
+/// (before `s1`): [`pair_correction_a`] with its hashed normal, scaled as
+/// the lanes are (rare: centres within 1e-15 m in f32).
+#[cold]
+#[inline(never)]
+fn coincident_terms<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
+    p: &LanePass<'_, R>,
+    i: usize,
+    s: usize,
+    s1: usize,
+    rad: &A,
+    w: &B,
+    cs: &C,
+) -> R::V {
+    let at = |k: usize| R::V::new(p.x[k], p.y[k], p.z[k]);
+    let (xi, ri, wi) = (at(i), rad.one(i), w.one(i));
+    let mut sum = R::V::ZERO;
+    for j in (s..s1.min(s + LANES)).filter(|&j| j != i) {
+        let (xj, rest, wj) = (at(j), ri + rad.one(j), w.one(j));
+        let dl = xj - xi;
+        if dl.dot(dl) > R::TINY_L2 || wi + wj <= R::ZERO || dl.dot(dl) >= rest * rest {
+            continue;
+        }
+        if let Some(c) = pair_correction_a(
+            PairKind::Contact,
+            PairEnd::new(xi, wi, p.id(i)),
+            PairEnd::new(xj, wj, p.id(j)),
+            rest,
+        ) {
+            sum += if C::AVERAGING {
+                c * (p.omega / cs.one(i).max(cs.one(j)))
+            } else {
+                c
+            };
+        }
+    }
+    sum
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cells::{Grid, Layout};
+    use crate::contact::ContactPass;
+    use crate::rng::SplitMix64;
+    use crate::scene::GridStrategy;
+    use crate::state::State;
+    use glam::DVec3;
+
+    /// A dense random cloud (many overlaps) in f64, radii 0.2–0.35, every
+    /// 17th particle pinned; `uniform`: one radius and mass for all.
+    fn cloud(n: usize, seed: u64, uniform: bool) -> State<f64> {
+        let mut rng = SplitMix64::new(seed);
+        let x = (0..n)
+            .map(|_| {
+                DVec3::new(
+                    rng.range(0.0, 4.0),
+                    rng.range(0.0, 4.0),
+                    rng.range(0.0, 4.0),
+                )
+            })
+            .collect();
+        let (radius, inv_mass) = if uniform {
+            (Attribute::Uniform(0.3), Attribute::Uniform(1.0))
+        } else {
+            (
+                Attribute::PerParticle((0..n).map(|_| rng.range(0.2, 0.35)).collect()),
+                Attribute::PerParticle(
+                    (0..n)
+                        .map(|k| {
+                            if k % 17 == 0 {
+                                0.0
+                            } else {
+                                rng.range(0.2, 5.0)
+                            }
+                        })
+                        .collect(),
+                ),
+            )
+        };
+        State {
+            x,
+            disp: vec![DVec3::ZERO; n],
+            radius,
+            inv_mass,
+            origin: DVec3::ZERO,
+        }
+    }
+
+    fn to_f32(st: &State<f64>) -> State<f32> {
+        let attr = |a: &Attribute<f64>| match a {
+            Attribute::Uniform(v) => Attribute::Uniform(*v as f32),
+            Attribute::PerParticle(v) => {
+                Attribute::PerParticle(v.iter().map(|&v| v as f32).collect())
+            }
+        };
+        State {
+            x: st.x.iter().map(|p| p.as_vec3()).collect(),
+            disp: vec![glam::Vec3::ZERO; st.len()],
+            radius: attr(&st.radius),
+            inv_mass: attr(&st.inv_mass),
+            origin: DVec3::ZERO,
+        }
+    }
+
+    /// The lane pass over every slot from `st` (a copy: x and d receive
+    /// the corrections), returning the corrections and the counts.
+    fn lanes<R: Real>(
+        st: &State<R>,
+        g: &Grid<R>,
+        averaging: bool,
+        omega: R,
+        isa: Isa,
+    ) -> (Vec<R::V>, PassCounts) {
+        let Grid::Sorted(sorted) = g else {
+            unreachable!()
+        };
+        let n = st.len();
+        let (mut xs, mut ys, mut zs) = (vec![R::ZERO; n], vec![R::ZERO; n], vec![R::ZERO; n]);
+        fill(&st.x, 0, &mut xs, &mut ys, &mut zs);
+        let pass = LanePass {
+            grid: sorted,
+            x: &xs,
+            y: &ys,
+            z: &zs,
+            radius: &st.radius,
+            inv_mass: &st.inv_mass,
+            user_of: g.slots().user_of,
+            omega,
+            isa,
+        };
+        let counts = averaging.then(|| {
+            let mut c = vec![R::ZERO; n];
+            pass.count(0..n, &mut c);
+            c
+        });
+        let (mut x, mut d) = (st.x.clone(), vec![R::V::ZERO; n]);
+        let pc = pass.gather_apply(
+            0..n,
+            counts.as_deref(),
+            &mut x,
+            &mut d,
+            R::from_f64(f64::INFINITY),
+        );
+        (d, pc)
+    }
+
+    /// The lane pass against the scalar gather ([`ContactPass::gather`]) on
+    /// the same grid: the same pairs, each term rounded differently and
+    /// summed in another order. Bound per particle (docs/MODEL.md §5.4):
+    /// both forms share L² and L − L0 bit for bit; after that each rounds a
+    /// term in at most 6 operations (ε/2 each) and sums c_i terms in its own
+    /// order (≤ (c_i − 1)·ε·Σ|term| each), so
+    /// |Δ_lanes − Δ_scalar| ≤ (6 + 2·c_i)·ε·Σ_j |term_j|. It bites: the
+    /// bound is far below each contact's largest term, so a lane kernel
+    /// that lost or doubled a particle's strongest pair would fail it.
+    fn agrees_with_scalar<R: Real>(st: &State<R>, averaging: bool, eps: f64) {
+        let n = st.len();
+        let mut st = State {
+            x: st.x.clone(),
+            disp: st.disp.clone(),
+            radius: st.radius.clone(),
+            inv_mass: st.inv_mass.clone(),
+            origin: st.origin,
+        };
+        let mut g = Grid::new(GridStrategy::SortedCells, n, R::from_f64(0.7));
+        g.build(&mut st);
+        assert!(matches!(g.layout(), Some(Layout::Dense { .. })));
+        let omega = R::from_f64(0.9);
+        let pass = ContactPass {
+            grid: &g,
+            x: &st.x,
+            radius: &st.radius,
+            inv_mass: &st.inv_mass,
+            user_of: g.slots().user_of,
+            omega,
+            list: None,
+        };
+        let mut ci = vec![0u32; n];
+        pass.count(0..n, &mut ci);
+        let mut scalar = vec![R::V::ZERO; n];
+        let spc = pass.gather(0..n, averaging.then_some(ci.as_slice()), &mut scalar);
+        let (lane, lpc) = lanes(&st, &g, averaging, omega, Isa::Dispatched);
+        assert_eq!(spc, lpc, "pair tests and contacts");
+        let (mut checked, mut worst) = (0, 0.0f64);
+        for i in 0..n {
+            // Σ|term| and the largest term, from the scalar projection.
+            let (mut sum, mut big) = (0.0f64, 0.0f64);
+            g.for_each_candidate(i, |j| {
+                let rest = st.radius.get(i) + st.radius.get(j);
+                if let Some(c) = pair_correction_a(
+                    PairKind::Contact,
+                    PairEnd::new(
+                        st.x[i],
+                        st.inv_mass.get(i),
+                        pass.user_of.map_or(i as u32, |u| u[i]),
+                    ),
+                    PairEnd::new(
+                        st.x[j],
+                        st.inv_mass.get(j),
+                        pass.user_of.map_or(j as u32, |u| u[j]),
+                    ),
+                    rest,
+                ) {
+                    let s = if averaging {
+                        0.9 / ci[i].max(ci[j]) as f64
+                    } else {
+                        0.9
+                    };
+                    let t = c.to_dvec3().length() * s;
+                    sum += t;
+                    big = big.max(t);
+                }
+            });
+            let bound = (6.0 + 2.0 * ci[i] as f64) * eps * sum;
+            let err = (lane[i].to_dvec3() - scalar[i].to_dvec3()).length();
+            assert!(
+                err <= bound,
+                "slot {i}: |lanes − scalar| = {err:e} > {bound:e}"
+            );
+            if big > 0.0 {
+                assert!(
+                    bound < 1e-3 * big,
+                    "slot {i}: bound {bound:e} too loose for {big:e}"
+                );
+                checked += 1;
+                worst = worst.max(err / bound);
+            }
+        }
+        assert!(
+            checked > n / 2,
+            "the cloud must have contacts ({checked} of {n})"
+        );
+        assert!(worst <= 1.0);
+    }
+
+    #[test]
+    fn lanes_agree_with_the_scalar_gather_within_rounding() {
+        for uniform in [false, true] {
+            let st = cloud(500, 11, uniform);
+            for averaging in [false, true] {
+                agrees_with_scalar(&st, averaging, f64::EPSILON);
+                agrees_with_scalar(&to_f32(&st), averaging, f32::EPSILON as f64);
+            }
+        }
+    }
+
+    #[test]
+    fn portable_and_dispatched_kernels_give_the_same_bits() {
+        for uniform in [false, true] {
+            let mut st = to_f32(&cloud(700, 5, uniform));
+            let mut g = Grid::new(GridStrategy::SortedCells, st.len(), 0.7f32);
+            g.build(&mut st);
+            for averaging in [false, true] {
+                let (a, pa) = lanes(&st, &g, averaging, 1.0, Isa::Portable);
+                let (b, pb) = lanes(&st, &g, averaging, 1.0, Isa::Dispatched);
+                assert_eq!(pa, pb);
+                assert!(a.iter().any(|c| c.length() > 1e-3));
+                let bits = |v: &[glam::Vec3]| -> Vec<[u32; 3]> {
+                    v.iter().map(|p| p.to_array().map(f32::to_bits)).collect()
+                };
+                assert_eq!(
+                    bits(&a),
+                    bits(&b),
+                    "uniform {uniform}, averaging {averaging}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn coincident_pair_takes_the_hashed_normal_as_the_scalar_gather() {
+        // Two particles at one point plus a bystander touching neither:
+        // the lanes route the pair to pair_correction_a (docs/MODEL.md §3).
+        let mut st = State::<f32> {
+            x: vec![
+                glam::Vec3::splat(1.0),
+                glam::Vec3::splat(1.0),
+                glam::Vec3::splat(3.0),
+            ],
+            disp: vec![glam::Vec3::ZERO; 3],
+            radius: Attribute::Uniform(0.25),
+            inv_mass: Attribute::Uniform(1.0),
+            origin: DVec3::ZERO,
+        };
+        let mut g = Grid::new(GridStrategy::SortedCells, 3, 0.5f32);
+        g.build(&mut st);
+        for averaging in [false, true] {
+            let (lane, pc) = lanes(&st, &g, averaging, 1.0, Isa::Dispatched);
+            assert_eq!(pc.contacts, 1);
+            let pass = ContactPass {
+                grid: &g,
+                x: &st.x,
+                radius: &st.radius,
+                inv_mass: &st.inv_mass,
+                user_of: g.slots().user_of,
+                omega: 1.0,
+                list: None,
+            };
+            let mut c = vec![0; 3];
+            pass.count(0..3, &mut c);
+            let mut scalar = vec![glam::Vec3::ZERO; 3];
+            pass.gather(0..3, averaging.then_some(c.as_slice()), &mut scalar);
+            assert_eq!(lane, scalar);
+            let (a, b) = (g.slots().slot(0), g.slots().slot(1));
+            assert!((lane[a].length() - 0.25).abs() < 1e-6, "{:?}", lane[a]);
+            assert_eq!(lane[a], -lane[b]);
+        }
+    }
+}
