@@ -654,6 +654,83 @@ impl<R: Real> Sorted<R> {
         }
     }
 
+    /// Calls `f(row, s0, s1)` for the slot runs holding the candidates of
+    /// slot `i` (i included), `row` = 0 … 8 the row of 3 neighbour cells
+    /// along x (z-major) each run belongs to: one run per row in the dense
+    /// layout, one per non-empty neighbour cell (in x order) in the hashed
+    /// one. Either way a row's runs, concatenated, are the same slots'
+    /// particles in the same order, since a cell keeps its particles in
+    /// user order.
+    #[inline]
+    pub fn for_each_row_run(&self, i: usize, mut f: impl FnMut(usize, usize, usize)) {
+        match self.layout {
+            Layout::Dense { .. } => {
+                if let Some(rows) = self.rows(i) {
+                    for (r, &(s0, s1)) in rows.iter().enumerate() {
+                        if s1 > s0 {
+                            f(r, s0 as usize, s1 as usize);
+                        }
+                    }
+                }
+            }
+            Layout::Hashed { mask } => {
+                let ci = self.cell[i];
+                for (k, &o) in NEIGHBOURS.iter().enumerate() {
+                    let c = offset(ci, o);
+                    let b = cell_hash(c, mask) as usize;
+                    let (s0, s1) = (self.start[b] as usize, self.start[b + 1] as usize);
+                    let mut s = s0;
+                    while s < s1 && self.cell[s] != c {
+                        s += 1;
+                    }
+                    let mut e = s;
+                    while e < s1 && self.cell[e] == c {
+                        e += 1;
+                    }
+                    if e > s {
+                        f(k / 3, s, e);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Whether the last build chose the dense layout.
+    #[inline]
+    pub fn is_dense(&self) -> bool {
+        matches!(self.layout, Layout::Dense { .. })
+    }
+
+    /// The 9 slot ranges (rows of 3 cells along x, z-major) holding the
+    /// candidates of slot `i` (i included) in the dense layout, the same
+    /// ranges in the same order as [`Sorted::for_each_range`] gives, rows
+    /// outside the grid as empty ranges; `None` in the hashed layout.
+    /// Computed with clamps instead of branches (the lane pass asks for
+    /// every particle).
+    #[inline]
+    pub fn rows(&self, i: usize) -> Option<[(u32, u32); 9]> {
+        let Layout::Dense { origin, dims } = self.layout else {
+            return None;
+        };
+        let l = self.cell[i] - origin;
+        let (x0, x1) = ((l.x - 1).max(0), (l.x + 1).min(dims.x - 1));
+        let mut out = [(0u32, 0u32); 9];
+        let mut k = 0;
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                let (z, y) = (l.z + dz, l.y + dy);
+                let inside = (0..dims.z).contains(&z) & (0..dims.y).contains(&y);
+                // An outside row reads row 0 and is emptied.
+                let row = if inside { (z * dims.y + y) * dims.x } else { 0 };
+                let s0 = self.start[(row + x0) as usize];
+                let s1 = self.start[(row + x1 + 1) as usize];
+                out[k] = if inside { (s0, s1) } else { (s0, s0) };
+                k += 1;
+            }
+        }
+        Some(out)
+    }
+
     /// Calls `f(s0, s1)` for the slot ranges that hold the candidates of
     /// slot `i` (i itself included): 9 rows of 3 cells (dense), or the run
     /// of each of the 27 neighbour cells (hashed: a bucket may hold other

@@ -14,7 +14,7 @@
 //! the serial backend, chunks on the rayon pool, own and ghost runs on an
 //! MPI rank.
 
-use crate::cells::{Grid, Layout, Sorted};
+use crate::cells::{Grid, Sorted};
 use crate::lanes::{fill, Isa, LaneBuffers, LanePass};
 use crate::math::{pair_correction_a, PairEnd, PairKind};
 use crate::real::{Real, Vector};
@@ -591,22 +591,20 @@ impl<R: Real> JacobiBuffers<R> {
         } = state;
         let n = x.len();
         if let Grid::Sorted(g) = grid {
-            if matches!(grid.layout(), Some(Layout::Dense { .. })) {
-                let averaging = self.counts.is_some();
-                let pc = lane_pass(
-                    &mut self.lanes,
-                    self.isa,
-                    schedule,
-                    (g, radius, inv_mass, user_of),
-                    (x, disp),
-                    (omega, max_sep, averaging),
-                );
-                // A hashed layout later starts from a fresh list.
-                self.stale = true;
-                stats.pair_tests += pc.tests;
-                stats.contacts += pc.contacts;
-                return;
-            }
+            let averaging = self.counts.is_some();
+            let pc = lane_pass(
+                &mut self.lanes,
+                self.isa,
+                schedule,
+                (g, radius, inv_mass, user_of),
+                (x, disp),
+                (omega, max_sep, averaging),
+            );
+            // A hashed layout later starts from a fresh list.
+            self.stale = true;
+            stats.pair_tests += pc.tests;
+            stats.contacts += pc.contacts;
+            return;
         }
         if self.dx.len() != n {
             self.dx.resize(n, R::V::ZERO);

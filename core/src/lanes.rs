@@ -29,7 +29,7 @@
 //! running CPU has, once per process.
 
 use crate::cells::Sorted;
-use crate::contact::{PassCounts, Ranges};
+use crate::contact::PassCounts;
 use crate::math::{contact_displacement, pair_correction_a, PairEnd, PairKind};
 use crate::real::{Real, Vector};
 use crate::scene::Attribute;
@@ -50,6 +50,11 @@ pub enum Isa {
     Dispatched,
     /// The code compiled for the build's baseline target only.
     Portable,
+    /// One candidate at a time, each added to the partial sum of the lane
+    /// it would occupy (its position in its row mod [`LANES`]): the same
+    /// bits as the lanes, on either layout. The hashed layout (whose rows
+    /// are several runs) always runs it.
+    Scalar,
 }
 
 /// Structure-of-arrays buffers of the lane pass, by state slot: the
@@ -191,9 +196,10 @@ impl<R: Real> LanePass<'_, R> {
     /// the candidates overlapping particle i (L² < (r_i + r_j)²) with
     /// w_i + w_j > 0, the same test as [`crate::contact::ContactPass::count`].
     pub fn count(&self, range: Range<usize>, out: &mut [R]) {
-        with_cols!(self, |r, w| match self.isa {
+        with_cols!(self, |r, w| match self.isa_here() {
             Isa::Portable => count_body(self, range, out, r, w),
             Isa::Dispatched => count_dispatched(self, range, out, r, w),
+            Isa::Scalar => count_rows(self, range, out, r, w),
         })
     }
 
@@ -213,12 +219,24 @@ impl<R: Real> LanePass<'_, R> {
         max_sep: R,
     ) -> PassCounts {
         let out = Out { x, d, max_sep };
-        with_cols!(self, |r, w| match (self.isa, counts) {
+        with_cols!(self, |r, w| match (self.isa_here(), counts) {
+            (Isa::Scalar, None) => gather_rows(self, range, NoCounts, out, r, w),
+            (Isa::Scalar, Some(c)) => gather_rows(self, range, Counts(c), out, r, w),
             (Isa::Portable, None) => gather_body(self, range, NoCounts, out, r, w),
             (Isa::Portable, Some(c)) => gather_body(self, range, Counts(c), out, r, w),
             (Isa::Dispatched, None) => gather_dispatched(self, range, NoCounts, out, r, w),
             (Isa::Dispatched, Some(c)) => gather_dispatched(self, range, Counts(c), out, r, w),
         })
+    }
+
+    /// The variant that runs: the requested one on the dense layout,
+    /// [`Isa::Scalar`] on the hashed one.
+    fn isa_here(&self) -> Isa {
+        if self.grid.is_dense() {
+            self.isa
+        } else {
+            Isa::Scalar
+        }
     }
 
     #[inline(always)]
@@ -295,6 +313,39 @@ fn gather_dispatched<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
     gather_body(p, range, cs, out, rad, w)
 }
 
+/// Lane numbers, for the masks (32-bit, the width of the f32 lanes).
+const IOTA: [i32; LANES] = [0, 1, 2, 3, 4, 5, 6, 7];
+
+/// The 9 row ranges of slot `i`, reused while consecutive slots share a
+/// cell (they are contiguous in cell order).
+#[derive(Default)]
+struct Rows {
+    cell: Option<glam::IVec3>,
+    rows: [(u32, u32); 9],
+}
+
+impl Rows {
+    #[inline(always)]
+    fn of<R: Real>(&mut self, g: &Sorted<R>, i: usize) -> &[(u32, u32); 9] {
+        let c = g.cell_of(i);
+        if self.cell != Some(c) {
+            self.rows = g.rows(i).expect("the lane pass runs on the dense layout");
+            self.cell = Some(c);
+        }
+        &self.rows
+    }
+}
+
+/// Where lane 0 of a chunk from slot `s` stands against the range end
+/// `s1` and the particle `i`: lanes `l < end` are in the range, lane `me`
+/// is the particle itself (−1 or `LANES` when it is not in the chunk).
+#[inline(always)]
+fn marks(s: usize, s1: usize, i: usize) -> (i32, i32) {
+    let end = (s1 - s).min(LANES) as i32;
+    let me = (i as i64 - s as i64).clamp(-1, LANES as i64) as i32;
+    (end, me)
+}
+
 #[inline(always)]
 fn count_body<R: Real, A: Col<R>, B: Col<R>>(
     p: &LanePass<'_, R>,
@@ -304,28 +355,26 @@ fn count_body<R: Real, A: Col<R>, B: Col<R>>(
     w: B,
 ) {
     let (xs, ys, zs) = (p.x, p.y, p.z);
-    let mut ranges = Ranges::default();
+    let mut rows = Rows::default();
     for (o, i) in out.iter_mut().zip(range) {
-        ranges.update(p.grid, i);
         let (xi, yi, zi, ri, wi) = (xs[i], ys[i], zs[i], rad.one(i), w.one(i));
         let mut c = [0u32; LANES];
-        for &(s0, s1) in ranges.list() {
+        for &(s0, s1) in rows.of(p.grid, i) {
             let (s0, s1) = (s0 as usize, s1 as usize);
             let mut s = s0;
             while s < s1 {
-                let (xj, yj, zj) = (
-                    load(xs, s, R::ZERO),
-                    load(ys, s, R::ZERO),
-                    load(zs, s, R::ZERO),
-                );
+                let (end, me) = marks(s, s1, i);
+                let (xj, yj, zj) = (load(xs, s, R::ZERO), load(ys, s, R::ZERO), load(zs, s, R::ZERO));
                 let (rj, wj) = (rad.lanes(s), w.lanes(s));
                 for l in 0..LANES {
-                    let j = s + l;
                     let (dx, dy, dz) = (xj[l] - xi, yj[l] - yi, zj[l] - zi);
                     // The operands of Vector::dot: (x² + y²) + z².
                     let l2 = dx * dx + dy * dy + dz * dz;
                     let rest = ri + rj[l];
-                    let hit = (j < s1) & (j != i) & (l2 < rest * rest) & (wi + wj[l] > R::ZERO);
+                    let hit = (IOTA[l] < end)
+                        & (IOTA[l] != me)
+                        & (l2 < rest * rest)
+                        & (wi + wj[l] > R::ZERO);
                     c[l] += hit as u32;
                 }
                 s += LANES;
@@ -352,11 +401,10 @@ fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
 ) -> PassCounts {
     let (xs, ys, zs) = (p.x, p.y, p.z);
     let omega = p.omega;
-    let mut ranges = Ranges::default();
+    let mut rows = Rows::default();
     let mut pc = PassCounts::default();
     let Out { x, d, max_sep } = out;
     for (k, i) in range.enumerate() {
-        ranges.update(p.grid, i);
         let (xi, yi, zi, ri, wi) = (xs[i], ys[i], zs[i], rad.one(i), w.one(i));
         let ci = cs.one(i);
         let free = wi > R::ZERO;
@@ -365,12 +413,13 @@ fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
         let (mut sx, mut sy, mut sz) = ([R::ZERO; LANES], [R::ZERO; LANES], [R::ZERO; LANES]);
         let mut contacts = [0u32; LANES];
         let mut extra = R::V::ZERO;
-        for &(s0, s1) in ranges.list() {
+        for &(s0, s1) in rows.of(p.grid, i) {
             let (s0, s1) = (s0 as usize, s1 as usize);
             // Partners after i are the slots after i (cell order).
             pc.tests += s1.saturating_sub(s0.max(i + 1)) as u64;
             let mut s = s0;
             while s < s1 {
+                let (end, me) = marks(s, s1, i);
                 let (xj, yj, zj) = (
                     load(xs, s, R::ZERO),
                     load(ys, s, R::ZERO),
@@ -379,13 +428,15 @@ fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
                 let (rj, wj, cj) = (rad.lanes(s), w.lanes(s), cs.lanes(s));
                 let mut coincident = false;
                 for l in 0..LANES {
-                    let j = s + l;
                     let (dx, dy, dz) = (xj[l] - xi, yj[l] - yi, zj[l] - zi);
                     let l2 = dx * dx + dy * dy + dz * dz;
                     let rest = ri + rj[l];
                     let ws = wi + wj[l];
-                    let touch = (j < s1) & (j != i) & (l2 < rest * rest) & (ws > R::ZERO);
-                    contacts[l] += (touch & (j > i)) as u32;
+                    let touch = (IOTA[l] < end)
+                        & (IOTA[l] != me)
+                        & (l2 < rest * rest)
+                        & (ws > R::ZERO);
+                    contacts[l] += (touch & (IOTA[l] > me)) as u32;
                     let apart = l2 > R::TINY_L2;
                     coincident |= touch & free & !apart;
                     // docs/MODEL.md §5.4: w_i(L − L0)s / ((w_i + w_j)L),
@@ -406,6 +457,100 @@ fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
             }
         }
         pc.contacts += contacts.iter().map(|&c| c as u64).sum::<u64>();
+        let mut c = R::V::new(reduce(sx), reduce(sy), reduce(sz)) + extra;
+        if !C::AVERAGING {
+            c = c * omega;
+        }
+        x[k] += c;
+        d[k] = contact_displacement(d[k], c, max_sep);
+    }
+    pc
+}
+
+/// [`count_body`] one candidate at a time over the row runs of either
+/// layout (counts are integers: any order gives the same).
+fn count_rows<R: Real, A: Col<R>, B: Col<R>>(
+    p: &LanePass<'_, R>,
+    range: Range<usize>,
+    out: &mut [R],
+    rad: A,
+    w: B,
+) {
+    let (xs, ys, zs) = (p.x, p.y, p.z);
+    for (o, i) in out.iter_mut().zip(range) {
+        let (xi, yi, zi, ri, wi) = (xs[i], ys[i], zs[i], rad.one(i), w.one(i));
+        let mut c = 0u32;
+        p.grid.for_each_row_run(i, |_, s0, s1| {
+            for j in (s0..s1).filter(|&j| j != i) {
+                let (dx, dy, dz) = (xs[j] - xi, ys[j] - yi, zs[j] - zi);
+                let l2 = dx * dx + dy * dy + dz * dz;
+                let rest = ri + rad.one(j);
+                c += (l2 < rest * rest && wi + w.one(j) > R::ZERO) as u32;
+            }
+        });
+        *o = R::from_f64(c as f64);
+    }
+}
+
+/// [`gather_body`] one candidate at a time over the row runs of either
+/// layout: each candidate's term, computed by the same operations, goes to
+/// the partial sum of the lane it occupies in the lane kernel (its
+/// position in the concatenated row, mod [`LANES`]), and the partial sums
+/// are reduced in the same tree — the same bits as the lanes.
+fn gather_rows<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
+    p: &LanePass<'_, R>,
+    range: Range<usize>,
+    cs: C,
+    out: Out<'_, R::V>,
+    rad: A,
+    w: B,
+) -> PassCounts {
+    let (xs, ys, zs) = (p.x, p.y, p.z);
+    let omega = p.omega;
+    let mut pc = PassCounts::default();
+    let Out { x, d, max_sep } = out;
+    for (k, i) in range.enumerate() {
+        let (xi, yi, zi, ri, wi) = (xs[i], ys[i], zs[i], rad.one(i), w.one(i));
+        let ci = cs.one(i);
+        let free = wi > R::ZERO;
+        let wi_num = if C::AVERAGING { wi * omega } else { wi };
+        let (mut sx, mut sy, mut sz) = ([R::ZERO; LANES], [R::ZERO; LANES], [R::ZERO; LANES]);
+        let mut extra = R::V::ZERO;
+        let (mut row, mut pos) = (usize::MAX, 0usize);
+        p.grid.for_each_row_run(i, |r, s0, s1| {
+            if r != row {
+                (row, pos) = (r, 0);
+            }
+            for j in s0..s1 {
+                let l = pos % LANES;
+                pos += 1;
+                if j == i {
+                    continue;
+                }
+                pc.tests += (j > i) as u64;
+                let (dx, dy, dz) = (xs[j] - xi, ys[j] - yi, zs[j] - zi);
+                let l2 = dx * dx + dy * dy + dz * dz;
+                let rest = ri + rad.one(j);
+                let ws = wi + w.one(j);
+                if !(l2 < rest * rest && ws > R::ZERO) {
+                    continue;
+                }
+                pc.contacts += (j > i) as u64;
+                if !free {
+                    continue;
+                }
+                if l2 > R::TINY_L2 {
+                    let len = l2.sqrt();
+                    let cmax = if C::AVERAGING { ci.max(cs.one(j)) } else { R::ONE };
+                    let f = wi_num * (len - rest) / (ws * len * cmax);
+                    sx[l] += dx * f;
+                    sy[l] += dy * f;
+                    sz[l] += dz * f;
+                } else {
+                    extra += coincident_terms(p, i, j, j + 1, &rad, &w, &cs);
+                }
+            }
+        });
         let mut c = R::V::new(reduce(sx), reduce(sy), reduce(sz)) + extra;
         if !C::AVERAGING {
             c = c * omega;
@@ -687,6 +832,58 @@ mod tests {
     }
 
     #[test]
+    fn one_at_a_time_walk_gives_the_lane_bits_on_both_layouts() {
+        // The same cloud, once dense and once hashed (one far particle
+        // blows up the cell box): by user index, every particle of the
+        // cloud gets the same bits from the lanes (dense), the one-at-a-time
+        // walk on the dense grid and on the hashed one — the property that
+        // keeps an MPI rank (which may choose the other layout) bit-identical
+        // with the serial backend.
+        for uniform in [false, true] {
+            let base = to_f32(&cloud(600, 9, uniform));
+            let mut far = to_f32(&cloud(601, 9, uniform));
+            far.x = base.x.clone();
+            far.x.push(glam::Vec3::splat(5.0e4));
+            if let (Attribute::PerParticle(r), Attribute::PerParticle(w)) =
+                (&mut far.radius, &mut far.inv_mass)
+            {
+                r.truncate(600);
+                r.push(0.3);
+                w.truncate(600);
+                w.push(1.0);
+                let (Attribute::PerParticle(br), Attribute::PerParticle(bw)) =
+                    (&base.radius, &base.inv_mass)
+                else {
+                    unreachable!()
+                };
+                r[..600].copy_from_slice(br);
+                w[..600].copy_from_slice(bw);
+            }
+            let (mut dense, mut hashed) = (base, far);
+            let mut gd = Grid::new(GridStrategy::SortedCells, dense.len(), 0.7f32);
+            gd.build(&mut dense);
+            let mut gh = Grid::new(GridStrategy::SortedCells, hashed.len(), 0.7f32);
+            gh.build(&mut hashed);
+            assert!(matches!(gd.layout(), Some(Layout::Dense { .. })));
+            assert!(matches!(gh.layout(), Some(Layout::Hashed { .. })));
+            for averaging in [false, true] {
+                let (l, pl) = lanes(&dense, &gd, averaging, 0.9, Isa::Dispatched);
+                let (s, ps) = lanes(&dense, &gd, averaging, 0.9, Isa::Scalar);
+                let (h, ph) = lanes(&hashed, &gh, averaging, 0.9, Isa::Dispatched);
+                assert_eq!(pl, ps);
+                assert_eq!(pl, ph);
+                assert!(l.iter().any(|c| c.length() > 1e-3));
+                let bits = |v: glam::Vec3| v.to_array().map(f32::to_bits);
+                for u in 0..600u32 {
+                    let (a, b) = (gd.slots().slot(u), gh.slots().slot(u));
+                    assert_eq!(bits(l[a]), bits(s[a]), "user {u}: lanes vs one at a time");
+                    assert_eq!(bits(l[a]), bits(h[b]), "user {u}: dense vs hashed");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn coincident_pair_takes_the_hashed_normal_as_the_scalar_gather() {
         // Two particles at one point plus a bystander touching neither:
         // the lanes route the pair to pair_correction_a (docs/MODEL.md §3).
@@ -694,7 +891,7 @@ mod tests {
             x: vec![
                 glam::Vec3::splat(1.0),
                 glam::Vec3::splat(1.0),
-                glam::Vec3::splat(3.0),
+                glam::Vec3::splat(2.0),
             ],
             disp: vec![glam::Vec3::ZERO; 3],
             radius: Attribute::Uniform(0.25),
@@ -703,6 +900,7 @@ mod tests {
         };
         let mut g = Grid::new(GridStrategy::SortedCells, 3, 0.5f32);
         g.build(&mut st);
+        assert!(matches!(g.layout(), Some(Layout::Dense { .. })));
         for averaging in [false, true] {
             let (lane, pc) = lanes(&st, &g, averaging, 1.0, Isa::Dispatched);
             assert_eq!(pc.contacts, 1);
