@@ -590,7 +590,7 @@ impl<R: Real> JacobiBuffers<R> {
             ..
         } = state;
         let n = x.len();
-        if let Grid::Sorted(g) = grid {
+        if let (Grid::Sorted(g), Kernel::Lanes) = (grid, self.kernel) {
             let averaging = self.counts.is_some();
             let pc = lane_pass(
                 &mut self.lanes,
@@ -600,7 +600,7 @@ impl<R: Real> JacobiBuffers<R> {
                 (x, disp),
                 (omega, max_sep, averaging),
             );
-            // A hashed layout later starts from a fresh list.
+            // A switch back to the list starts from a fresh one.
             self.stale = true;
             stats.pair_tests += pc.tests;
             stats.contacts += pc.contacts;
@@ -695,8 +695,8 @@ impl<R: Real> JacobiBuffers<R> {
     }
 }
 
-/// The Jacobi contact pass in lanes on the dense cell-ordered grid
-/// ([`crate::lanes`]), in three schedule runs: the axis copies of the
+/// The Jacobi contact pass in lanes on the cell-ordered grid
+/// ([`crate::lanes`], [`Kernel::Lanes`]), in three schedule runs: the axis copies of the
 /// previous iterate, the counts c_i (averaging only), and the gather with
 /// the apply fused (it reads only the copies, so it writes `x` and `disp`
 /// of its own slots directly). Returns the own pieces' pair tests and
@@ -825,34 +825,51 @@ impl<V: Vector> Accum<V> {
 }
 
 /// Buffers of a backend's Jacobi contact stage, kept between passes (no
-/// allocation once warm). On the dense cell-ordered grid the pass runs in
-/// lanes ([`crate::lanes`]): axis copies of the positions and the counts
-/// c_i as reals. Otherwise one correction per particle, the counts c_i
-/// under averaging, and with `SortedCells` in its hashed layout the
-/// candidate list (allocated on first use). O(N), no per-contact storage.
+/// allocation once warm): one correction per particle, the counts c_i
+/// under averaging, and with `SortedCells` the candidate list (each
+/// allocated on first use); with [`Kernel::Lanes`] instead axis copies of
+/// the positions and the counts as reals ([`crate::lanes`]). O(N), no
+/// per-contact storage.
 #[derive(Debug)]
 pub struct JacobiBuffers<R: Real> {
     /// Δx per particle of the current pass ([`ContactPass::gather`]; empty
-    /// until a pass outside the dense layout needs it).
+    /// until a pass needs it).
     pub dx: Vec<R::V>,
     /// c_i per particle ([`ContactPass::count`]), with averaging only.
     pub counts: Option<Vec<u32>>,
-    /// The substep's candidate list (`SortedCells`, hashed layout only).
+    /// The substep's candidate list (`SortedCells`).
     pub list: Option<NeighbourList<R>>,
     /// The cell edge of the list, when the grid is `SortedCells`.
     list_cell: Option<R>,
     /// The list belongs to an older grid (new slots): rebuild it.
     pub stale: bool,
-    /// The lane pass's buffers (dense `SortedCells`).
+    /// Which kernel runs the pass on `SortedCells`.
+    pub kernel: Kernel,
+    /// The lane pass's buffers ([`Kernel::Lanes`] only).
     pub lanes: LaneBuffers<R>,
     /// Which compiled variant of the lane kernels runs.
     pub isa: Isa,
 }
 
+/// The kernel of a Jacobi contact pass on `SortedCells` (the other
+/// strategies always run the scalar gather over their cells).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Kernel {
+    /// The per-substep candidate list and the scalar gather (docs/MODEL.md
+    /// §5.3): the default, measured faster than the lanes on a settled
+    /// pile (benches/benches/contacts.rs).
+    #[default]
+    List,
+    /// The lane pass of docs/MODEL.md §5.4 ([`crate::lanes`]): no list, 9
+    /// row ranges walked 8 candidates at a time. Bit-identical between
+    /// schedules and layouts, but a different summation order from
+    /// [`Kernel::List`], and slower today.
+    Lanes,
+}
+
 impl<R: Real> JacobiBuffers<R> {
     /// Buffers for `n` particles; `list_cell` is the cell edge when the grid
-    /// is `SortedCells` (then a candidate list is kept for its hashed
-    /// layout).
+    /// is `SortedCells` (then a candidate list is kept).
     pub fn new(n: usize, averaging: bool, list_cell: Option<R>) -> Self {
         JacobiBuffers {
             dx: Vec::new(),
@@ -860,6 +877,7 @@ impl<R: Real> JacobiBuffers<R> {
             list: None,
             list_cell,
             stale: true,
+            kernel: Kernel::default(),
             lanes: LaneBuffers::default(),
             isa: Isa::default(),
         }

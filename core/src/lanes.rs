@@ -364,7 +364,11 @@ fn count_body<R: Real, A: Col<R>, B: Col<R>>(
             let mut s = s0;
             while s < s1 {
                 let (end, me) = marks(s, s1, i);
-                let (xj, yj, zj) = (load(xs, s, R::ZERO), load(ys, s, R::ZERO), load(zs, s, R::ZERO));
+                let (xj, yj, zj) = (
+                    load(xs, s, R::ZERO),
+                    load(ys, s, R::ZERO),
+                    load(zs, s, R::ZERO),
+                );
                 let (rj, wj) = (rad.lanes(s), w.lanes(s));
                 for l in 0..LANES {
                     let (dx, dy, dz) = (xj[l] - xi, yj[l] - yi, zj[l] - zi);
@@ -432,10 +436,8 @@ fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
                     let l2 = dx * dx + dy * dy + dz * dz;
                     let rest = ri + rj[l];
                     let ws = wi + wj[l];
-                    let touch = (IOTA[l] < end)
-                        & (IOTA[l] != me)
-                        & (l2 < rest * rest)
-                        & (ws > R::ZERO);
+                    let touch =
+                        (IOTA[l] < end) & (IOTA[l] != me) & (l2 < rest * rest) & (ws > R::ZERO);
                     contacts[l] += (touch & (IOTA[l] > me)) as u32;
                     let apart = l2 > R::TINY_L2;
                     coincident |= touch & free & !apart;
@@ -541,7 +543,11 @@ fn gather_rows<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
                 }
                 if l2 > R::TINY_L2 {
                     let len = l2.sqrt();
-                    let cmax = if C::AVERAGING { ci.max(cs.one(j)) } else { R::ONE };
+                    let cmax = if C::AVERAGING {
+                        ci.max(cs.one(j))
+                    } else {
+                        R::ONE
+                    };
                     let f = wi_num * (len - rest) / (ws * len * cmax);
                     sx[l] += dx * f;
                     sy[l] += dy * f;
@@ -880,6 +886,74 @@ mod tests {
                     assert_eq!(bits(l[a]), bits(h[b]), "user {u}: dense vs hashed");
                 }
             }
+        }
+    }
+
+    /// Pieces of 7 slots, run in order (any cut must give the same bits).
+    struct Sevens;
+
+    impl crate::contact::Schedule for Sevens {
+        fn run<P: crate::contact::SlotParts, T: Send>(
+            &self,
+            n: usize,
+            parts: P,
+            f: impl Fn(Range<usize>, P, bool) -> T + Sync,
+            combine: impl Fn(T, T) -> T + Sync,
+            empty: T,
+        ) -> T {
+            let cuts = (0..n.div_ceil(7)).map(|c| c * 7..((c + 1) * 7).min(n));
+            crate::contact::split_pieces(parts, cuts)
+                .into_iter()
+                .map(|(r, p)| f(r, p, true))
+                .fold(empty, &combine)
+        }
+    }
+
+    #[test]
+    fn lane_pass_gives_the_same_bits_for_any_cut_of_the_slots() {
+        use crate::contact::{JacobiBuffers, Kernel, Whole};
+        for averaging in [false, true] {
+            let mut runs = Vec::new();
+            for cut in 0..2 {
+                let mut st = to_f32(&cloud(500, 21, false));
+                let mut g = Grid::new(GridStrategy::SortedCells, st.len(), 0.7f32);
+                g.build(&mut st);
+                let mut buf = JacobiBuffers::new(st.len(), averaging, Some(0.7f32));
+                buf.kernel = Kernel::Lanes;
+                let mut stats = crate::StepStats::default();
+                let user_of: Option<Vec<u32>> = g.slots().user_of.map(|u| u.to_vec());
+                for _ in 0..3 {
+                    if cut == 0 {
+                        buf.pass(
+                            &Whole,
+                            &g,
+                            &mut st,
+                            user_of.as_deref(),
+                            1.0,
+                            f32::INFINITY,
+                            &mut stats,
+                        );
+                    } else {
+                        buf.pass(
+                            &Sevens,
+                            &g,
+                            &mut st,
+                            user_of.as_deref(),
+                            1.0,
+                            f32::INFINITY,
+                            &mut stats,
+                        );
+                    }
+                }
+                assert!(stats.contacts > 0);
+                runs.push((
+                    st.x.clone(),
+                    st.disp.clone(),
+                    stats.pair_tests,
+                    stats.contacts,
+                ));
+            }
+            assert_eq!(runs[0], runs[1], "averaging {averaging}");
         }
     }
 
