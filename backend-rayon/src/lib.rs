@@ -19,11 +19,8 @@
 //!   iterate and writes only its own particles' corrections, then every
 //!   particle applies its own. With averaging, the counts c_i are a
 //!   parallel pass of their own (shared divisor ω / max(c_a, c_b),
-//!   §4.3). On dense `SortedCells` the pass is core's lane kernel
-//!   (`particula_core::lanes`, §5.4: no candidate list, the apply fused
-//!   into the gather); on hashed `SortedCells` the per-substep candidate
-//!   list is built in parallel too. No per-contact records, no atomics, no
-//!   sorting.
+//!   §4.3). With `SortedCells`, the per-substep candidate list is built in
+//!   parallel too. No per-contact records, no atomics, no sorting.
 //! * **Jacobi bars**: every bar's pair of corrections once, then each
 //!   particle sums its bars in bar order (a precomputed particle → bar-slot
 //!   list), as the serial backend accumulates them.
