@@ -539,6 +539,11 @@ fn initial_velocity(scene: &Scene, i: usize) -> DVec3 {
 /// δ < 1, `discrete_free_fall` otherwise). Returns the largest position error.
 /// The substeps and iterations `scene` runs: its own, or what validation
 /// chooses where it leaves them unset ([`particula_core::advice::choose`]).
+/// The step h = dt / substeps `scene` runs with ([`counts`]).
+pub(crate) fn h_of(scene: &Scene) -> f64 {
+    scene.solver.dt / counts(scene).0 as f64
+}
+
 pub(crate) fn counts(scene: &Scene) -> (u32, u32) {
     let mut s = scene.clone();
     particula_core::advice::choose(&mut s);
@@ -562,7 +567,7 @@ fn ballistic(
         run.solver.substeps = Some(primary_substeps + 1);
     }
     let mut sim = ctx.sim(&run)?;
-    let h = scene.solver.h();
+    let h = h_of(&scene);
     let e = eps(sim.plan());
     let g = scene.forces.gravity;
     // Per substep: δ_h = δ^(h/dt) (docs/MODEL.md §2).

@@ -497,7 +497,12 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
     }
     let frames = pictures.as_ref().map_or(0, |p| p.written);
     if let Some(path) = &out.save {
-        let snap = Snapshot::capture(sim, &job.scene, job.first_step + steps)?;
+        // The counts the backend ran, chosen or not: a resume on another
+        // backend keeps the step h the saved displacements were made with.
+        let mut scene = job.scene.clone();
+        scene.solver.substeps = Some(ran.substeps());
+        scene.solver.iterations = Some(ran.iterations());
+        let snap = Snapshot::capture(sim, &scene, job.first_step + steps)?;
         snap.write(path)?;
     }
     let summary = Summary::new(Run {

@@ -74,8 +74,8 @@ pub(super) fn bead_circle(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     run.solver.substeps = Some(ctx.pick(8, 1));
     let mut sim = ctx.sim(&run)?;
     // Velocity is d / h of the run; the reference uses the scene's own h.
-    let h_run = run.solver.h();
-    let h = scene.solver.h();
+    let h_run = super::h_of(&run);
+    let h = super::h_of(&scene);
     let mut c = Checks::new();
     let mut worst = 0.0f64;
     let mut angle = 0.0f64;

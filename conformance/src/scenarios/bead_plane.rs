@@ -32,7 +32,7 @@ pub(super) fn bead_plane(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut run = scene.clone();
     run.solver.substeps = Some(super::counts(&run).0 + u32::from(ctx.degraded));
     let mut sim = ctx.sim(&run)?;
-    let h = scene.solver.h();
+    let h = super::h_of(&scene);
     let e = eps(sim.plan());
     let (s, co) = INCLINE.sin_cos();
     let n = DVec3::new(-s, co, 0.0);

@@ -59,7 +59,7 @@ pub(super) fn cloth(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
             8.0,
             3.0,
             sv.omega,
-            super::counts(&scene).1,
+            super::counts(&cloth_scene()).1,
             0.1,
         );
     c.le("max bar strain", smax, bound);

@@ -13,6 +13,10 @@ pub(super) fn damping_scene() -> Scene {
     b.gravity(DVec3::ZERO);
     b.damping(DAMPING);
     jacobi(&mut b);
+    // One substep, set: the terminal velocity below is g·h/(1 − δ) with
+    // δ per step, which holds at one substep (left unset, the speeds would
+    // choose two, docs/MODEL.md §4.6).
+    b.solver().substeps = Some(1);
     b.build()
 }
 
@@ -33,7 +37,7 @@ pub(super) fn damping(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut sim = ctx.sim(&run)?;
     sim.step(60)?;
     let d = sim.displacements()?[0];
-    let d0 = DVec3::new(2.0, 0.0, -1.0) * scene.solver.h();
+    let d0 = DVec3::new(2.0, 0.0, -1.0) * super::h_of(&scene);
     let e = eps(sim.plan());
     c.near(
         "|d_60|/|d_0| against δ^60",
@@ -49,7 +53,7 @@ pub(super) fn damping(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     run.solver.substeps = Some(super::counts(&run).0 + u32::from(ctx.degraded));
     let mut sim = ctx.sim(&run)?;
     sim.step(300)?;
-    let h = g.solver.h();
+    let h = super::h_of(&g);
     let v = sim.displacements()?[1].y / h;
     let terminal = -9.81 * h / (1.0 - DAMPING);
     // v_n = terminal + δⁿ·(v0 − terminal): after 300 steps δ^300 ≈ 2e-7 of

@@ -367,7 +367,7 @@ pub(super) fn one_cell_crowd(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
             // √K·v (§4.5), plus the f32 rounding of d + c − (s − v·h)·ĉ, which
             // cancels: ε·|c| per pass, |c| ≤ n·2r (every other particle's
             // overlap at most a diameter).
-            let (v, h, n) = (1.0, scene.solver.h(), scene.len() as f64);
+            let (v, h, n) = (1.0, super::h_of(&scene), scene.len() as f64);
             let rounding = passes * f32::EPSILON as f64 * n * 2.0 * 0.5 / h;
             let speed = d.iter().map(|e| e.length() / h).fold(0.0, f64::max);
             c.le(
@@ -496,9 +496,13 @@ fn thin_wall_scene_with(advised: bool) -> Scene {
     });
     jacobi(&mut b);
     let mut s = b.build();
-    if advised {
-        s.solver.substeps = Some(s.validate().map_or(1, |p| p.substep_advice().needed));
-    }
+    // Unadvised: one substep, set (left unset, validation would choose the
+    // advice itself, docs/MODEL.md §4.6).
+    s.solver.substeps = Some(if advised {
+        s.validate().map_or(1, |p| p.substep_advice().needed)
+    } else {
+        1
+    });
     s
 }
 

@@ -50,7 +50,7 @@ pub(super) fn far_from_origin(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
         let y = sim.positions()?[0].y;
         let e = eps(sim.plan());
         let origin = sim.plan().origin();
-        let h = scene.solver.h();
+        let h = super::h_of(&scene);
         let n = STEPS as u64 * SUBSTEPS as u64;
         let (xr, dr) = reference::discrete_free_fall(
             rounded(&scene, scene.particles.positions[0]),

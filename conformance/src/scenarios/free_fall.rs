@@ -28,7 +28,7 @@ pub(super) fn free_fall(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let mut sim = ctx.sim(&run)?;
     sim.step(60)?;
     let y = sim.positions()?[0].y;
-    let (h, t, g) = (scene.solver.h(), 60.0 * scene.solver.h(), -9.81);
+    let (h, t, g) = (super::h_of(&scene), 60.0 * super::h_of(&scene), -9.81);
     let cont = reference::continuous_free_fall(
         DVec3::new(0.0, 10.0, 0.0),
         DVec3::ZERO,

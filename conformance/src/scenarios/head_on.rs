@@ -44,7 +44,7 @@ pub(super) fn head_on(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     sim.step(ctx.scenario.steps)?;
     let m = sim.metrics()?;
     let (x, d) = sim.state()?;
-    let h = scene.solver.h();
+    let h = super::h_of(&scene);
     let mut c = Checks::new();
     c.le("max penetration / r", m.penetration_max, 1e-4);
     let dp = (m.momentum - p0).length();

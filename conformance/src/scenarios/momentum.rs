@@ -88,7 +88,7 @@ pub fn check(ctx: &mut Ctx<'_>, order: Order) -> Result<Checks, Stop> {
                 if unequal { "unequal" } else { "equal" }
             );
             let mut sim = ctx.sim(&run)?;
-            let h = scene.solver.h();
+            let h = super::h_of(&scene);
             let e = eps(sim.plan());
             let m: Vec<f64> = (0..scene.len())
                 .map(|i| 1.0 / scene.particles.inv_mass.get(i))

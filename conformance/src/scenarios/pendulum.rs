@@ -76,7 +76,7 @@ pub(super) fn pendulum(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     c.le("max | |x| - L | (m)", worst_len, 1e-5);
     // The projection's energy loss, from the primary scene's settings.
     let primary = pendulum_scene();
-    let (g, h) = (primary.forces.gravity.length(), primary.solver.h());
+    let (g, h) = (primary.forces.gravity.length(), super::h_of(&primary));
     let th0 = PENDULUM_THETA0;
     let v_max = (2.0 * g * PENDULUM_L * (1.0 - th0.cos())).sqrt();
     let theta = v_max * h / PENDULUM_L;

@@ -68,7 +68,7 @@ pub(super) fn sphere_container(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
             sv.h(),
             3.0,
             sv.omega,
-            super::counts(&scene).1,
+            super::counts(&sphere_container_scene()).1,
             0.15,
             // Random spheres nest in the hollows of the ones below.
             4.0,
