@@ -567,7 +567,7 @@ fn ballistic(
         run.solver.substeps = Some(primary_substeps + 1);
     }
     let mut sim = ctx.sim(&run)?;
-    let h = h_of(&scene);
+    let h = h_of(scene);
     let e = eps(sim.plan());
     let g = scene.forces.gravity;
     // Per substep: δ_h = δ^(h/dt) (docs/MODEL.md §2).
