@@ -427,7 +427,7 @@ fn numbers_and_counts_read_as_a_person_writes_them() {
     assert!(o.status.success(), "{err}");
     assert!(out.contains("— 1 particle\n"), "{out}");
     assert!(
-        out.contains("dt 0.01667 s, 1 substep, 8 iterations"),
+        out.contains("dt 0.01667 s, substeps auto → 1 (base), iterations auto → 8 (base)"),
         "{out}"
     );
     let o = run(&["validate", f.to_str().unwrap()]);

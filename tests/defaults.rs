@@ -3,7 +3,7 @@
 //! summary (maxima over the run, energy drift independent of the origin).
 
 use particula::glam::{DVec3, UVec3};
-use particula::metrics::{run_measured, RunOptions, Tracker};
+use particula::metrics::{run_measured, RunOptions};
 use particula::{
     scenes, Backend, Collider, GridStrategy, Order, Plan, Precision, Scene, SceneBuilder, Side,
     Stability,
@@ -58,7 +58,7 @@ fn the_demo_runs_on_the_grid_and_order_documented_for_each_backend() {
     // The program's default run says the same in its JSON.
     let v = cli_json(&["run", "demo", "--steps", "1"]);
     assert_eq!(v["grid"], "auto");
-    assert_eq!(v["grid_run"], "sorted_cells");
+    assert_eq!(v["grid_run"], "sorted");
     assert_eq!(v["order"], "auto");
     assert_eq!(v["backend"], particula::default_backend());
 }
@@ -82,7 +82,7 @@ fn a_grid_a_backend_lacks_is_refused_and_auto_is_resolved_to_one_it_has() {
         .validate()
         .unwrap();
     let err = caps.resolve(&multi).unwrap_err().to_string();
-    assert!(err.contains("MultiCell") && err.contains("auto"), "{err}");
+    assert!(err.contains("multi") && err.contains("auto"), "{err}");
 }
 
 /// `layers` × `side`² spheres of radius 0.5 stacked straight up (1.05
@@ -341,20 +341,18 @@ fn the_summary_reports_the_maxima_over_the_run_not_the_final_state() {
     let fin = v["penetration_final"].as_f64().unwrap();
     assert!(max >= 0.3 * (1.0 - 1e-9), "{v}");
     assert!(fin < 0.01 * max, "{v}");
-    // The library's Tracker gives the same figures under the same names.
+    // The library's watch (what the program samples with) over every
+    // step: its maximum is at least the program's, which samples a subset
+    // of the same states, and the final figures are equal.
     let plan = scene.validate().unwrap();
     let mut sim = cpu(&plan);
-    let mut t = Tracker::new(&plan, false).unwrap();
-    let mut x = vec![DVec3::ZERO; 3];
-    let mut dd = x.clone();
-    for _ in 0..100 {
+    let mut w = particula::Watch::start(&mut *sim).unwrap();
+    for step in 1..=100 {
         sim.step(1).unwrap();
-        sim.read_positions(&mut x).unwrap();
-        sim.read_displacements(&mut dd).unwrap();
-        t.add(&plan, sim.time(), &x, &dd, None).unwrap();
+        w.observe(&mut *sim, step).unwrap();
     }
-    let s = t.finish();
-    assert_eq!(s.penetration_max, max);
+    let s = w.summary();
+    assert!(s.penetration_max >= max, "{} < {max}", s.penetration_max);
     assert_eq!(s.penetration_final, fin);
     assert_eq!(v["energy_drift"].as_f64().unwrap(), s.energy_drift);
 }

@@ -144,6 +144,7 @@ fn reference(name: &str) -> Scene {
             }
             b.collisions(on);
             b.solver().substeps = Some(2);
+            b.solver().iterations = Some(8);
         }
         other => panic!("docs/SCENES.md has an example `{other}` this test does not know"),
     }

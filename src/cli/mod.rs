@@ -618,12 +618,12 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         });
     }
     // The stability watch also gives the summary's figures: maxima over
-    // the states it samples (at progress ticks, within WATCH_SHARE of the
-    // stepping time, and always the last) and final values.
+    // the states it samples (after the first step, every `sample` steps and
+    // the last: a fixed grid, so the figures do not depend on the machine's
+    // speed) and final values.
     let mut watch = particula::Watch::start(sim)?;
     // Time spent reading the state back and checking it (not in ms/step).
     let mut watch_time = Duration::ZERO;
-    let mut stepping = Duration::ZERO;
     if !out.json {
         report::header(&job.label, &job.plan, sim);
     }
@@ -655,6 +655,8 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         b
     };
     let tick = (steps / 100).max(1);
+    // The watch's grid: a multiple of the progress tick, ≤ WATCH_SAMPLES.
+    let sample = steps.div_ceil(WATCH_SAMPLES).div_ceil(tick) * tick;
     let mut acc = StepStats::default();
     let mut done = 0u64;
     while done < steps {
@@ -678,11 +680,9 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
             preflight::time_estimate(clock.elapsed(), steps);
         }
         done = next;
-        stepping += clock.elapsed();
         // The watch reads the state back and measures it (a contact
-        // search): at most WATCH_SHARE of the stepping time, and always at
-        // the end.
-        let due = done == steps || watch_time.as_secs_f64() <= WATCH_SHARE * stepping.as_secs_f64();
+        // search) on its fixed grid of steps, and always at the end.
+        let due = done == steps || done == 1 || done % sample == 0;
         let seen = if due {
             let watching = std::time::Instant::now();
             let seen = watch.observe(sim, done)?;
@@ -713,8 +713,8 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         // The counts the backend ran, chosen or not: a resume on another
         // backend keeps the step h the saved displacements were made with.
         let mut scene = job.scene.clone();
-        scene.solver.substeps = Some(ran.substeps());
-        scene.solver.iterations = Some(ran.iterations());
+        scene.solver.substeps = Some(sim.plan().substeps());
+        scene.solver.iterations = Some(sim.plan().iterations());
         let snap = Snapshot::capture(sim, &scene, job.first_step + steps)?;
         snap.write(path)?;
     }
@@ -725,7 +725,7 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         sim,
         stats: &acc,
         summary: &run,
-        sample_every: (steps / run.samples.max(1) as u64).max(1),
+        sample_every: sample,
         hash: state_hash(&x, &d),
         total_steps: job.first_step + steps,
     })
@@ -782,8 +782,11 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
     }
 }
 
-/// Largest share of a run's stepping time the stability watch may take.
-const WATCH_SHARE: f64 = 0.05;
+/// Most states the stability watch samples in a run besides the first
+/// step and the last: each sample is a read-back and a contact search
+/// (`particula::measure`), about as costly as a step of a light scene, so
+/// a run pays at most this many.
+const WATCH_SAMPLES: u64 = 32;
 
 /// A watch event with the advice in this program's flags.
 fn cli_advice(e: &particula::core::watch::Event) -> String {

@@ -212,12 +212,13 @@ pub fn pairs_checks(
     let scene = pairs_scene(omega, averaging, seed);
     let mut sim = ctx.sim(&scene)?;
     let e = eps(sim.plan());
-    
+
     let e0 = sim.metrics()?.kinetic;
     sim.step(STEPS)?;
     let m = sim.metrics()?;
     let expected = pairs_inelastic_energy(&scene);
-    let tol = STEPS as f64 * 2.0 * (sim.plan().substeps() * sim.plan().iterations()) as f64 * e * e0;
+    let tol =
+        STEPS as f64 * 2.0 * (sim.plan().substeps() * sim.plan().iterations()) as f64 * e * e0;
     c.that(&format!("{label}: pairs finite"), m.finite, || {
         "NaN or infinity in the state".into()
     });
