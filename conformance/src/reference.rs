@@ -359,6 +359,34 @@ pub fn rest_substep(plan: &particula_core::Plan, x: &[DVec3]) -> Result<Vec<DVec
     Ok(y)
 }
 
+/// How far the state `x` is from the rest state nearest it
+/// ([`rest_state`]): `(max |strain − strain_eq|, max |x − x_eq| in m)`,
+/// the strain over the plan's bars. NaN in `x` gives NaN (or an error from
+/// the solve), never 0.
+pub fn rest_deviation(plan: &particula_core::Plan, x: &[DVec3]) -> Result<(f64, f64), String> {
+    use particula_core::metrics::max_nan;
+    let eq = rest_state(plan, x)?;
+    let strain = |p: &[DVec3]| -> Vec<f64> {
+        plan.scene()
+            .bars
+            .iter()
+            .zip(plan.bar_rest())
+            .map(|(b, &rest)| (p[b.a as usize].distance(p[b.b as usize]) - rest) / rest)
+            .collect()
+    };
+    let ds = strain(&eq)
+        .iter()
+        .zip(&strain(x))
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, max_nan);
+    let dx = eq
+        .iter()
+        .zip(x)
+        .map(|(a, b)| a.distance(*b))
+        .fold(0.0, max_nan);
+    Ok((ds, dx))
+}
+
 /// The rest state nearest `start`: the fixed point `x = rest_substep(x)`
 /// of [`rest_substep`], solved for the free particles' coordinates by
 /// Newton's method (Jacobian by central differences, nalgebra's SVD, whose

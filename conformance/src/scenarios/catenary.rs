@@ -153,25 +153,7 @@ pub(super) fn catenary(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     // chain as a pendulum of length ≤ its depth H ≤ L/2: ω_min ≥ √(g/H).
     let swing = m.max_speed * (CHAIN_LENGTH / 2.0 / primary.forces.gravity.length()).sqrt();
     let tol_x = 16.0 * links * tol_s + 2.0 * swing;
-    let eq = reference::rest_state(&plan, &x).map_err(Stop::Error)?;
-    let strain = |p: &[DVec3]| -> Vec<f64> {
-        primary
-            .bars
-            .iter()
-            .zip(plan.bar_rest())
-            .map(|(b, &rest)| (p[b.a as usize].distance(p[b.b as usize]) - rest) / rest)
-            .collect()
-    };
-    let ds = strain(&eq)
-        .iter()
-        .zip(&strain(&x))
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, max_nan);
-    let dx = eq
-        .iter()
-        .zip(&x)
-        .map(|(a, b)| a.distance(*b))
-        .fold(0.0, max_nan);
+    let (ds, dx) = reference::rest_deviation(&plan, &x).map_err(Stop::Error)?;
     c.le("max |strain - strain_equilibrium|", ds, tol_s);
     c.le("max |x - x_equilibrium| (m)", dx, tol_x);
     c.le(

@@ -86,26 +86,7 @@ pub(super) fn cloth(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let swing = m.max_speed * (0.7 / primary.forces.gravity.length()).sqrt();
     let tol_x = 16.0 * l * tol_s + 2.0 * swing;
     c.le("max speed (m/s)", m.max_speed, 1e-3);
-    let eq = reference::rest_state(&plan, &x).map_err(Stop::Error)?;
-    let strain = |p: &[DVec3]| -> Vec<f64> {
-        primary
-            .bars
-            .iter()
-            .zip(plan.bar_rest())
-            .map(|(b, &rest)| (p[b.a as usize].distance(p[b.b as usize]) - rest) / rest)
-            .collect()
-    };
-    let (se, sx) = (strain(&eq), strain(&x));
-    let ds = se
-        .iter()
-        .zip(&sx)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, max_nan);
-    let dx = eq
-        .iter()
-        .zip(&x)
-        .map(|(a, b)| a.distance(*b))
-        .fold(0.0, max_nan);
+    let (ds, dx) = reference::rest_deviation(&plan, &x).map_err(Stop::Error)?;
     c.le("max |strain - strain_equilibrium|", ds, tol_s);
     c.le("max |x - x_equilibrium| (m)", dx, tol_x);
     c.key(m.bar_strain_max);
