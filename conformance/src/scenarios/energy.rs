@@ -31,16 +31,7 @@ pub fn scene(omega: f64, averaging: bool) -> Scene {
         );
         b.velocity(i, v);
     }
-    b.damping(1.0);
-    b.gravity(DVec3::ZERO);
-    b.collisions(GridStrategy::SortedCells);
-    let s = b.solver();
-    s.order = Order::Jacobi;
-    s.omega = omega;
-    s.averaging = averaging;
-    s.substeps = Some(2);
-    s.iterations = Some(16);
-    b.build()
+    closed(b, omega, averaging)
 }
 
 /// Pairs of the pairs run ([`pairs_scene`]).
@@ -77,16 +68,7 @@ pub fn pairs_scene(omega: f64, averaging: bool, seed: u64) -> Scene {
         b.velocity(a, v_cm + u * (v_rel / 2.0));
         b.velocity(bb, v_cm - u * (v_rel / 2.0));
     }
-    b.damping(1.0);
-    b.gravity(DVec3::ZERO);
-    b.collisions(GridStrategy::SortedCells);
-    let s = b.solver();
-    s.order = Order::Jacobi;
-    s.omega = omega;
-    s.averaging = averaging;
-    s.substeps = Some(2);
-    s.iterations = Some(16);
-    b.build()
+    closed(b, omega, averaging)
 }
 
 /// The kinetic energy the pairs of `scene` keep after perfectly inelastic
@@ -229,4 +211,20 @@ pub fn pairs_checks(
         tol,
     );
     Ok(())
+}
+
+/// The settings both closed-system scenes share: no gravity, no damping,
+/// contacts on a sorted grid, 2 substeps × 16 Jacobi iterations with the
+/// given ω and averaging.
+fn closed(mut b: SceneBuilder, omega: f64, averaging: bool) -> Scene {
+    b.damping(1.0);
+    b.gravity(DVec3::ZERO);
+    b.collisions(GridStrategy::SortedCells);
+    let s = b.solver();
+    s.order = Order::Jacobi;
+    s.omega = omega;
+    s.averaging = averaging;
+    s.substeps = Some(2);
+    s.iterations = Some(16);
+    b.build()
 }
