@@ -64,6 +64,18 @@ fn the_demo_runs_on_the_grid_and_order_documented_for_each_backend() {
 }
 
 #[test]
+fn every_builtin_starts_without_a_warning() {
+    // A user who runs a built-in without choosing anything must not meet a
+    // start the library itself calls suspicious (a particle inside a
+    // collider, overlapping pairs): `run <builtin> --strict` would fail.
+    for (name, _) in scenes::BUILTINS {
+        let plan = scenes::builtin(name).unwrap().validate().unwrap();
+        let (warnings, total) = particula::warnings::start_warnings(&plan, 3).unwrap();
+        assert_eq!(total, 0, "{name}: {warnings:?}");
+    }
+}
+
+#[test]
 fn a_grid_a_backend_lacks_is_refused_and_auto_is_resolved_to_one_it_has() {
     // The MPI-like capability set (sorted and linked only): Auto resolves
     // to what the backend measured best among those it runs.

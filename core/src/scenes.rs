@@ -140,9 +140,9 @@ pub fn rope(links: u32, iterations: u32) -> Scene {
     .expand()
 }
 
-/// The demo of `cargo run --release`, using every stage: a 24 × 24 cloth
-/// falling on a pile of 1 000 spheres in a box, around a solid ball, a
-/// capsule across the box, a 10-link chain hanging from an anchor, and a
+/// The demo of `cargo run --release`, using every stage: a pile of 1 000
+/// spheres pouring onto a solid ball and a capsule across a box, a 24 × 24
+/// cloth falling on it, a 10-link chain hanging from an anchor, and a
 /// bead kept on a circle guide.
 pub fn demo() -> Scene {
     demo_file().expand()
@@ -156,10 +156,12 @@ fn demo_file() -> SceneFile {
     let bead = chain + links + 1;
     SceneFile {
         generators: vec![
-            // The pile: 10 × 10 × 10 spheres of radius 0.25.
+            // The pile: 10 × 10 × 10 spheres of radius 0.25, starting just
+            // above the ball (top at y = 2.5) and the capsule, so that no
+            // sphere starts inside a collider; it pours around both.
             Generator::Block {
                 name: Some("pile".into()),
-                min: DVec3::new(1.0, 0.3, 1.0),
+                min: DVec3::new(1.0, 2.8, 1.0),
                 counts: UVec3::splat(10),
                 spacing: 0.52,
                 radius: Some(0.25),
@@ -168,10 +170,11 @@ fn demo_file() -> SceneFile {
                 seed: 0,
                 count: None,
             },
-            // The cloth above it: radius 0.1, spacing 0.25 (not touching at rest).
+            // The cloth above it (the pile's top is at y = 7.73): radius
+            // 0.1, spacing 0.25 (not touching at rest).
             Generator::Cloth {
                 name: Some("cloth".into()),
-                origin: DVec3::new(0.5, 7.0, 0.5),
+                origin: DVec3::new(0.5, 8.3, 0.5),
                 u: DVec3::new(0.25, 0.0, 0.0),
                 v: DVec3::new(0.0, 0.0, 0.25),
                 counts: [24, 24],
@@ -189,10 +192,10 @@ fn demo_file() -> SceneFile {
                 inv_mass: 1.0,
                 pin_start: false,
             },
-            // A bead on a horizontal circle.
+            // A bead on a horizontal circle above the cloth.
             Generator::Particles {
                 name: Some("bead".into()),
-                positions: vec![DVec3::new(5.5, 6.0, 3.5)],
+                positions: vec![DVec3::new(5.5, 9.5, 3.5)],
                 velocities: vec![DVec3::new(0.0, 0.0, 2.0)],
                 radius: Attribute::Uniform(0.15),
                 inv_mass: Attribute::Uniform(1.0),
@@ -206,7 +209,7 @@ fn demo_file() -> SceneFile {
         guides: vec![Guide {
             particle: bead,
             shape: GuideShape::Circle {
-                center: DVec3::new(3.5, 6.0, 3.5),
+                center: DVec3::new(3.5, 9.5, 3.5),
                 normal: DVec3::Y,
                 radius: 2.0,
             },
@@ -219,7 +222,7 @@ fn demo_file() -> SceneFile {
                 side: Side::Inside,
             },
             Collider::Sphere {
-                center: DVec3::new(3.5, 3.5, 3.5),
+                center: DVec3::new(3.5, 1.5, 3.5),
                 radius: 1.0,
                 side: Side::Outside,
             },
@@ -242,7 +245,7 @@ fn demo_file() -> SceneFile {
 /// The built-in scenes of the `particula` program, by name, with a
 /// one-line description: [`builtin`] builds one.
 pub const BUILTINS: [(&str, &str); 7] = [
-    ("demo", "a cloth falling on a pile of 1 000 spheres in a box, a ball, a capsule, a chain on an anchor, a bead on a circle (every stage)"),
+    ("demo", "1 000 spheres pouring onto a ball and a capsule in a box, a cloth falling on them, a chain on an anchor, a bead on a circle (every stage)"),
     ("cloth_sphere", "a 32 × 32 cloth draping over a solid ball onto the floor"),
     ("rope_bridge", "a plank bridge of two sagging ropes pinned at both ends, with balls dropped on it"),
     ("hourglass", "1 000 grains running through the neck of an hourglass of pinned wall particles"),
