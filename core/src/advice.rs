@@ -130,7 +130,7 @@ pub struct Choice {
     /// The count.
     pub value: u32,
     /// The rule that set it, for the summary (`speed 10.2 m/s at radius
-    /// 0.1 m`, `stack 50 layers, gauss_seidel`, `base`).
+    /// 0.1 m`, `stack 50 layers, gauss-seidel`, `base`).
     pub why: String,
 }
 
@@ -303,7 +303,7 @@ pub fn needs(scene: &Scene) -> Needs {
 /// and the other chosen around it.
 pub fn counts(needs: &Needs, order: Order) -> Chosen {
     let (c, oname) = match order {
-        Order::GaussSeidel | Order::Auto => (STACK_C_GAUSS_SEIDEL, "gauss_seidel"),
+        Order::GaussSeidel | Order::Auto => (STACK_C_GAUSS_SEIDEL, Order::GaussSeidel.name()),
         o => (STACK_C_JACOBI, o.name()),
     };
     let n = needs;

@@ -237,7 +237,9 @@ fn demo_file() -> SceneFile {
             ..Forces::default()
         },
         collisions: contacts(GridStrategy::Auto),
-        solver: solver(2, 8),
+        // No counts: the library chooses them (docs/MODEL.md §4.6), as it
+        // does for a user's scene without a solver section.
+        solver: Solver::default(),
         ..SceneFile::default()
     }
 }

@@ -116,16 +116,17 @@ fn order_text(plan: &Plan, sim: &dyn Backend) -> String {
     }
 }
 
-/// The grid strategy a scene asked for and the one the backend runs.
+/// The grid strategy a scene asked for and the one the backend runs
+/// (`auto → sorted`), or `contacts off`.
 fn grid_text(plan: &Plan, sim: &dyn Backend) -> String {
     let asked = plan.scene().collisions.strategy;
     let ran = sim.plan().grid();
     if !plan.stages().has(Stage::Grid) {
         "contacts off".to_string()
     } else if asked == ran {
-        format!("grid {ran}")
+        format!("{ran}")
     } else {
-        format!("grid {asked} → {ran}")
+        format!("{asked} → {ran}")
     }
 }
 
@@ -164,7 +165,11 @@ pub fn header(label: &str, plan: &Plan, sim: &dyn Backend) {
         count_text(ran.substeps(), c.substeps.as_ref(), "substep"),
         count_text(ran.iterations(), c.iterations.as_ref(), "iteration"),
         order_text(plan, sim),
-        grid_text(plan, sim),
+        if plan.stages().has(Stage::Grid) {
+            format!("grid {}", grid_text(plan, sim))
+        } else {
+            grid_text(plan, sim)
+        },
         s.solver.precision
     );
 }
