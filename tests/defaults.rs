@@ -40,6 +40,19 @@ fn cpu(plan: &Plan) -> Box<dyn Backend> {
     particula::backend("cpu", plan).unwrap()
 }
 
+/// `steps` steps of `plan` on backend `name`, sampled every `every`, not
+/// expected to rest: the summary.
+fn summary(plan: &Plan, name: &str, steps: u32, every: u32) -> particula::Summary {
+    let mut sim = particula::backend(name, plan).unwrap();
+    let o = RunOptions {
+        steps,
+        sample_every: every,
+        at_rest: false,
+        keep: false,
+    };
+    run_measured(sim.as_mut(), &o, None).unwrap().summary
+}
+
 #[test]
 fn the_demo_runs_on_the_grid_and_order_documented_for_each_backend() {
     // docs/MODEL.md §4.7 and advice::auto_grid: sorted cells on the CPU
@@ -367,4 +380,124 @@ fn the_summary_reports_the_maxima_over_the_run_not_the_final_state() {
     assert!(s.penetration_max >= max, "{} < {max}", s.penetration_max);
     assert_eq!(s.penetration_final, fin);
     assert_eq!(v["energy_drift"].as_f64().unwrap(), s.energy_drift);
+}
+
+/// A vertical chain of `links` bars 0.1 m long hanging from its pinned top
+/// particle (radius 0.02, no collisions), no solver settings.
+fn hanging_chain(links: u32) -> Scene {
+    let mut b = SceneBuilder::new();
+    b.rope(
+        DVec3::ZERO,
+        DVec3::new(0.0, -0.1 * links as f64, 0.0),
+        links,
+        0.02,
+        1.0,
+        true,
+    );
+    b.build()
+}
+
+#[test]
+fn the_hanging_load_counts_what_hangs_from_the_most_loaded_bar() {
+    // A chain pinned at its top: its top bar carries every free particle.
+    for links in [1, 7, 20] {
+        let (load, l) = particula::advice::hanging_load(&hanging_chain(links));
+        assert_eq!(load, links, "{links}");
+        assert!((l - 0.1).abs() < 1e-12, "{l}");
+    }
+    // Pinned at both ends: each half hangs from its own end (20 links: the
+    // 19 free particles split 10 / 9 by the breadth-first search).
+    let mut s = hanging_chain(20);
+    s.particles.inv_mass = particula::Attribute::PerParticle(
+        (0..=20)
+            .map(|i| if i == 0 || i == 20 { 0.0 } else { 1.0 })
+            .collect(),
+    );
+    assert_eq!(particula::advice::hanging_load(&s).0, 10);
+    // Nothing held: nothing hangs; no gravity: no load.
+    let mut s = hanging_chain(20);
+    s.particles.inv_mass = particula::Attribute::Uniform(1.0);
+    assert_eq!(particula::advice::hanging_load(&s), (0, 0.0));
+    let mut s = hanging_chain(20);
+    s.forces.gravity = DVec3::ZERO;
+    assert_eq!(particula::advice::hanging_load(&s), (0, 0.0));
+}
+
+#[test]
+fn a_hanging_chain_with_default_settings_keeps_the_strain_the_rule_allows() {
+    // (E18b) of docs/MODEL.md §4.6: the counts keep α·W·g·h²/(k·ℓ) ≤ 1 %,
+    // α the largest measured constant of the order (a bound on what chains
+    // and corner-pinned cloths reach), so the chain's largest strain over
+    // two seconds from rest stays within HANG_STRAIN on both orders.
+    let scene = hanging_chain(20);
+    let plan = scene.validate().unwrap();
+    let why = &plan.chosen().substeps.as_ref().unwrap().why;
+    assert!(why.contains("20 hanging"), "{why}");
+    let strain = |plan: &Plan, name: &str| summary(plan, name, 120, 4).strain_max;
+    for name in ["cpu", "rayon"] {
+        let e = strain(&plan, name);
+        assert!(e <= particula::advice::HANG_STRAIN, "{name}: {e}");
+    }
+    // What a scene without a solver section ran before the rule: 1 × 8,
+    // ~9 % strain — the rule bites.
+    let mut old = scene;
+    old.solver.substeps = Some(1);
+    old.solver.iterations = Some(8);
+    let e = strain(&old.validate().unwrap(), "cpu");
+    assert!(e > 4.0 * particula::advice::HANG_STRAIN, "{e}");
+}
+
+#[test]
+fn the_fall_height_is_the_gaps_below_a_particle_down_to_the_floor() {
+    // Particles of radius 0.1 in one column above a floor plane at y = 0:
+    // the lowest 0.9 m above it (gap 0.8), the next touching it (no gap),
+    // the top one 0.5 m higher (gap 0.3).
+    let mut b = SceneBuilder::new();
+    for y in [0.9, 1.1, 1.6] {
+        b.particle(DVec3::new(0.0, y, 0.0), 0.1, 1.0);
+    }
+    b.collider(Collider::Plane {
+        point: DVec3::ZERO,
+        normal: DVec3::Y,
+    });
+    let s = b.build();
+    let h = particula::advice::fall_heights(&s);
+    for (got, want) in h.iter().zip([0.8, 0.8, 1.1]) {
+        assert!((got - want).abs() < 1e-9, "{h:?}");
+    }
+    // Without a floor nothing stops the column: the three fall together.
+    let mut s = s;
+    s.colliders.clear();
+    assert_eq!(particula::advice::fall_heights(&s), vec![0.0; 3]);
+    // A pinned middle particle stops the one above it (gap 0.3).
+    s.particles.inv_mass = particula::Attribute::PerParticle(vec![1.0, 0.0, 1.0]);
+    let h = particula::advice::fall_heights(&s);
+    for (got, want) in h.iter().zip([0.0, 0.0, 0.3]) {
+        assert!((got - want).abs() < 1e-9, "{h:?}");
+    }
+}
+
+#[test]
+fn a_cloth_dropped_on_a_ball_with_default_settings_does_not_collapse() {
+    // The built-in cloth_sphere without its solver counts: the cloth falls
+    // 1.56 m to the floor, so (E18) with the fall speed √(2·g·Δh) asks for
+    // substeps; the counts chosen from the initial speed alone (1 × 8)
+    // let contacts pass through each other (the watch's collapse).
+    let mut scene = scenes::builtin("cloth_sphere").unwrap();
+    scene.solver.substeps = None;
+    scene.solver.iterations = None;
+    let run = |plan: &Plan| summary(plan, "cpu", 90, 3);
+    let plan = scene.validate().unwrap();
+    assert!(plan.substeps() > 1, "{:?}", plan.chosen());
+    // Collapse is the watch's criterion (core::watch): a contact
+    // overlapping by more than the smaller radius, a centre inside the
+    // other particle.
+    let r = run(&plan);
+    assert_eq!(r.stability, Stability::Stable, "{r:?}");
+    assert!(r.penetration_max < 1.0, "{r:?}");
+    let mut old = scene;
+    old.solver.substeps = Some(1);
+    old.solver.iterations = Some(8);
+    let r = run(&old.validate().unwrap());
+    assert!(r.penetration_max > 1.0, "1 × 8 held: {r:?}");
 }

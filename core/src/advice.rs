@@ -124,6 +124,25 @@ pub const STACK_C_GAUSS_SEIDEL: f64 = 0.1;
 /// Gauss–Seidel requirement.
 pub const STACK_C_JACOBI: f64 = 0.025;
 
+/// The strain a hanging structure is given by default ((E18b)): 1 % of a
+/// bar's rest length, the stretch the trade sweep's cloth and rope scenes
+/// reach at their own counts (TRADE.md) and below what shows in a picture.
+pub const HANG_STRAIN: f64 = 0.01;
+
+/// The hanging rule's constant α for Gauss–Seidel: the largest strain of a
+/// structure hanging from pins, anchors or guides is about
+/// α·W·|g|·h²/(k·ℓ) ((E18b), docs/MODEL.md §4.6), W the load of its most
+/// loaded bar in particles, ℓ that bar's rest length. Measured over 120
+/// steps from rest (60 Hz, ℓ = 0.1 m, max strain over the run): a vertical
+/// chain of 10, 20, 40 links at (s, k) from 1 × 4 to 4 × 8 gives α =
+/// 1.1–1.6; a cloth of 10² and 20² particles pinned at two corners (W
+/// taken as [`hanging_load`] counts it) gives 2.7–3.0. 3 covers both.
+pub const HANG_ALPHA_GAUSS_SEIDEL: f64 = 3.0;
+
+/// α of (E18b) for the Jacobi and coloured orders: on the same chains the
+/// coloured order gives 1.3–2.7 and plain Jacobi (averaged) 4.9–6.2.
+pub const HANG_ALPHA_JACOBI: f64 = 6.0;
+
 /// What validation chose for one unset count, and why.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Choice {
@@ -143,6 +162,11 @@ pub struct Needs {
     pub speed: (u32, String),
     /// [`stack_layers`]: layers and the smallest radius of that column.
     pub layers: u32,
+    /// [`hanging_load`]: the load of the most loaded hanging bar, in
+    /// particles (0 when nothing hangs).
+    pub load: u32,
+    /// That bar's rest length (m).
+    pub bar_length: f64,
     /// The radius (m).
     pub radius: f64,
     /// |g| (m/s²).
@@ -214,16 +238,8 @@ pub fn stack_layers(scene: &Scene) -> (u32, f64) {
     if !(d.is_finite() && d > 0.0) {
         return (0, 0.0);
     }
-    // Column axes in the plane normal to gravity, along the world's axes
-    // where gravity is (the coordinate axis least aligned with it,
-    // projected into the plane).
     let down = g.normalize();
-    let axis = [DVec3::X, DVec3::Y, DVec3::Z]
-        .into_iter()
-        .min_by(|a, b| a.dot(down).abs().total_cmp(&b.dot(down).abs()))
-        .unwrap_or(DVec3::X);
-    let u = (axis - axis.dot(down) * down).normalize();
-    let w = down.cross(u);
+    let column = column_key(down, d);
     // Per column: the count and the smallest radius.
     let mut columns: HashMap<(i64, i64), (u32, f64)> = HashMap::new();
     let mut most = (0, 0.0);
@@ -231,7 +247,7 @@ pub fn stack_layers(scene: &Scene) -> (u32, f64) {
         if !x.is_finite() || !free(i) || !radius(i).is_finite() {
             continue;
         }
-        let key = ((x.dot(u) / d).floor() as i64, (x.dot(w) / d).floor() as i64);
+        let key = column(*x);
         let c = columns.entry(key).or_insert((0, f64::INFINITY));
         c.0 += 1;
         c.1 = c.1.min(radius(i));
@@ -240,6 +256,193 @@ pub fn stack_layers(scene: &Scene) -> (u32, f64) {
         }
     }
     most
+}
+
+/// How much hangs from a scene's bars ((E18b)): the bars are searched
+/// breadth-first from every particle held in place — pinned (inverse mass
+/// 0), anchored or on a guide — and each free particle reached hangs from
+/// the bar it was first reached through. The load of a bar is the number of
+/// particles hanging from it, itself included (a chain of L links pinned at
+/// one end: L on its top bar; a cloth pinned at two corners: about half
+/// the cloth over the few bars at each corner). Returns the largest load
+/// and that bar's rest length (its `length`, else the initial distance),
+/// or (0, 0) without gravity, bars or a held particle. Out-of-range indices
+/// and non-finite positions are skipped (validation reports them).
+pub fn hanging_load(scene: &Scene) -> (u32, f64) {
+    let p = &scene.particles;
+    let n = p.positions.len();
+    let g = scene.forces.gravity;
+    if scene.bars.is_empty() || !g.is_finite() || g.length() == 0.0 {
+        return (0, 0.0);
+    }
+    let ok = |i: u32| (i as usize) < n && p.positions[i as usize].is_finite();
+    let mut adj: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+    for b in &scene.bars {
+        if b.a == b.b || !ok(b.a) || !ok(b.b) {
+            continue;
+        }
+        let l = b
+            .length
+            .unwrap_or_else(|| p.positions[b.a as usize].distance(p.positions[b.b as usize]));
+        if !(l.is_finite() && l > 0.0) {
+            continue;
+        }
+        adj[b.a as usize].push((b.b, l));
+        adj[b.b as usize].push((b.a, l));
+    }
+    let held = |i: usize| attribute(&p.inv_mass, i) == Some(0.0);
+    // parent[i]: (particle it hangs from, bar length); roots hang from none.
+    let mut parent: Vec<Option<(u32, f64)>> = vec![None; n];
+    let mut seen = vec![false; n];
+    let mut order = Vec::new();
+    let roots = (0..n)
+        .filter(|&i| held(i))
+        .chain(scene.anchors.iter().map(|a| a.particle as usize))
+        .chain(scene.guides.iter().map(|g| g.particle as usize));
+    for r in roots {
+        if r < n && !seen[r] {
+            seen[r] = true;
+            order.push(r);
+        }
+    }
+    let mut head = 0;
+    while head < order.len() {
+        let i = order[head];
+        head += 1;
+        for &(j, l) in &adj[i] {
+            let j = j as usize;
+            if !seen[j] && !held(j) {
+                seen[j] = true;
+                parent[j] = Some((i as u32, l));
+                order.push(j);
+            }
+        }
+    }
+    // Loads by the reverse breadth-first order: a particle's load is
+    // itself plus everything hanging from it.
+    let mut load = vec![1u32; n];
+    let mut most = (0u32, 0.0);
+    for &i in order.iter().rev() {
+        if let Some((up, l)) = parent[i] {
+            if load[i] > most.0 {
+                most = (load[i], l);
+            }
+            load[up as usize] = load[up as usize].saturating_add(load[i]);
+        }
+    }
+    most
+}
+
+/// How far each particle can fall before it meets what is below it
+/// (m, along gravity; 0 without gravity): in its column of one largest
+/// diameter (as [`stack_layers`] cuts them), the gaps between the
+/// particles below it, one after the other, plus the gap from the lowest
+/// of them to the nearest floor under it — a plane whose free side faces
+/// up, the bottom of a box or sphere container — or down to a held
+/// (pinned) particle in the column. A resting pile has no gaps (0); a
+/// cloth above a floor falls its whole height; particles over nothing
+/// that stops them fall together and never meet (0). Non-finite positions
+/// and radii count as 0.
+pub fn fall_heights(scene: &Scene) -> Vec<f64> {
+    use crate::scene::{Collider, Side};
+    let p = &scene.particles;
+    let n = p.positions.len();
+    let mut out = vec![0.0; n];
+    let g = scene.forces.gravity;
+    if n == 0 || !g.is_finite() || g.length() == 0.0 {
+        return out;
+    }
+    let down = g.normalize();
+    let radius = |i| attribute(&p.radius, i).filter(|r| r.is_finite() && *r >= 0.0);
+    let d = 2.0 * (0..n).filter_map(radius).fold(0.0f64, f64::max);
+    if !(d.is_finite() && d > 0.0) {
+        return out;
+    }
+    // Floor levels, as depths along `down`.
+    let mut floors: Vec<f64> = Vec::new();
+    for c in &scene.colliders {
+        match c {
+            Collider::Plane { point, normal } if normal.normalize_or_zero().dot(down) < -0.99 => {
+                floors.push(point.dot(down))
+            }
+            Collider::Box {
+                min,
+                max,
+                side: Side::Inside,
+            } => floors.push(
+                (0..8)
+                    .map(|k| {
+                        let c = DVec3::new(
+                            if k & 1 == 0 { min.x } else { max.x },
+                            if k & 2 == 0 { min.y } else { max.y },
+                            if k & 4 == 0 { min.z } else { max.z },
+                        );
+                        c.dot(down)
+                    })
+                    .fold(f64::NEG_INFINITY, f64::max),
+            ),
+            Collider::Sphere {
+                center,
+                radius,
+                side: Side::Inside,
+            } => floors.push(center.dot(down) + radius),
+            _ => {}
+        }
+    }
+    floors.retain(|f| f.is_finite());
+    let column = column_key(down, d);
+    let mut columns: HashMap<(i64, i64), Vec<(f64, usize)>> = HashMap::new();
+    for (i, x) in p.positions.iter().enumerate() {
+        if x.is_finite() && radius(i).is_some() {
+            let key = column(*x);
+            columns.entry(key).or_default().push((x.dot(down), i));
+        }
+    }
+    let held = |i| attribute(&p.inv_mass, i) == Some(0.0);
+    for col in columns.values_mut() {
+        // Deepest first (largest depth along `down`).
+        col.sort_by(|a, b| b.0.total_cmp(&a.0));
+        // Gaps close only above something that stops: a floor under the
+        // column or a held particle in it. Particles falling together over
+        // nothing never meet (free fall of a column: Δh = 0).
+        let (mut below, mut grounded) = (0.0, false);
+        for (k, &(depth, i)) in col.iter().enumerate() {
+            let r = radius(i).unwrap_or(0.0);
+            let gap = match k {
+                0 => floors
+                    .iter()
+                    .map(|f| f - (depth + r))
+                    .filter(|g| *g >= 0.0)
+                    .fold(f64::INFINITY, f64::min),
+                _ => {
+                    let (dj, j) = col[k - 1];
+                    dj - depth - r - radius(j).unwrap_or(0.0)
+                }
+            };
+            if held(i) {
+                (below, grounded) = (0.0, true);
+            } else if gap.is_finite() {
+                below += gap.max(0.0);
+                // The lowest particle's gap is to a floor.
+                grounded |= k == 0;
+            }
+            out[i] = if grounded { below } else { 0.0 };
+        }
+    }
+    out
+}
+
+/// The column of a position: squares of side `d` in the plane normal to
+/// `down` (unit), along the world's axes where gravity is (the coordinate
+/// axis least aligned with it, projected into the plane).
+fn column_key(down: DVec3, d: f64) -> impl Fn(DVec3) -> (i64, i64) {
+    let axis = [DVec3::X, DVec3::Y, DVec3::Z]
+        .into_iter()
+        .min_by(|a, b| a.dot(down).abs().total_cmp(&b.dot(down).abs()))
+        .unwrap_or(DVec3::X);
+    let u = (axis - axis.dot(down) * down).normalize();
+    let w = down.cross(u);
+    move |x| ((x.dot(u) / d).floor() as i64, (x.dot(w) / d).floor() as i64)
 }
 
 /// Particle `i`'s value of an attribute, `None` past the end of a
@@ -258,16 +461,19 @@ pub fn needs(scene: &Scene) -> Needs {
     let dt = sv.dt;
     let p = &scene.particles;
     let boost = scene.forces.gravity.length() * dt;
+    let drop = fall_heights(scene);
     let mut speed = (1u32, String::from("base"));
     let mut worst = -1.0f64;
-    for i in 0..p.positions.len() {
+    for (i, dh) in drop.iter().enumerate() {
         let (Some(w), Some(r)) = (attribute(&p.inv_mass, i), attribute(&p.radius, i)) else {
             continue;
         };
         if w == 0.0 {
             continue;
         }
-        let v = p.velocities.get(i).map_or(0.0, |v| v.length()) + boost;
+        // (E18) with the speed a fall of Δh adds: √(2·|g|·Δh).
+        let fall = (2.0 * scene.forces.gravity.length() * dh).sqrt();
+        let v = p.velocities.get(i).map_or(0.0, |v| v.length()) + fall + boost;
         let ratio = v / r;
         if ratio.is_finite() && ratio > worst {
             worst = ratio;
@@ -278,9 +484,12 @@ pub fn needs(scene: &Scene) -> Needs {
         }
     }
     let (layers, radius) = stack_layers(scene);
+    let (load, bar_length) = hanging_load(scene);
     Needs {
         speed,
         layers,
+        load,
+        bar_length,
         radius,
         gravity: scene.forces.gravity.length(),
         dt,
@@ -302,19 +511,35 @@ pub fn needs(scene: &Scene) -> Needs {
 /// [`BASE_SUBSTEPS`] × [`BASE_ITERATIONS`]. A count the scene sets is kept
 /// and the other chosen around it.
 pub fn counts(needs: &Needs, order: Order) -> Chosen {
-    let (c, oname) = match order {
-        Order::GaussSeidel | Order::Auto => (STACK_C_GAUSS_SEIDEL, Order::GaussSeidel.name()),
-        o => (STACK_C_JACOBI, o.name()),
+    let (c, alpha, oname) = match order {
+        Order::GaussSeidel | Order::Auto => (
+            STACK_C_GAUSS_SEIDEL,
+            HANG_ALPHA_GAUSS_SEIDEL,
+            Order::GaussSeidel.name(),
+        ),
+        o => (STACK_C_JACOBI, HANG_ALPHA_JACOBI, o.name()),
     };
     let n = needs;
-    // s² k ≥ a: L² g dt² / (s² k) ≤ c r.
-    let a = if n.layers >= 2 && n.radius.is_finite() && n.radius > 0.0 {
+    // s² k ≥ a: L² g dt² / (s² k) ≤ c r ((E18a)).
+    let a_stack = if n.layers >= 2 && n.radius.is_finite() && n.radius > 0.0 {
         (n.layers as f64).powi(2) * n.gravity * n.dt * n.dt / (c * n.radius)
     } else {
         0.0
     };
-    let a = if a.is_finite() { a.min(1e12) } else { 0.0 };
-    let stack_why = format!("stack {} layers, {oname}", n.layers);
+    // s² k ≥ a: α W g dt² / (s² k ℓ) ≤ ε ((E18b)).
+    let a_hang = if n.load >= 1 && n.bar_length.is_finite() && n.bar_length > 0.0 {
+        alpha * n.load as f64 * n.gravity * n.dt * n.dt / (HANG_STRAIN * n.bar_length)
+    } else {
+        0.0
+    };
+    let finite = |a: f64| if a.is_finite() { a.min(1e12) } else { 0.0 };
+    let (a_stack, a_hang) = (finite(a_stack), finite(a_hang));
+    let a = a_stack.max(a_hang);
+    let stack_why = if a_hang > a_stack {
+        format!("{} hanging on one bar, {oname}", n.load)
+    } else {
+        format!("stack {} layers, {oname}", n.layers)
+    };
     let meets = |s: u32, k: u32| (s as f64).powi(2) * k as f64 >= a;
     let speed = &n.speed;
     let (s, k, why_s, why_k) = match n.set {
@@ -343,8 +568,14 @@ pub fn counts(needs: &Needs, order: Order) -> Chosen {
         }
         (None, None) => {
             let s0 = speed.0.max(BASE_SUBSTEPS);
-            if a == 0.0 || meets(s0, BASE_ITERATIONS) {
-                (s0, BASE_ITERATIONS, speed.1.clone(), "base".into())
+            // The base sweeps per step, BASE_SUBSTEPS × BASE_ITERATIONS,
+            // spread over the substeps the speeds need: a shorter substep
+            // leaves each iteration less to correct (docs/MODEL.md §4.6).
+            let base_k = (BASE_SUBSTEPS * BASE_ITERATIONS)
+                .div_ceil(s0)
+                .clamp(STACK_MIN_ITERATIONS, BASE_ITERATIONS);
+            if a == 0.0 || meets(s0, base_k) {
+                (s0, base_k, speed.1.clone(), "base".into())
             } else {
                 let mut best = (u32::MAX, 0, f64::INFINITY);
                 for k in STACK_MIN_ITERATIONS..=BASE_ITERATIONS {
@@ -513,14 +744,18 @@ mod tests {
         assert!(a.speed * dt / 4.0 <= MAX_MOVE_FRACTION * 0.1);
         assert!(a.speed * dt / 3.0 > MAX_MOVE_FRACTION * 0.1);
         // Substeps left unset: validation chooses the advice, for this
-        // speed; the iterations (nothing to relax, no stack) the base.
+        // speed; the iterations (nothing to relax, no stack) the base 8
+        // sweeps a step spread over the 4 substeps.
         scene.solver.substeps = None;
         let plan = scene.validate().unwrap();
         assert_eq!(plan.substeps(), 4);
         assert!(plan.substep_advice().sufficient());
         let c = plan.chosen();
         assert!(c.substeps.as_ref().unwrap().why.starts_with("speed"));
-        assert_eq!(plan.iterations(), BASE_ITERATIONS);
+        assert_eq!(plan.iterations(), BASE_SUBSTEPS * BASE_ITERATIONS / 4);
+        // Iterations the scene sets are kept.
+        scene.solver.iterations = Some(BASE_ITERATIONS);
+        assert_eq!(scene.validate().unwrap().iterations(), BASE_ITERATIONS);
     }
 
     #[test]
