@@ -8,6 +8,8 @@
 //! `particula --help` and the README.
 
 mod cli;
+mod render;
+mod save;
 
 use clap::Parser;
 use std::process::ExitCode;

@@ -5,7 +5,7 @@
 //! with the `png` crate, animated GIF with the `gif` crate (a fixed
 //! 6 × 6 × 6 colour cube, no quantisation pass).
 
-use crate::{Collider, GuideShape, Plan};
+use particula::{Collider, GuideShape, Plan};
 use glam::DVec3;
 use std::path::Path;
 
@@ -440,7 +440,9 @@ impl Canvas {
 }
 
 impl Image {
-    /// Pixels that differ from the background (what was drawn).
+    /// Pixels that differ from the background (what was drawn; the
+    /// renderer's tests count them).
+    #[cfg(test)]
     pub fn drawn_pixels(&self) -> usize {
         (0..self.height)
             .map(|y| {
@@ -584,7 +586,7 @@ mod tests {
 
     #[test]
     fn a_sphere_is_drawn_where_it_is_and_shaded() {
-        let mut b = crate::SceneBuilder::new();
+        let mut b = particula::SceneBuilder::new();
         b.particle(DVec3::ZERO, 0.5, 1.0);
         b.particle(DVec3::new(3.0, 0.0, 0.0), 0.5, 1.0);
         let plan = b.build().validate().unwrap();

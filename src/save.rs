@@ -22,7 +22,7 @@
 //! | 24 n | displacements (3 × f64 each) |
 //! | 4 | CRC-32 (IEEE) of every byte before it |
 
-use crate::{Backend, BackendError, LoadError, Scene};
+use particula::{Backend, BackendError, LoadError, Scene};
 use glam::DVec3;
 use std::path::Path;
 
@@ -128,7 +128,8 @@ impl Snapshot {
         sim.set_time(self.time)
     }
 
-    /// [`Snapshot::state_hash`] of the stored state.
+    /// [`state_hash`] of the stored state (the tests compare snapshots by it).
+    #[cfg(test)]
     pub fn state_hash(&self) -> u64 {
         state_hash(&self.positions, &self.displacements)
     }
@@ -289,7 +290,7 @@ mod tests {
     use super::*;
 
     fn snapshot() -> Snapshot {
-        let scene = crate::scenes::rope(4, 8);
+        let scene = particula::scenes::rope(4, 8);
         let n = scene.len();
         Snapshot {
             backend: "cpu".into(),

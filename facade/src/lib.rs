@@ -5,8 +5,8 @@
 //! it implements, every equation and its sources, is `docs/MODEL.md`.
 //! This facade re-exports [`particula_core`] and the backends enabled by
 //! Cargo features: `cpu` and `rayon` (default), `gpu`; [`backend()`] picks
-//! one by name at run time. [`save`] writes and reads a run's full state
-//! (resume is bit-identical), [`render`] draws a state as a picture.
+//! one by name at run time. The `particula` program (pictures, state files,
+//! the command line) is the workspace root's package `particula-cli`.
 
 pub use particula_core as core;
 /// `particula::tune`: the cheapest settings meeting a target (core::tune).
@@ -21,9 +21,6 @@ pub use particula_gpu as gpu;
 pub use particula_mpi as mpi;
 #[cfg(feature = "rayon")]
 pub use particula_rayon as rayon;
-
-pub mod render;
-pub mod save;
 
 /// Every backend name [`backend()`] knows, with the Cargo feature that
 /// builds it (the same name).
@@ -124,6 +121,6 @@ pub fn backend(name: &str, plan: &Plan) -> Result<Box<dyn Backend>, ChooseError>
 }
 
 /// The README's example, compiled and run as a doctest so it stays true.
-#[doc = include_str!("../README.md")]
+#[doc = include_str!("../../README.md")]
 #[cfg(doctest)]
 pub struct ReadmeDoctests;

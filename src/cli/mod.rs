@@ -5,8 +5,8 @@ mod report;
 mod tune;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use particula::render::{Camera, GifWriter, Projection};
-use particula::save::{read_state, state_hash, Snapshot};
+use crate::render::{Camera, GifWriter, Projection};
+use crate::save::{read_state, state_hash, Snapshot};
 use particula::{
     scenes, Backend, GridStrategy, LoadError, Order, Plan, Precision, Scene, StepStats,
 };
@@ -573,7 +573,7 @@ impl Pictures {
     /// frame number `step / every`.
     fn frame(&mut self, plan: &Plan, sim: &mut dyn Backend, number: u64) -> Result<(), Error> {
         let (x, _) = read_state(sim)?;
-        let img = particula::render::render(plan, &x, &self.cam);
+        let img = crate::render::render(plan, &x, &self.cam);
         if let Some(dir) = &self.frames {
             let path = dir.join(format!("frame_{number:05}.png"));
             img.write_png(&path)?;
@@ -706,7 +706,7 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
     let (x, d) = read_state(sim)?;
     let run = watch.summary();
     if let Some(path) = &out.picture {
-        particula::render::render(&job.plan, &x, &cam).write_png(path)?;
+        crate::render::render(&job.plan, &x, &cam).write_png(path)?;
     }
     let frames = pictures.as_ref().map_or(0, |p| p.written);
     if let Some(path) = &out.save {
