@@ -5,8 +5,8 @@
 //! with the `png` crate, animated GIF with the `gif` crate (a fixed
 //! 6 × 6 × 6 colour cube, no quantisation pass).
 
-use particula::{Collider, GuideShape, Plan};
 use glam::DVec3;
+use particula::{Collider, GuideShape, Plan};
 use std::path::Path;
 
 /// How the camera projects.

@@ -22,8 +22,8 @@
 //! | 24 n | displacements (3 × f64 each) |
 //! | 4 | CRC-32 (IEEE) of every byte before it |
 
-use particula::{Backend, BackendError, LoadError, Scene};
 use glam::DVec3;
+use particula::{Backend, BackendError, LoadError, Scene};
 use std::path::Path;
 
 /// The file's first 16 bytes.

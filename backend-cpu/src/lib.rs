@@ -22,7 +22,8 @@ pub mod degrade;
 mod sim;
 
 use particula_core::host::{Engine, Host};
-use particula_core::Capabilities;
+use particula_core::memory::{host_bytes, resolved};
+use particula_core::{BackendInfo, Capabilities, Plan};
 
 pub use sim::Sim;
 
@@ -33,6 +34,28 @@ pub type CpuBackend = Host<Serial>;
 /// The serial engine: every stage on one core, every option.
 #[derive(Debug)]
 pub struct Serial;
+
+/// This backend's entry in the facade's registry (`particula::backends()`):
+/// its name, capabilities, memory estimate and constructor.
+pub const INFO: BackendInfo = BackendInfo {
+    name: <Serial as Engine>::NAME,
+    summary: "serial reference: every option, f32 and f64, one core",
+    capabilities: <Serial as Engine>::supported,
+    memory,
+    new: BackendInfo::boxed::<CpuBackend>,
+    describe: || "serial, one thread".into(),
+};
+
+/// Bytes the serial backend allocates at creation for `plan`: core's host
+/// structures and nothing else ([`particula_core::memory::host_bytes`]:
+/// state, model, accumulators, the grid of the strategy, the contact
+/// gather), for the order and grid it resolves the plan to. Its tests
+/// compare this with what it reports it holds (`Backend::read_stats`'s
+/// grid bytes and the state's bytes).
+pub fn memory(plan: &Plan) -> u64 {
+    let (order, grid) = resolved(&Serial::supported(), plan);
+    host_bytes(plan.scene(), order, grid)
+}
 
 impl Engine for Serial {
     const NAME: &'static str = "cpu";

@@ -97,7 +97,7 @@ fn memory_estimate_covers_the_backend() {
         let mut sim = CpuBackend::new(&plan).unwrap();
         sim.step(3).unwrap();
         let held = (sim.read_stats().unwrap().grid_bytes + sim.state_bytes()) as u64;
-        let est = plan.memory_estimate().cpu;
+        let est = (particula_cpu::INFO.memory)(&plan);
         assert!(
             held <= est,
             "{strategy:?}: holds {held} B, estimate {est} B"

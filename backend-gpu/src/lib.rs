@@ -90,10 +90,12 @@
 
 mod buffers;
 mod context;
+mod memory;
 pub mod shaders;
 mod stages;
 
 pub use context::{adapter, limits, AdapterSummary};
+pub use memory::{memory, INFO};
 
 use buffers::{check_limits, BufferPlan, Buffers};
 use context::{context, Context, NAME};
@@ -331,7 +333,7 @@ impl GpuBackend {
             precisions: vec![Precision::F32],
             orders: vec![Order::Jacobi, Order::Coloured],
             strategies: GridStrategy::ALL.to_vec(),
-            auto_grid: particula_core::advice::auto_grid(particula_core::BackendKind::Gpu),
+            auto_grid: particula_core::advice::auto_grid(particula_core::Hardware::Gpu),
             parallel: true,
         }
     }

@@ -295,3 +295,22 @@ pub fn halo_cells(plan: &Plan) -> i64 {
         1
     }
 }
+
+/// This backend's entry in the facade's registry (`particula::backends()`):
+/// its name, capabilities, memory estimate and constructor. The estimate is
+/// core's host structures for the whole scene
+/// ([`particula_core::memory::host_bytes`]), what one rank holding every
+/// particle allocates (a slab of p ranks holds about 1/p of it plus its
+/// ghosts).
+pub const INFO: particula_core::BackendInfo = particula_core::BackendInfo {
+    name: NAME,
+    summary: "slab domain decomposition over MPI ranks (run under mpirun)",
+    capabilities: <Distributed as Engine>::supported,
+    memory: |plan| {
+        let (order, grid) =
+            particula_core::memory::resolved(&<Distributed as Engine>::supported(), plan);
+        particula_core::memory::host_bytes(plan.scene(), order, grid)
+    },
+    new: particula_core::BackendInfo::boxed::<MpiBackend>,
+    describe: || format!("MPI rank {} of {}", rank(), size()),
+};

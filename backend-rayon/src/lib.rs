@@ -67,8 +67,9 @@
 mod sim;
 
 use particula_core::host::{Engine, Host};
+use particula_core::memory::{host_bytes, resolved, scalar_vector, Counts, Hardware};
 use particula_core::scene::GridStrategy;
-use particula_core::{Capabilities, Order, Precision};
+use particula_core::{BackendInfo, Capabilities, Order, Plan, Precision};
 
 pub use sim::Sim;
 
@@ -81,6 +82,50 @@ pub type RayonBackend = Host<Parallel>;
 /// The rayon engine: the stages on every core of the current pool.
 #[derive(Debug)]
 pub struct Parallel;
+
+/// This backend's entry in the facade's registry (`particula::backends()`):
+/// its name, capabilities, memory estimate and constructor.
+pub const INFO: BackendInfo = BackendInfo {
+    name: <Parallel as Engine>::NAME,
+    summary: "the pipeline on every core of the rayon pool",
+    capabilities: <Parallel as Engine>::supported,
+    memory,
+    new: BackendInfo::boxed::<RayonBackend>,
+    describe: || {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        format!("rayon thread pool ({cores} cores available)")
+    },
+};
+
+/// Bytes the rayon backend allocates at creation for `plan`: core's host
+/// structures ([`particula_core::memory::host_bytes`]: the same state,
+/// model, grid and gather as the serial backend) plus its own gathers
+/// (`sim.rs`): Jacobi bars keep references (2 × 4 B per bar, 4 B per
+/// particle) and both corrections (2 vectors per bar); anchor and guide
+/// gathers a row per particle and an index per item.
+pub fn memory(plan: &Plan) -> u64 {
+    let (order, grid) = resolved(&Parallel::supported(), plan);
+    let scene = plan.scene();
+    let c = Counts::of(scene);
+    let (_, v) = scalar_vector(scene);
+    let jacobi = order != Order::GaussSeidel;
+    host_bytes(scene, order, grid)
+        + if jacobi {
+            c.bars * (8 + 2 * v) + 8 * c.n
+        } else {
+            0
+        }
+        + if c.anchors > 0 {
+            8 * c.n + 4 * c.anchors
+        } else {
+            0
+        }
+        + if c.guides > 0 {
+            8 * c.n + 4 * c.guides
+        } else {
+            0
+        }
+}
 
 impl Engine for Parallel {
     const NAME: &'static str = "rayon";
@@ -95,7 +140,7 @@ impl Engine for Parallel {
             precisions: vec![Precision::F32, Precision::F64],
             orders: vec![Order::Jacobi, Order::Coloured],
             strategies: GridStrategy::ALL.to_vec(),
-            auto_grid: particula_core::advice::auto_grid(particula_core::BackendKind::Rayon),
+            auto_grid: particula_core::advice::auto_grid(Hardware::Cpu),
             parallel: true,
         }
     }

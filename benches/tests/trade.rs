@@ -13,7 +13,7 @@ use std::path::PathBuf;
 fn tiny() -> Config {
     Config {
         scenes: vec![SceneId::Rope, SceneId::Projectile],
-        backends: vec![BackendId::Cpu],
+        backends: vec![BackendId::named("cpu")],
         substeps: vec![1, 2, 4],
         iterations: vec![1, 4, 16],
         omegas: vec![],

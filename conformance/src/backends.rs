@@ -1,63 +1,49 @@
-//! The backends compiled into this build, each registered with one line:
-//! cpu always, rayon with the `rayon` feature, gpu with the `gpu` feature.
+//! The backends the suite runs: the facade's registry
+//! ([`particula::backends`]) of this build — cpu always, rayon, gpu and
+//! mpi with the features of the same names.
 
-use crate::harness::{agreement, run_scenario, ScenarioResult};
+use crate::harness::{agreement_with, run_with, ScenarioResult};
 use crate::scenario::Scenario;
+use particula::BackendInfo;
 
-/// Every backend name the program knows, compiled in or not.
-pub const KNOWN: [&str; 3] = ["cpu", "rayon", "gpu"];
+/// Every backend name the registry knows, compiled in or not.
+pub fn known() -> Vec<&'static str> {
+    particula::known_backends()
+}
 
-/// A backend the suite can run.
+/// A backend the suite can run: its registry entry.
 #[derive(Clone, Copy, Debug)]
 pub struct Entry {
-    /// Its name (`cpu`, `rayon`, `gpu`).
+    /// Its name (a [`particula::REGISTRY`] name).
     pub name: &'static str,
+    /// The backend crate's own description of itself.
+    pub info: &'static BackendInfo,
+}
+
+impl Entry {
     /// Runs a scenario on it.
-    pub run: fn(&Scenario) -> ScenarioResult,
+    pub fn run(&self, s: &Scenario) -> ScenarioResult {
+        run_with(s, &self.info.new, self.name.to_string())
+    }
     /// Compares it with cpu over the scenario's first steps (scenario tolerance).
-    pub agree: fn(&Scenario) -> ScenarioResult,
+    pub fn agree(&self, s: &Scenario) -> ScenarioResult {
+        agreement_with(s, &self.info.new, self.name.to_string(), None)
+    }
     /// Says what it runs on (for the gpu: the adapter), for the report.
-    pub describe: fn() -> String,
-}
-
-fn entry<B: particula_core::Backend + 'static>(
-    name: &'static str,
-    describe: fn() -> String,
-) -> Entry {
-    fn agree_default<B: particula_core::Backend + 'static>(s: &Scenario) -> ScenarioResult {
-        agreement::<B>(s, None)
-    }
-    Entry {
-        name,
-        run: run_scenario::<B>,
-        agree: agree_default::<B>,
-        describe,
+    pub fn describe(&self) -> String {
+        (self.info.describe)()
     }
 }
 
-/// The backends compiled in, cpu first.
+/// The backends compiled in, in registry order (cpu first).
 pub fn registered() -> Vec<Entry> {
-    #[allow(unused_mut)]
-    let mut v = vec![entry::<particula_cpu::CpuBackend>("cpu", || {
-        "serial, one thread".into()
-    })];
-    #[cfg(feature = "rayon")]
-    v.push(entry::<particula_rayon::RayonBackend>("rayon", || {
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        format!("rayon thread pool ({cores} cores available)")
-    }));
-    #[cfg(feature = "gpu")]
-    v.push(entry::<particula_gpu::GpuBackend>(
-        "gpu",
-        || match particula_gpu::adapter() {
-            Ok(a) => format!(
-                "adapter {} ({}, {}, driver {})",
-                a.name, a.backend, a.device_type, a.driver
-            ),
-            Err(e) => format!("no usable adapter: {e}"),
-        },
-    ));
-    v
+    particula::backends()
+        .into_iter()
+        .map(|info| Entry {
+            name: info.name,
+            info,
+        })
+        .collect()
 }
 
 /// The registered backend called `name`.

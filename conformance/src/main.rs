@@ -11,7 +11,7 @@
 //! at all (every scenario not run, e.g. no GPU adapter: a message says
 //! why), 2 on bad arguments.
 
-use particula_conformance::backends::{self, Entry, KNOWN};
+use particula_conformance::backends::{self, Entry};
 use particula_conformance::degradations::{self, Degradation};
 use particula_conformance::report::Report;
 use particula_conformance::scenarios;
@@ -104,13 +104,13 @@ fn parse(mut it: impl Iterator<Item = String>) -> Result<Option<Args>, String> {
         for name in backend_arg.split(',') {
             match compiled.iter().find(|e| e.name == name) {
                 Some(e) => a.backends.push(*e),
-                None if KNOWN.contains(&name) => {
+                None if backends::known().contains(&name) => {
                     return Err(format!(
                         "backend `{name}` is not compiled into this build; rebuild with `--features {name}` \
                          (e.g. cargo run -p particula-conformance --release --features {name} -- --backend {name})"
                     ))
                 }
-                None => return Err(format!("unknown backend `{name}` (known: all, {})", KNOWN.join(", "))),
+                None => return Err(format!("unknown backend `{name}` (known: all, {})", backends::known().join(", "))),
             }
         }
     }
@@ -168,7 +168,7 @@ fn main() -> ExitCode {
     let mut agreement = Report::default();
     let mut preamble = String::new();
     for b in &args.backends {
-        preamble += &format!("backend {}: {}\n", b.name, (b.describe)());
+        preamble += &format!("backend {}: {}\n", b.name, b.describe());
     }
     print!("{preamble}");
     // Requested backends that ran no scenario at all, with the first reason.
@@ -176,7 +176,7 @@ fn main() -> ExitCode {
     for b in &args.backends {
         let mut outcomes = Vec::new();
         for s in &selected {
-            let r = (b.run)(s);
+            let r = b.run(s);
             outcomes.push(r.outcome.clone());
             eprintln!(
                 "{:<18} {:<6} {} ({:.0} ms)",
@@ -187,7 +187,7 @@ fn main() -> ExitCode {
             );
             report.rows.push(r);
             if args.agreement && b.name != "cpu" {
-                agreement.rows.push((b.agree)(s));
+                agreement.rows.push(b.agree(s));
             }
         }
         if let Some(why) = ran_nothing(&outcomes) {
@@ -377,7 +377,7 @@ mod tests {
         assert!(args(&["--scenario", "nope"])
             .unwrap_err()
             .contains("unknown scenario"));
-        for name in KNOWN {
+        for name in backends::known() {
             if backends::by_name(name).is_none() {
                 assert!(args(&["--backend", name])
                     .unwrap_err()

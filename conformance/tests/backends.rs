@@ -68,7 +68,7 @@ fn main() {
         for s in scenarios::all() {
             trials.push(Trial::ignorable_test(
                 format!("{}::{}", e.name, s.name),
-                move || conclude(verdict(&(e.run)(s), strict)),
+                move || conclude(verdict(&e.run(s), strict)),
             ));
             trials.push(Trial::ignorable_test(
                 format!("{}::agreement::{}", e.name, s.name),
@@ -77,7 +77,7 @@ fn main() {
                         // cpu against itself: bit-identical (determinism).
                         agreement::<CpuBackend>(s, Some(0.0))
                     } else {
-                        (e.agree)(s)
+                        e.agree(s)
                     };
                     conclude(verdict(&r, strict))
                 },

@@ -9,7 +9,8 @@
 //! overlap found at impact is at most f·r. Faster than that, contacts can be
 //! missed; this module says when, the solver does not substitute anything.
 
-use crate::plan::{BackendKind, Item, Plan, SceneError};
+use crate::memory::Hardware;
+use crate::plan::{Item, Plan, SceneError};
 use crate::scene::{GridStrategy, Order, Scene};
 use glam::DVec3;
 use std::collections::HashMap;
@@ -79,7 +80,7 @@ pub fn substeps_for(speed: f64, radius: f64, dt: f64) -> u32 {
 }
 
 /// The grid strategy [`GridStrategy::Auto`] resolves to on a kind of
-/// backend: the one measured fastest there (TRADE.md, "Grid strategies").
+/// hardware (each backend names its own in [`crate::Capabilities::auto_grid`]): the one measured fastest there (TRADE.md, "Grid strategies").
 /// On the CPU backends `SortedCells` (shallow pile, 10⁴ spheres, 4 × 2:
 /// sorted 2 630 ms per simulated second against linked 9 010 and multi-cell
 /// 17 100; the demo on rayon: contacts 10.5 ms/step against 87 with linked
@@ -88,10 +89,10 @@ pub fn substeps_for(speed: f64, radius: f64, dt: f64) -> u32 {
 /// box 10⁴: 551 ms/step against 730 sorted and 1 260 multi-cell;
 /// ARCHITECTURE.md) — to be remeasured on a hardware GPU with
 /// `backend-gpu/bench-on-gpu.sh`.
-pub fn auto_grid(kind: BackendKind) -> GridStrategy {
+pub fn auto_grid(kind: Hardware) -> GridStrategy {
     match kind {
-        BackendKind::Cpu | BackendKind::Rayon => GridStrategy::SortedCells,
-        BackendKind::Gpu => GridStrategy::LinkedCells,
+        Hardware::Cpu => GridStrategy::SortedCells,
+        Hardware::Gpu => GridStrategy::LinkedCells,
     }
 }
 

@@ -33,7 +33,7 @@ impl Capabilities {
             precisions: vec![Precision::F32, Precision::F64],
             orders: Order::ALL.to_vec(),
             strategies: GridStrategy::ALL.to_vec(),
-            auto_grid: crate::advice::auto_grid(crate::plan::BackendKind::Cpu),
+            auto_grid: crate::advice::auto_grid(crate::memory::Hardware::Cpu),
             parallel,
         }
     }
@@ -291,6 +291,43 @@ pub trait Backend {
     /// run); later steps add `dt` each. The physics does not depend on it.
     /// A negative or non-finite time is an error and changes nothing.
     fn set_time(&mut self, time: f64) -> Result<(), BackendError>;
+}
+
+/// What a backend crate says about itself: one value per backend crate
+/// (its `INFO`), collected by the `particula` facade's registry
+/// (`particula::backends()`), which every program, the conformance suite
+/// and the benches run backends through.
+#[derive(Clone, Copy, Debug)]
+pub struct BackendInfo {
+    /// The name programs choose it by (`--backend`), also its Cargo
+    /// feature in the facade.
+    pub name: &'static str,
+    /// One line on what it is.
+    pub summary: &'static str,
+    /// What it can run.
+    pub capabilities: fn() -> Capabilities,
+    /// Bytes it allocates at creation for a plan, as it resolves the plan
+    /// ([`Capabilities::resolve`]), from the plan's counts only and beside
+    /// the code that allocates them; buffers that grow with the contacts
+    /// found while stepping are not counted.
+    pub memory: fn(&Plan) -> u64,
+    /// Creates it for a plan.
+    pub new: fn(&Plan) -> Result<Box<dyn Backend>, BackendError>,
+    /// What it runs on here (threads, the GPU adapter), for reports.
+    pub describe: fn() -> String,
+}
+
+impl BackendInfo {
+    /// Creates the backend for `plan` ([`BackendInfo::new`]).
+    pub fn create(&self, plan: &Plan) -> Result<Box<dyn Backend>, BackendError> {
+        (self.new)(plan)
+    }
+
+    /// `B::new` boxed: the constructor of a backend type, for
+    /// [`BackendInfo::new`].
+    pub fn boxed<B: Backend + 'static>(plan: &Plan) -> Result<Box<dyn Backend>, BackendError> {
+        Ok(Box::new(B::new(plan)?))
+    }
 }
 
 /// A test's verdict when the device it needs (a GPU adapter, an MPI

@@ -29,6 +29,7 @@ pub mod grid;
 pub mod host;
 pub mod lanes;
 pub mod math;
+pub mod memory;
 pub mod metrics;
 pub mod pipeline;
 pub mod plan;
@@ -43,13 +44,12 @@ pub mod warnings;
 pub mod watch;
 
 pub use advice::{SubstepAdvice, SubstepMotion, MAX_MOVE_FRACTION};
-pub use backend::{Backend, BackendError, Capabilities, StepStats};
+pub use backend::{Backend, BackendError, BackendInfo, Capabilities, StepStats};
 pub use builder::SceneBuilder;
 pub use glam;
+pub use memory::{BackendKind, Hardware, MemoryEstimate};
 pub use metrics::{measure, run_measured, Metrics, RunOptions, RunResult, Stability, Summary};
-pub use plan::{
-    BackendKind, Item, Limits, MemoryEstimate, Plan, SceneError, Stage, Stages, MAX_PARTICLES,
-};
+pub use plan::{Item, Limits, Plan, SceneError, Stage, Stages, MAX_PARTICLES};
 pub use real::{Real, Vector};
 pub use scene::*;
 pub use scene_file::{Assign, Generator, Region, SceneFile, Select, Selector};

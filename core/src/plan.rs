@@ -13,6 +13,7 @@
 //!   w_a + w_b, h² outside the normal range, degenerate normals;
 //! - more than [`MAX_SWEEPS_PER_STEP`] substeps × iterations.
 
+use crate::memory::MemoryEstimate;
 use crate::scene::*;
 use glam::DVec3;
 use std::fmt;
@@ -304,9 +305,10 @@ impl Plan {
     pub fn damping_per_substep(&self) -> f64 {
         self.data.scene.forces.damping_per_substep(self.substeps())
     }
-    /// Bytes this plan and each backend kind need for it (see
-    /// [`MemoryEstimate`]); computed from the scene's counts before
-    /// validation allocated anything.
+    /// Bytes this plan and core's host structures need for it (see
+    /// [`MemoryEstimate`]; a backend's own figure is its
+    /// [`crate::BackendInfo::memory`]); computed from the scene's counts
+    /// before validation allocated anything.
     pub fn memory_estimate(&self) -> MemoryEstimate {
         let s = &self.data.scene;
         if self.order == s.solver.order && self.grid == s.collisions.strategy {
@@ -365,7 +367,7 @@ pub const AUTO_CELL_MARGIN: f64 = 1e-4;
 pub const MAX_INDEXABLE_PARTICLES: usize = (u32::MAX - 1) as usize;
 
 /// The default largest particle count, 2²⁴ = 16 777 216 ([`Limits`]).
-/// At this size the serial backend alone needs, in f32 ([`MemoryEstimate`]),
+/// At this size the serial backend alone needs, in f32 ([`crate::memory::host_bytes`]),
 /// 0.40 GB without contacts, 0.74 GB with linked or sorted cells and
 /// 5.7 GB with multi-cell contacts, and the plan another 0.40–1.07 GB: more
 /// than a test run or a desktop simulation should take without a deliberate
@@ -379,7 +381,7 @@ pub const MAX_PARTICLES: usize = 1 << 24;
 pub const MAX_ITEMS: usize = 1 << 26;
 
 /// The default memory ceiling, 2³⁵ B = 32 GiB: validation refuses a scene
-/// whose plan plus the hungriest backend ([`MemoryEstimate::largest`])
+/// whose plan plus core's host structures ([`MemoryEstimate::total`])
 /// would need more, before anything is allocated.
 pub const MAX_BYTES: u64 = 1 << 35;
 
@@ -412,7 +414,7 @@ pub struct Limits {
     /// Largest number of bars + anchors + guides + colliders + polyline
     /// vertices (default [`MAX_ITEMS`]).
     pub max_items: usize,
-    /// Largest [`MemoryEstimate::largest`] in bytes (default [`MAX_BYTES`]).
+    /// Largest [`MemoryEstimate::total`] in bytes (default [`MAX_BYTES`]).
     pub max_bytes: u64,
 }
 
@@ -430,220 +432,6 @@ impl Limits {
     /// The particle limit actually applied (never above the index range).
     pub fn particles(&self) -> usize {
         self.max_particles.min(MAX_INDEXABLE_PARTICLES)
-    }
-}
-
-/// The kinds of backend a [`MemoryEstimate`] covers.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum BackendKind {
-    /// particula-cpu, the serial reference.
-    Cpu,
-    /// particula-rayon.
-    Rayon,
-    /// particula-gpu (device memory).
-    Gpu,
-}
-
-/// Bytes a scene needs: the plan (the validated copy of the scene plus rest
-/// lengths), and what each backend allocates for it — particle state, the
-/// constant model, Jacobi accumulators, the grid of the scene's strategy
-/// (multi-cell counted at its 8 cells per particle) and gather tables —
-/// from the data layout of this version (backend-cpu, backend-rayon and
-/// backend-gpu at the time of writing; keep in step when a layout changes).
-/// Buffers that grow with the number of contacts found while stepping are
-/// not included.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct MemoryEstimate {
-    /// The plan: the scene in f64 and the derived per-item data.
-    pub plan: u64,
-    /// The serial backend at creation.
-    pub cpu: u64,
-    /// The rayon backend at creation.
-    pub rayon: u64,
-    /// The GPU backend's device buffers at creation (f32, 16-byte vectors).
-    pub gpu: u64,
-}
-
-impl MemoryEstimate {
-    /// Bytes of one backend kind.
-    pub fn backend(&self, kind: BackendKind) -> u64 {
-        match kind {
-            BackendKind::Cpu => self.cpu,
-            BackendKind::Rayon => self.rayon,
-            BackendKind::Gpu => self.gpu,
-        }
-    }
-    /// The plan plus the hungriest backend: what validation checks against
-    /// [`Limits::max_bytes`].
-    pub fn largest(&self) -> u64 {
-        self.plan
-            .saturating_add(self.cpu.max(self.rayon).max(self.gpu))
-    }
-
-    /// The estimate for a scene, from its counts only (nothing is
-    /// allocated): every term is a count times the bytes of one entry.
-    pub fn of(scene: &Scene) -> Self {
-        Self::for_settings(scene, scene.solver.order, scene.collisions.strategy)
-    }
-
-    /// The estimate for a scene run in relaxation order `order` (what a
-    /// backend resolved [`Order::Auto`] to) with the scene's grid strategy.
-    pub fn for_order(scene: &Scene, order: Order) -> Self {
-        Self::for_settings(scene, order, scene.collisions.strategy)
-    }
-
-    /// The estimate for a scene run in `order` with grid strategy `grid`;
-    /// [`GridStrategy::Auto`] counts, for each backend kind, the strategy
-    /// that kind resolves it to ([`crate::advice::auto_grid`]).
-    pub fn for_settings(scene: &Scene, order: Order, strategy: GridStrategy) -> Self {
-        let p = &scene.particles;
-        let n = p.len() as u64;
-        let pp = |a: &Attribute| u64::from(!a.is_uniform());
-        let points: u64 = scene
-            .guides
-            .iter()
-            .map(|g| match &g.shape {
-                GuideShape::Polyline { points, .. } => points.len() as u64,
-                _ => 0,
-            })
-            .sum();
-        let (bars, anchors, guides, colliders) = (
-            scene.bars.len() as u64,
-            scene.anchors.len() as u64,
-            scene.guides.len() as u64,
-            scene.colliders.len() as u64,
-        );
-        let sz = |b: usize| b as u64;
-        // The plan: the f64 scene (positions, velocities, per-particle
-        // attributes, items) and one f64 per bar and anchor.
-        let velocities = if p.velocities.is_empty() { 0 } else { 24 };
-        let plan = n * (24 + velocities + 8 * pp(&p.radius) + 8 * pp(&p.inv_mass))
-            + bars * (sz(std::mem::size_of::<Bar>()) + 8)
-            + anchors * (sz(std::mem::size_of::<Anchor>()) + 8)
-            + guides * sz(std::mem::size_of::<Guide>())
-            + points * 24
-            + colliders * sz(std::mem::size_of::<Collider>())
-            + sz(std::mem::size_of::<Scene>());
-        let (s, v) = match scene.solver.precision {
-            Precision::F32 => (4u64, 12u64),
-            Precision::F64 => (8, 24),
-        };
-        let contacts = scene.collisions.enabled && n > 1;
-        let jacobi = order != Order::GaussSeidel;
-        let coloured = order == Order::Coloured;
-        // Bucket table: table_size(n) entries (the next power of two, ≤ 2n).
-        let m = crate::grid::table_size(p.len()) as u64;
-        // Multi-cell inserts a particle in every cell its box touches: at
-        // most 8 with the cell at least a diameter (docs/MODEL.md §5).
-        const CELLS: u64 = 8;
-        let asked = strategy;
-        let strategy = match asked {
-            GridStrategy::Auto => crate::advice::auto_grid(BackendKind::Cpu),
-            g => g,
-        };
-        // Particle state x, d and the attributes (docs/MODEL.md §1).
-        let state = n * (2 * v + s * pp(&p.radius) + s * pp(&p.inv_mass));
-        // The model: bars (a, b, rest), anchors (particle, point, distance),
-        // guides (particle, shape of up to 2 vectors + scalar, distance),
-        // colliders (up to 2 vectors, a scalar and a tag).
-        let model = bars * (8 + s)
-            + anchors * (4 + v + s)
-            + guides * (8 + 2 * v + 2 * s)
-            + points * v
-            + colliders * (8 + 2 * v + s);
-        // Jacobi sums and counts per particle; colour batches (an index per
-        // bar) for the coloured order.
-        let accum = if jacobi { n * (v + 4) } else { 0 } + if coloured { bars * 4 } else { 0 };
-        // Grids (core::cells, shared by cpu and rayon): cell keys are
-        // 3 × i32, multi-cell entries (index, cell) 16 B and scratch
-        // (bucket, index, cell) 20 B; the sorted grid keeps per particle
-        // its cell, both maps, key, source and the permutation scratch, and
-        // a start table of the dense box (≤ 4·N + 65 entries) or the hash
-        // table.
-        let grid = match strategy {
-            _ if !contacts => 0,
-            GridStrategy::LinkedCells => 4 * m + n * (4 + 12),
-            GridStrategy::SortedCells => {
-                4 * (m + 1).max(4 * n + 65)
-                    + n * (12
-                        + 4
-                        + 4
-                        + 4
-                        + 4
-                        + 4
-                        + 12
-                        + v
-                        + s * u64::from(pp(&p.radius) + pp(&p.inv_mass) > 0))
-            }
-            GridStrategy::MultiCell | GridStrategy::Auto => {
-                4 * (m + 1) + n * (CELLS * (16 + 20) + 2 * v)
-            }
-        };
-        // The Jacobi contact gather (core::contact): a correction per
-        // particle, counts with averaging, and with the sorted grid the
-        // candidate list (16 entries, a length and the build positions).
-        let gather = if contacts && jacobi {
-            n * (v
-                + if scene.solver.averaging { 4 } else { 0 }
-                + if strategy == GridStrategy::SortedCells {
-                    4 * crate::contact::LIST_CAPACITY as u64 + 4 + v
-                } else {
-                    0
-                })
-        } else {
-            0
-        };
-        let cpu = state + model + accum + grid + gather;
-        // Rayon: the same state, model, grid and gather; Jacobi bars keep
-        // references (2 × 4 B per bar, 4 B per particle) and both
-        // corrections (2 vectors per bar); anchor and guide gathers a row
-        // per particle and an index per item.
-        let rayon = state
-            + model
-            + accum
-            + grid
-            + gather
-            + if jacobi {
-                bars * (8 + 2 * v) + 8 * n
-            } else {
-                0
-            }
-            + if anchors > 0 { 8 * n + 4 * anchors } else { 0 }
-            + if guides > 0 { 8 * n + 4 * guides } else { 0 };
-        // GPU (f32, vectors padded to 16 B): two position buffers and the
-        // displacements, 8 B of attributes per particle, the grid of the
-        // strategy, bars 16 B (+ adjacency 4 B per end and per particle for
-        // Jacobi), anchors 16 B + a row, guides 64 B + a row, polyline
-        // points 16 B, colliders 48 B, 64 B of parameters.
-        let gpu_strategy = match asked {
-            GridStrategy::Auto => crate::advice::auto_grid(BackendKind::Gpu),
-            g => g,
-        };
-        let gpu_grid = match gpu_strategy {
-            _ if !contacts => 0,
-            GridStrategy::LinkedCells => 4 * m + 16 * n,
-            GridStrategy::SortedCells => 4 * (2 * m + m / 64 + 1) + 48 * n,
-            GridStrategy::MultiCell | GridStrategy::Auto => 4 * m + n * (CELLS * 16 + 32),
-        };
-        let gpu = 64
-            + n * (3 * 16 + 8)
-            + gpu_grid
-            + bars * 16
-            + if jacobi && !coloured {
-                4 * (n + 1 + 2 * bars)
-            } else {
-                0
-            }
-            + anchors * 20
-            + guides * 68
-            + points * 16
-            + colliders * 48;
-        MemoryEstimate {
-            plan,
-            cpu,
-            rayon,
-            gpu,
-        }
     }
 }
 
@@ -932,7 +720,7 @@ struct Checked {
 fn check_size(scene: &Scene, limits: &Limits) -> Result<MemoryEstimate, SceneError> {
     let n = scene.len();
     let max_n = limits.particles();
-    let memory = MemoryEstimate::of(scene);
+    let memory = MemoryEstimate::for_settings(scene, scene.solver.order, scene.collisions.strategy);
     if n > max_n {
         return Err(SceneError::new(
             Item::Scene,
@@ -940,8 +728,8 @@ fn check_size(scene: &Scene, limits: &Limits) -> Result<MemoryEstimate, SceneErr
             "particles.positions",
             n,
             format!(
-                "asks for {n} particles, which needs ≈ {} (plan and largest backend); at most {max_n} particles are allowed (Limits::max_particles)",
-                bytes(memory.largest())
+                "asks for {n} particles, which needs ≈ {} (plan and host structures); at most {max_n} particles are allowed (Limits::max_particles)",
+                bytes(memory.total())
             ),
         ));
     }
@@ -966,24 +754,22 @@ fn check_size(scene: &Scene, limits: &Limits) -> Result<MemoryEstimate, SceneErr
             items,
             format!(
                 "asks for {items} items, which needs ≈ {}; at most {} are allowed (Limits::max_items)",
-                bytes(memory.largest()),
+                bytes(memory.total()),
                 limits.max_items
             ),
         ));
     }
-    if memory.largest() > limits.max_bytes {
+    if memory.total() > limits.max_bytes {
         return Err(SceneError::new(
             Item::Scene,
             None,
             "memory",
-            memory.largest(),
+            memory.total(),
             format!(
-                "{n} particles and {items} items need ≈ {} (plan {}, cpu {}, rayon {}, gpu {}); at most {} are allowed (Limits::max_bytes)",
-                bytes(memory.largest()),
+                "{n} particles and {items} items need ≈ {} (plan {}, the backends' shared state {}); at most {} are allowed (Limits::max_bytes)",
+                bytes(memory.total()),
                 bytes(memory.plan),
-                bytes(memory.cpu),
-                bytes(memory.rayon),
-                bytes(memory.gpu),
+                bytes(memory.host),
                 bytes(limits.max_bytes)
             ),
         ));

@@ -491,10 +491,7 @@ fn size_limits_are_checked_with_the_memory_estimate() {
     // backend: x and d, 12 B each per particle in f32.
     let state = State::<f32>::new(&plan).bytes() as u64;
     assert_eq!(state, 2000 * 24 + 8);
-    for kind in [BackendKind::Cpu, BackendKind::Rayon, BackendKind::Gpu] {
-        assert!(m.backend(kind) > state, "{kind:?}: {m:?}");
-    }
-    assert!(m.rayon >= m.cpu);
+    assert!(m.host > state, "{m:?}");
     assert!(m.plan >= 2000 * 24, "the f64 positions");
     // Linear in the particle count: twice the particles, about twice the bytes.
     let mut b2 = SceneBuilder::new();
@@ -502,13 +499,13 @@ fn size_limits_are_checked_with_the_memory_estimate() {
     b2.collisions(GridStrategy::MultiCell);
     b2.solver().order = Order::Jacobi;
     let m2 = b2.build().validate().unwrap().memory_estimate();
-    let ratio = m2.cpu as f64 / m.cpu as f64;
+    let ratio = m2.host as f64 / m.host as f64;
     assert!((1.9..2.1).contains(&ratio), "{ratio}");
 
     // A memory ceiling below the estimate is refused, naming what is
     // asked, needed and allowed.
     let tight = Limits {
-        max_bytes: m.largest() - 1,
+        max_bytes: m.total() - 1,
         ..Limits::default()
     };
     let e = s.validate_with(&tight).unwrap_err();
@@ -519,7 +516,7 @@ fn size_limits_are_checked_with_the_memory_estimate() {
     );
     assert!(s
         .validate_with(&Limits {
-            max_bytes: m.largest(),
+            max_bytes: m.total(),
             ..tight
         })
         .is_ok());

@@ -22,39 +22,79 @@ pub use particula_mpi as mpi;
 #[cfg(feature = "rayon")]
 pub use particula_rayon as rayon;
 
-/// Every backend name [`backend()`] knows, with the Cargo feature that
-/// builds it (the same name).
-pub const BACKENDS: [&str; 3] = ["cpu", "rayon", "gpu"];
+#[cfg(feature = "cpu")]
+const CPU: Option<&BackendInfo> = Some(&particula_cpu::INFO);
+#[cfg(not(feature = "cpu"))]
+const CPU: Option<&BackendInfo> = None;
+#[cfg(feature = "rayon")]
+const RAYON: Option<&BackendInfo> = Some(&particula_rayon::INFO);
+#[cfg(not(feature = "rayon"))]
+const RAYON: Option<&BackendInfo> = None;
+#[cfg(feature = "gpu")]
+const GPU: Option<&BackendInfo> = Some(&particula_gpu::INFO);
+#[cfg(not(feature = "gpu"))]
+const GPU: Option<&BackendInfo> = None;
+#[cfg(feature = "mpi")]
+const MPI: Option<&BackendInfo> = Some(&particula_mpi::INFO);
+#[cfg(not(feature = "mpi"))]
+const MPI: Option<&BackendInfo> = None;
 
-/// The backends compiled into this build, in [`BACKENDS`] order.
-pub fn compiled_backends() -> Vec<&'static str> {
-    let compiled = [
-        cfg!(feature = "cpu"),
-        cfg!(feature = "rayon"),
-        cfg!(feature = "gpu"),
-    ];
-    BACKENDS
-        .into_iter()
-        .zip(compiled)
-        .filter_map(|(name, on)| on.then_some(name))
-        .collect()
+/// The registry: every backend this library knows — its name, which is
+/// also the Cargo feature that builds it — and, where that feature is on,
+/// the backend crate's own [`BackendInfo`]. This is the one list of
+/// backends: [`backend()`], the `particula` program, the conformance suite
+/// and the benches all read it. In order of preference for
+/// [`default_backend`].
+pub const REGISTRY: [(&str, Option<&BackendInfo>); 4] =
+    [("cpu", CPU), ("rayon", RAYON), ("gpu", GPU), ("mpi", MPI)];
+
+/// Every backend name [`backend()`] knows, compiled in or not
+/// ([`REGISTRY`] order).
+pub fn known_backends() -> Vec<&'static str> {
+    REGISTRY.iter().map(|(name, _)| *name).collect()
 }
 
-/// The default backend of a program: `cpu` (serial, Gauss–Seidel) where it
-/// is compiled in, else `rayon`, else `gpu`. On the demo, side by side on
+/// The backends compiled into this build, in [`REGISTRY`] order.
+pub fn backends() -> Vec<&'static BackendInfo> {
+    REGISTRY.iter().filter_map(|(_, info)| *info).collect()
+}
+
+/// The names of the backends compiled into this build, in [`REGISTRY`]
+/// order.
+pub fn compiled_backends() -> Vec<&'static str> {
+    backends().iter().map(|b| b.name).collect()
+}
+
+/// The default backend of a program: the first compiled in [`REGISTRY`]
+/// order, so `cpu` (serial, Gauss–Seidel) where it is compiled in, else
+/// `rayon`, else `gpu`. On the demo, side by side on
 /// the 2-core development machine (TRADE.md, "The defaults"), the serial
 /// backend's Gauss–Seidel reaches about a tenth of the penetration the
 /// parallel backends' coloured order does (9.8 % against 100 % of a radius
 /// at 2 × 8) at a similar cost per step, and rayon's two threads do not buy
 /// that back; a user with many cores asks for `rayon` by name. The GPU
-/// backend is chosen only by name: on a machine without a GPU its adapter
-/// is a software one, slower than the CPU backends.
+/// backend is chosen only by name where a CPU backend is compiled: on a
+/// machine without a GPU its adapter is a software one, slower than the
+/// CPU backends.
 pub fn default_backend() -> &'static str {
-    let c = compiled_backends();
-    ["cpu", "rayon", "gpu"]
-        .into_iter()
-        .find(|b| c.contains(b))
-        .unwrap_or("cpu")
+    compiled_backends().first().copied().unwrap_or("cpu")
+}
+
+/// The compiled backend called `name`, or why there is none (not compiled
+/// in, or unknown; the error lists the compiled names and the feature
+/// that builds a missing one).
+pub fn backend_info(name: &str) -> Result<&'static BackendInfo, ChooseError> {
+    match REGISTRY.iter().find(|(n, _)| *n == name) {
+        Some((_, Some(info))) => Ok(info),
+        Some((_, None)) => Err(ChooseError::NotCompiled {
+            name: name.to_string(),
+            compiled: compiled_backends(),
+        }),
+        None => Err(ChooseError::Unknown {
+            name: name.to_string(),
+            compiled: compiled_backends(),
+        }),
+    }
 }
 
 /// Why [`backend()`] gave no backend.
@@ -69,7 +109,7 @@ pub enum ChooseError {
         compiled: Vec<&'static str>,
     },
     /// A name no build knows.
-    #[error("unknown backend `{name}`: the backends are {} (this build has {}; the others are Cargo features of the `particula` package)", BACKENDS.join(", "), compiled.join(", "))]
+    #[error("unknown backend `{name}`: the backends are {} (this build has {}; the others are Cargo features of the `particula` package)", known_backends().join(", "), compiled.join(", "))]
     Unknown {
         /// The name asked for.
         name: String,
@@ -82,7 +122,7 @@ pub enum ChooseError {
     Backend(#[from] BackendError),
 }
 
-/// Creates the backend called `name` (`cpu`, `rayon`, `gpu`) for `plan`:
+/// Creates the backend called `name` (a [`REGISTRY`] name) for `plan`:
 /// the run-time choice of a program that takes the backend from its user.
 /// A name not compiled in, or unknown, is an error that lists the compiled
 /// names and the feature that builds the missing one.
@@ -95,28 +135,43 @@ pub enum ChooseError {
 /// assert!(e.contains("cpu"), "{e}");
 /// ```
 pub fn backend(name: &str, plan: &Plan) -> Result<Box<dyn Backend>, ChooseError> {
-    let compiled = compiled_backends();
-    let missing = || {
-        if BACKENDS.contains(&name) {
-            ChooseError::NotCompiled {
-                name: name.to_string(),
-                compiled: compiled.clone(),
-            }
-        } else {
-            ChooseError::Unknown {
-                name: name.to_string(),
-                compiled: compiled.clone(),
+    Ok(backend_info(name)?.create(plan)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each registry entry's name is the backend crate's own: a crate
+    /// renamed, or an entry pointing at another crate's info, fails here.
+    #[test]
+    fn registry_names_are_the_backends_own() {
+        for (name, info) in REGISTRY {
+            if let Some(info) = info {
+                assert_eq!(info.name, name);
+                assert_eq!((info.capabilities)().backend, name);
             }
         }
-    };
-    match name {
-        #[cfg(feature = "cpu")]
-        "cpu" => Ok(Box::new(cpu::CpuBackend::new(plan)?)),
-        #[cfg(feature = "rayon")]
-        "rayon" => Ok(Box::new(rayon::RayonBackend::new(plan)?)),
-        #[cfg(feature = "gpu")]
-        "gpu" => Ok(Box::new(gpu::GpuBackend::new(plan)?)),
-        _ => Err(missing()),
+        let mut names = known_backends();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), REGISTRY.len(), "a name listed twice");
+    }
+
+    /// A compiled backend is created by name and reports that name; an
+    /// unknown one is an error naming the compiled ones.
+    #[test]
+    fn backend_by_name_is_that_backend() {
+        let plan = scenes::rope(6, 4).validate().unwrap();
+        for info in backends()
+            .into_iter()
+            .filter(|b| b.name != "gpu" && b.name != "mpi")
+        {
+            let b = backend(info.name, &plan).unwrap();
+            assert_eq!(b.capabilities().backend, info.name);
+        }
+        let e = backend("quantum", &plan).err().unwrap();
+        assert!(matches!(e, ChooseError::Unknown { .. }), "{e}");
     }
 }
 

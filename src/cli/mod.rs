@@ -4,9 +4,9 @@ mod preflight;
 mod report;
 mod tune;
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
 use crate::render::{Camera, GifWriter, Projection};
 use crate::save::{read_state, state_hash, Snapshot};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use particula::{
     scenes, Backend, GridStrategy, LoadError, Order, Plan, Precision, Scene, StepStats,
 };

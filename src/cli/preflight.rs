@@ -3,7 +3,7 @@
 //! time it will take, and a heartbeat on standard error while a long step
 //! runs without a progress bar.
 
-use particula::{BackendKind, Plan};
+use particula::Plan;
 use std::path::Path;
 use std::sync::mpsc::{channel, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex};
@@ -113,19 +113,16 @@ fn gib(b: u64) -> String {
 }
 
 /// The memory check of a run of `plan` on backend `name`: the estimate
-/// ([`particula::MemoryEstimate`]) printed on stderr when it is more than
+/// (the backend's own, [`particula::BackendInfo::memory`]) printed on stderr when it is more than
 /// [`NOTE_FRACTION`] of the machine, an error with the figures when it is
 /// more than [`REFUSE_FRACTION`] of what is available (unless `force`).
 pub fn memory(plan: &Plan, name: &str, force: bool) -> Result<(), Error> {
-    let kind = match name {
-        "rayon" => BackendKind::Rayon,
-        "gpu" => BackendKind::Gpu,
-        _ => BackendKind::Cpu,
-    };
     let m = plan.memory_estimate();
     // The plan is already allocated; the backend and a read-back copy of
     // positions and displacements (48 B per particle, in f64) are to come.
-    let need = m.backend(kind) + 48 * plan.len() as u64;
+    // A name not compiled in is refused later, with its own error.
+    let backend = particula::backend_info(name).map_or(m.host, |b| (b.memory)(plan));
+    let need = backend + 48 * plan.len() as u64;
     let Some((avail, total)) = machine_memory() else {
         return Ok(());
     };

@@ -22,7 +22,7 @@ pub fn find(
     rows.iter().find(|r| {
         let k = &r.spec.knobs;
         r.spec.scene == scene
-            && k.backend == BackendId::Cpu
+            && k.backend == BackendId::named("cpu")
             && k.order == order
             && k.substeps == substeps
             && k.iterations == iterations

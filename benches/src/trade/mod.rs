@@ -18,42 +18,56 @@ use particula_core::{Backend, BackendError, GridStrategy, Order, Plan, Precision
 use scenes::{Reference, SceneId, SweepScene};
 use std::collections::BTreeMap;
 
-/// A backend of the sweep.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum BackendId {
-    /// particula-cpu, serial.
-    Cpu,
-    /// particula-rayon.
-    Rayon,
-    /// particula-gpu (wgpu).
-    Gpu,
+/// A backend of the sweep: an entry of the facade's registry
+/// ([`particula::REGISTRY`], compared and ordered by its place there).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct BackendId(usize);
+
+impl std::fmt::Debug for BackendId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 impl BackendId {
-    /// Every compiled backend.
-    pub const ALL: [BackendId; 3] = [BackendId::Cpu, BackendId::Rayon, BackendId::Gpu];
+    /// Every backend compiled into this build.
+    pub fn all() -> Vec<BackendId> {
+        particula::compiled_backends()
+            .into_iter()
+            .filter_map(BackendId::parse)
+            .collect()
+    }
 
-    /// `cpu`, `rayon`, `gpu`.
+    /// The registry entry called `name`, for the sweep's own choices (the
+    /// serial reference, the parallel runs); a name the registry lacks is
+    /// a mistake in this file.
+    pub fn named(name: &str) -> BackendId {
+        BackendId::parse(name).unwrap_or_else(|| panic!("`{name}` is not in particula::REGISTRY"))
+    }
+
+    /// Its registry name.
     pub fn name(self) -> &'static str {
-        match self {
-            BackendId::Cpu => "cpu",
-            BackendId::Rayon => "rayon",
-            BackendId::Gpu => "gpu",
-        }
+        particula::REGISTRY[self.0].0
     }
 
-    /// The backend named `s`.
+    /// The backend named `s` (compiled in or not).
     pub fn parse(s: &str) -> Option<BackendId> {
-        BackendId::ALL.into_iter().find(|b| b.name() == s)
+        particula::REGISTRY
+            .iter()
+            .position(|(name, _)| *name == s)
+            .map(BackendId)
     }
 
-    /// Creates this backend for `plan`.
+    /// Creates this backend for `plan` (through [`particula::backend`]; a
+    /// backend not compiled in is [`BackendError::Unsupported`]).
     pub fn create(self, plan: &Plan) -> Result<Box<dyn Backend>, BackendError> {
-        use particula_core::tune::boxed;
-        match self {
-            BackendId::Cpu => boxed::<particula_cpu::CpuBackend>(plan),
-            BackendId::Rayon => boxed::<particula_rayon::RayonBackend>(plan),
-            BackendId::Gpu => boxed::<particula_gpu::GpuBackend>(plan),
+        match particula::backend(self.name(), plan) {
+            Ok(b) => Ok(b),
+            Err(particula::ChooseError::Backend(e)) => Err(e),
+            Err(e) => Err(BackendError::Unsupported {
+                backend: self.name(),
+                option: e.to_string(),
+            }),
         }
     }
 }
@@ -146,7 +160,7 @@ impl Default for Config {
     fn default() -> Self {
         Config {
             scenes: SceneId::ALL.to_vec(),
-            backends: BackendId::ALL.to_vec(),
+            backends: BackendId::all(),
             substeps: vec![1, 2, 4, 8, 16],
             iterations: vec![1, 2, 4, 8, 16, 32],
             omegas: vec![1.5],
@@ -191,7 +205,7 @@ pub fn plan_runs(config: &Config) -> Vec<RunSpec> {
             }
         };
         let base = Knobs {
-            backend: BackendId::Cpu,
+            backend: BackendId::named("cpu"),
             order: Order::GaussSeidel,
             substeps: 1,
             iterations: 1,
@@ -243,9 +257,9 @@ pub fn plan_runs(config: &Config) -> Vec<RunSpec> {
                     iterations,
                     averaging,
                     backend: if big {
-                        BackendId::Rayon
+                        BackendId::named("rayon")
                     } else {
-                        BackendId::Cpu
+                        BackendId::named("cpu")
                     },
                     ..base
                 };
@@ -258,7 +272,7 @@ pub fn plan_runs(config: &Config) -> Vec<RunSpec> {
                 if order != Order::GaussSeidel && averaging && !big && (!id.is_pile() || pile_point)
                 {
                     push(Knobs {
-                        backend: BackendId::Rayon,
+                        backend: BackendId::named("rayon"),
                         ..k
                     });
                 }
@@ -266,7 +280,7 @@ pub fn plan_runs(config: &Config) -> Vec<RunSpec> {
                     && [(1, 16), (4, 4), (16, 1)].contains(&(substeps, iterations));
                 if order != Order::GaussSeidel && averaging && (config.gpu_all || small) {
                     push(Knobs {
-                        backend: BackendId::Gpu,
+                        backend: BackendId::named("gpu"),
                         ..k
                     });
                 }
@@ -317,7 +331,7 @@ pub fn plan_runs(config: &Config) -> Vec<RunSpec> {
         // What a backend lacks is a row too, marked not run: Gauss–Seidel
         // on the parallel backends, f64 on the GPU.
         if matches!(id, SceneId::Rope | SceneId::Cloth64) {
-            for backend in [BackendId::Rayon, BackendId::Gpu] {
+            for backend in [BackendId::named("rayon"), BackendId::named("gpu")] {
                 push(Knobs {
                     backend,
                     substeps: 4,
@@ -326,7 +340,7 @@ pub fn plan_runs(config: &Config) -> Vec<RunSpec> {
                 });
             }
             push(Knobs {
-                backend: BackendId::Gpu,
+                backend: BackendId::named("gpu"),
                 order: Order::Jacobi,
                 substeps: 4,
                 iterations: 4,
@@ -350,7 +364,7 @@ pub fn plan_runs(config: &Config) -> Vec<RunSpec> {
         }
         if id.is_pile() && (config.gpu_all || id == SceneId::PileShallow) {
             push(Knobs {
-                backend: BackendId::Gpu,
+                backend: BackendId::named("gpu"),
                 order: Order::Jacobi,
                 substeps: 4,
                 iterations: 2,
@@ -432,7 +446,7 @@ pub fn reference(s: &SweepScene, duration: f64) -> Result<Option<Vec<Vec<DVec3>>
             iterations,
         } => {
             let k = Knobs {
-                backend: BackendId::Cpu,
+                backend: BackendId::named("cpu"),
                 order: Order::GaussSeidel,
                 substeps,
                 iterations,
