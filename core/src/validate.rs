@@ -1,0 +1,775 @@
+/// Human-readable bytes (three significant digits).
+fn bytes(b: u64) -> String {
+    const UNITS: [&str; 5] = ["B", "KB", "MB", "GB", "TB"];
+    let mut x = b as f64;
+    let mut u = 0;
+    while x >= 1000.0 && u + 1 < UNITS.len() {
+        x /= 1000.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{b} B")
+    } else {
+        format!("{x:.3} {}", UNITS[u])
+    }
+}
+
+struct V {
+    item: Item,
+    index: Option<usize>,
+    prec: Precision,
+}
+
+impl V {
+    fn at(item: Item, index: Option<usize>, prec: Precision) -> Self {
+        V { item, index, prec }
+    }
+    fn err(&self, field: &str, value: impl fmt::Debug, rule: &str) -> SceneError {
+        SceneError::new(self.item, self.index, field, value, rule)
+    }
+    /// A point or displacement: finite, and every component within the
+    /// precision's length range ([`Precision::max_length`]).
+    fn vec(&self, field: &str, v: DVec3) -> Result<(), SceneError> {
+        if !v.is_finite() {
+            return Err(self.err(field, v, "must be finite (no NaN or infinity)"));
+        }
+        let l = self.prec.max_length();
+        if v.abs().max_element() > l {
+            return Err(self.err(
+                field,
+                v,
+                &format!(
+                    "every component must be within ±{l:.3e} m in {}: beyond, squared distances across the scene overflow (docs/MODEL.md §7)",
+                    self.prec.name()
+                ),
+            ));
+        }
+        Ok(())
+    }
+    /// A plane normal, line direction or circle normal: length within
+    /// [`NORMAL_LENGTH_RANGE`]. Returns the length.
+    fn direction(&self, field: &str, v: DVec3) -> Result<f64, SceneError> {
+        if !v.is_finite() {
+            return Err(self.err(field, v, "must be finite (no NaN or infinity)"));
+        }
+        let l = v.length();
+        let (lo, hi) = NORMAL_LENGTH_RANGE;
+        if l == 0.0 {
+            return Err(self.err(field, v, "must be non-zero"));
+        }
+        if !(lo..=hi).contains(&l) {
+            return Err(self.err(
+                field,
+                v,
+                &format!("length {l:e} is degenerate: must be in [{lo:e}, {hi:e}] (it is normalised in f64)"),
+            ));
+        }
+        Ok(l)
+    }
+    /// A length (m), >= 0 and at most [`Precision::max_length`].
+    fn length(&self, field: &str, v: f64) -> Result<(), SceneError> {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(self.err(field, v, "must be finite and >= 0"));
+        }
+        self.at_most_length(field, v)
+    }
+    fn at_most_length(&self, field: &str, v: f64) -> Result<(), SceneError> {
+        let l = self.prec.max_length();
+        if v > l {
+            return Err(self.err(
+                field,
+                v,
+                &format!(
+                    "must be at most {l:.3e} m in {}: beyond, its square overflows (docs/MODEL.md §7)",
+                    self.prec.name()
+                ),
+            ));
+        }
+        Ok(())
+    }
+    /// A positive length: > 0 and within the length range.
+    fn positive(&self, field: &str, v: f64) -> Result<(), SceneError> {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(self.err(field, v, "must be finite and > 0"));
+        }
+        self.at_most_length(field, v)
+    }
+    /// A radius: positive, and its square a normal number of the precision.
+    fn radius(&self, field: &str, v: f64) -> Result<(), SceneError> {
+        self.positive(field, v)?;
+        let lo = self.prec.min_length();
+        if v < lo {
+            return Err(self.err(
+                field,
+                v,
+                &format!(
+                    "must be at least {lo:.3e} m in {}: below, (r_a + r_b)² is subnormal or 0 and contacts are lost",
+                    self.prec.name()
+                ),
+            ));
+        }
+        Ok(())
+    }
+    /// An inverse mass: 0 (pinned) or within [MIN_POSITIVE, MAX / 4] of the
+    /// precision.
+    fn inv_mass(&self, field: &str, w: f64) -> Result<(), SceneError> {
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(self.err(field, w, "must be finite and >= 0"));
+        }
+        if w == 0.0 {
+            return Ok(());
+        }
+        let (lo, hi) = (self.prec.min_positive(), self.prec.max_value() / 4.0);
+        if w < lo {
+            return Err(self.err(
+                field,
+                w,
+                &format!(
+                    "non-zero but below {lo:.3e}, it rounds to 0 or a subnormal in {} and the particle would be pinned: use 0 to pin it",
+                    self.prec.name()
+                ),
+            ));
+        }
+        if w > hi {
+            return Err(self.err(
+                field,
+                w,
+                &format!(
+                    "must be at most {hi:.3e} in {}: beyond, w_a + w_b of a pair overflows (docs/MODEL.md §3)",
+                    self.prec.name()
+                ),
+            ));
+        }
+        Ok(())
+    }
+    fn particle(&self, field: &str, i: u32, n: usize) -> Result<(), SceneError> {
+        if (i as usize) < n {
+            Ok(())
+        } else {
+            Err(self.err(
+                field,
+                i,
+                &format!("particle index out of range (the scene has {n} particles)"),
+            ))
+        }
+    }
+}
+
+fn attribute(
+    field: &str,
+    a: &Attribute,
+    n: usize,
+    prec: Precision,
+    check: impl Fn(&V, &str, f64) -> Result<(), SceneError>,
+) -> Result<(), SceneError> {
+    match a {
+        Attribute::Uniform(v) => check(&V::at(Item::Particle, None, prec), field, *v),
+        Attribute::PerParticle(vs) => {
+            if vs.len() != n {
+                return Err(SceneError::new(
+                    Item::Particle,
+                    None,
+                    field,
+                    vs.len(),
+                    format!("per-particle list length must equal the particle count {n}"),
+                ));
+            }
+            for (i, v) in vs.iter().enumerate() {
+                check(&V::at(Item::Particle, Some(i), prec), field, *v)?;
+            }
+            Ok(())
+        }
+    }
+}
+
+fn guide_shape(v: &V, s: &GuideShape) -> Result<(), SceneError> {
+    match s {
+        GuideShape::Plane { point, normal } => {
+            v.vec("shape.point", *point)?;
+            v.direction("shape.normal", *normal).map(|_| ())
+        }
+        GuideShape::Line { point, direction } => {
+            v.vec("shape.point", *point)?;
+            v.direction("shape.direction", *direction).map(|_| ())
+        }
+        GuideShape::Segment { a, b } => {
+            v.vec("shape.a", *a)?;
+            v.vec("shape.b", *b)
+        }
+        GuideShape::Circle {
+            center,
+            normal,
+            radius,
+        } => {
+            v.vec("shape.center", *center)?;
+            v.direction("shape.normal", *normal)?;
+            v.positive("shape.radius", *radius)
+        }
+        GuideShape::Polyline { points, .. } => {
+            if points.len() < 2 {
+                return Err(v.err(
+                    "shape.points",
+                    points.len(),
+                    "a polyline needs at least 2 points",
+                ));
+            }
+            for p in points {
+                v.vec("shape.points", *p)?;
+            }
+            Ok(())
+        }
+    }
+}
+
+fn collider(v: &V, c: &Collider) -> Result<(), SceneError> {
+    match c {
+        Collider::Plane { point, normal } => {
+            v.vec("point", *point)?;
+            v.direction("normal", *normal).map(|_| ())
+        }
+        Collider::Box { min, max, .. } => {
+            v.vec("min", *min)?;
+            v.vec("max", *max)?;
+            if max.cmpgt(*min).all() {
+                Ok(())
+            } else {
+                Err(v.err("max", *max, &format!("must exceed min {min} on every axis")))
+            }
+        }
+        Collider::Sphere { center, radius, .. } => {
+            v.vec("center", *center)?;
+            v.positive("radius", *radius)
+        }
+        Collider::Capsule { a, b, radius } => {
+            v.vec("a", *a)?;
+            v.vec("b", *b)?;
+            v.positive("radius", *radius)
+        }
+    }
+}
+
+/// Normalises plane normals, line directions and circle normals in place
+/// (f64; validation has checked their lengths).
+fn normalise(scene: &mut Scene) {
+    for g in &mut scene.guides {
+        match &mut g.shape {
+            GuideShape::Plane { normal, .. } | GuideShape::Circle { normal, .. } => {
+                *normal = normal.normalize()
+            }
+            GuideShape::Line { direction, .. } => *direction = direction.normalize(),
+            GuideShape::Segment { .. } | GuideShape::Polyline { .. } => {}
+        }
+    }
+    for c in &mut scene.colliders {
+        if let Collider::Plane { normal, .. } = c {
+            *normal = normal.normalize();
+        }
+    }
+}
+
+/// What validation derives, before the plan is assembled.
+struct Checked {
+    stages: Stages,
+    bar_rest: Vec<f64>,
+    anchor_distance: Vec<f64>,
+    cell_size: Option<f64>,
+    max_radius: f64,
+    memory: MemoryEstimate,
+    chosen: crate::advice::Chosen,
+}
+
+/// The size checks: counts against `limits`, then the memory estimate —
+/// before validation allocates anything.
+fn check_size(scene: &Scene, limits: &Limits) -> Result<MemoryEstimate, SceneError> {
+    let n = scene.len();
+    let max_n = limits.particles();
+    let memory = MemoryEstimate::for_settings(scene, scene.solver.order, scene.collisions.strategy);
+    if n > max_n {
+        return Err(SceneError::new(
+            Item::Scene,
+            None,
+            "particles.positions",
+            n,
+            format!(
+                "asks for {n} particles, which needs ≈ {} (plan and host structures); at most {max_n} particles are allowed (Limits::max_particles)",
+                bytes(memory.total())
+            ),
+        ));
+    }
+    let points: usize = scene
+        .guides
+        .iter()
+        .map(|g| match &g.shape {
+            GuideShape::Polyline { points, .. } => points.len(),
+            _ => 0,
+        })
+        .sum();
+    let items = scene.bars.len()
+        + scene.anchors.len()
+        + scene.guides.len()
+        + scene.colliders.len()
+        + points;
+    if items > limits.max_items {
+        return Err(SceneError::new(
+            Item::Scene,
+            None,
+            "bars + anchors + guides + colliders",
+            items,
+            format!(
+                "asks for {items} items, which needs ≈ {}; at most {} are allowed (Limits::max_items)",
+                bytes(memory.total()),
+                limits.max_items
+            ),
+        ));
+    }
+    if memory.total() > limits.max_bytes {
+        return Err(SceneError::new(
+            Item::Scene,
+            None,
+            "memory",
+            memory.total(),
+            format!(
+                "{n} particles and {items} items need ≈ {} (plan {}, the backends' shared state {}); at most {} are allowed (Limits::max_bytes)",
+                bytes(memory.total()),
+                bytes(memory.plan),
+                bytes(memory.host),
+                bytes(limits.max_bytes)
+            ),
+        ));
+    }
+    Ok(memory)
+}
+
+fn check_solver(scene: &Scene) -> Result<(), SceneError> {
+    let sv = &scene.solver;
+    let prec = sv.precision;
+    let s = V::at(Item::Solver, None, prec);
+    if !(sv.dt.is_finite() && sv.dt > 0.0) {
+        return Err(s.err("dt", sv.dt, "must be finite and > 0"));
+    }
+    // Unset counts were chosen before these checks (crate::advice::choose).
+    let (substeps, iterations) = (sv.substeps.unwrap_or(1), sv.iterations.unwrap_or(0));
+    if substeps == 0 {
+        return Err(s.err("substeps", substeps, "must be >= 1"));
+    }
+    if u64::from(substeps) > MAX_SWEEPS_PER_STEP {
+        return Err(s.err(
+            "substeps",
+            substeps,
+            &format!("must be at most {MAX_SWEEPS_PER_STEP} (MAX_SWEEPS_PER_STEP)"),
+        ));
+    }
+    let sweeps = u64::from(substeps) * u64::from(iterations);
+    if sweeps > MAX_SWEEPS_PER_STEP {
+        return Err(s.err(
+            "iterations",
+            iterations,
+            &format!(
+                "substeps × iterations = {substeps} × {iterations} = {sweeps} relaxation sweeps per step; at most {MAX_SWEEPS_PER_STEP} (MAX_SWEEPS_PER_STEP)"
+            ),
+        ));
+    }
+    // h² enters a·h² (docs/MODEL.md §2) and v·h the initial displacement:
+    // it must be a normal, finite number of the precision.
+    let h = sv.h();
+    let h2 = h * h;
+    if !(prec.min_positive()..=prec.max_value()).contains(&h2) {
+        return Err(s.err(
+            "dt",
+            sv.dt,
+            &format!(
+                "h = dt / substeps = {h:e} s: h² = {h2:e} must be within [{:.3e}, {:.3e}] in {} (a·h², docs/MODEL.md §2)",
+                prec.min_positive(),
+                prec.max_value(),
+                prec.name()
+            ),
+        ));
+    }
+    if !(sv.omega.is_finite() && sv.omega > 0.0 && sv.omega <= 2.0) {
+        return Err(s.err("omega", sv.omega, "must be in (0, 2]"));
+    }
+    Ok(())
+}
+
+fn check_forces(scene: &Scene) -> Result<(), SceneError> {
+    let prec = scene.solver.precision;
+    let f = V::at(Item::Forces, None, prec);
+    let g = scene.forces.gravity;
+    if !g.is_finite() {
+        return Err(f.err("gravity", g, "must be finite (no NaN or infinity)"));
+    }
+    if g.abs().max_element() > prec.max_value() {
+        return Err(f.err(
+            "gravity",
+            g,
+            &format!(
+                "must be representable in {} (|g| ≤ {:.3e})",
+                prec.name(),
+                prec.max_value()
+            ),
+        ));
+    }
+    // The pipeline adds a·h² to every displacement each substep
+    // (docs/MODEL.md §2): a length, so the length range applies, and a
+    // non-zero component must not round to 0.
+    let h = scene.solver.h();
+    let gh2 = g * (h * h);
+    if gh2.abs().max_element() > prec.max_length() {
+        return Err(f.err(
+            "gravity",
+            g,
+            &format!(
+                "g·h² = {gh2} m per substep (h = {h:e} s) exceeds ±{:.3e} m in {}",
+                prec.max_length(),
+                prec.name()
+            ),
+        ));
+    }
+    for k in 0..3 {
+        if g[k] != 0.0 && gh2[k].abs() < prec.min_positive() {
+            return Err(f.err(
+                "gravity",
+                g,
+                &format!(
+                    "g·h² = {gh2} m per substep: a non-zero component rounds to 0 or a subnormal in {} (use 0, or a longer dt)",
+                    prec.name()
+                ),
+            ));
+        }
+    }
+    let dmp = scene.forces.damping;
+    if !(dmp.is_finite() && (0.0..=1.0).contains(&dmp)) {
+        return Err(f.err("damping", dmp, "must be in [0, 1] (docs/MODEL.md §2)"));
+    }
+    Ok(())
+}
+
+impl Scene {
+    /// Checks every rule with the default [`Limits`] and returns the
+    /// [`Plan`] of stages this scene needs, or the first rule broken. Never
+    /// panics; the scene is not changed. The plan holds one copy of the
+    /// scene (use [`Scene::into_plan`] to move it instead).
+    pub fn validate(&self) -> Result<Plan, SceneError> {
+        self.validate_with(&Limits::default())
+    }
+
+    /// [`Scene::validate`] with explicit size limits.
+    pub fn validate_with(&self, limits: &Limits) -> Result<Plan, SceneError> {
+        self.clone().into_plan_with(limits)
+    }
+
+    /// Validates with the default [`Limits`] and moves the scene into the
+    /// plan without copying it. On error the scene is dropped; use
+    /// [`Scene::validate`] to keep it.
+    pub fn into_plan(self) -> Result<Plan, SceneError> {
+        self.into_plan_with(&Limits::default())
+    }
+
+    fn into_plan_with(mut self, limits: &Limits) -> Result<Plan, SceneError> {
+        let checked = self.check(limits)?;
+        Ok(Plan::assemble(self, checked))
+    }
+
+    /// Every rule, in order: builder errors, sizes (before any allocation),
+    /// then the substeps and iterations the scene left unset are chosen
+    /// ([`crate::advice::choose`], written into this copy of the scene),
+    /// then solver, forces, particles, items, collisions, stages.
+    ///
+    /// Values are checked in the scene's precision (docs/MODEL.md §7): every
+    /// point and displacement within ±[`Precision::max_length`], radii in
+    /// [[`Precision::min_length`], `max_length`], inverse masses 0 or within
+    /// [MIN_POSITIVE, MAX / 4], h² normal and finite, a·h² and v·h within
+    /// the length range, normals of reasonable length.
+    fn check(&mut self, limits: &Limits) -> Result<Checked, SceneError> {
+        if let Some(e) = self.builder_error() {
+            return Err(e.clone());
+        }
+        let memory = check_size(self, limits)?;
+        let chosen = crate::advice::choose(self);
+        check_solver(self)?;
+        check_forces(self)?;
+        self.check_particles()?;
+        let (bar_rest, anchor_distance) = self.check_constraints()?;
+        let p = &self.particles;
+        let max_radius = (0..p.len()).map(|i| p.radius.get(i)).fold(0.0f64, f64::max);
+        let (stages, cell_size) = self.stages_and_cell(max_radius)?;
+        Ok(Checked {
+            stages,
+            bar_rest,
+            anchor_distance,
+            cell_size,
+            max_radius,
+            memory,
+            chosen,
+        })
+    }
+
+    /// Positions, initial velocities (their displacement v·h must fit the
+    /// precision), radii and inverse masses.
+    fn check_particles(&self) -> Result<(), SceneError> {
+        let prec = self.solver.precision;
+        let p = &self.particles;
+        let n = p.len();
+        for (i, x) in p.positions.iter().enumerate() {
+            V::at(Item::Particle, Some(i), prec).vec("position", *x)?;
+        }
+        let h = self.solver.h();
+        if !p.velocities.is_empty() {
+            if p.velocities.len() != n {
+                return Err(SceneError::new(
+                    Item::Particle,
+                    None,
+                    "velocities",
+                    p.velocities.len(),
+                    format!("must be empty or have one entry per particle ({n})"),
+                ));
+            }
+            for (i, v) in p.velocities.iter().enumerate() {
+                let c = V::at(Item::Particle, Some(i), prec);
+                if !v.is_finite() {
+                    return Err(c.err("velocity", *v, "must be finite (no NaN or infinity)"));
+                }
+                // The initial displacement d = v·h (docs/MODEL.md §1) is a
+                // length the pipeline adds to x.
+                let d = *v * h;
+                if d.abs().max_element() > prec.max_length() {
+                    return Err(c.err(
+                        "velocity",
+                        *v,
+                        &format!(
+                            "v·h = {d} m per substep (h = {h:e} s) exceeds ±{:.3e} m in {}",
+                            prec.max_length(),
+                            prec.name()
+                        ),
+                    ));
+                }
+            }
+        }
+        attribute("radius", &p.radius, n, prec, |v, f, x| v.radius(f, x))?;
+        attribute("inv_mass", &p.inv_mass, n, prec, |v, f, x| v.inv_mass(f, x))?;
+
+        Ok(())
+    }
+
+    /// Bars, anchors, guides and colliders; returns the bars' rest lengths
+    /// and the anchors' distances (given, or the initial ones).
+    fn check_constraints(&self) -> Result<(Vec<f64>, Vec<f64>), SceneError> {
+        let prec = self.solver.precision;
+        let p = &self.particles;
+        let n = p.len();
+        let mut bar_rest = Vec::with_capacity(self.bars.len());
+        for (i, b) in self.bars.iter().enumerate() {
+            let v = V::at(Item::Bar, Some(i), prec);
+            v.particle("a", b.a, n)?;
+            v.particle("b", b.b, n)?;
+            if b.a == b.b {
+                return Err(v.err("b", b.b, "a bar must join two different particles"));
+            }
+            let rest = match b.length {
+                Some(l) => {
+                    v.length("length", l)?;
+                    l
+                }
+                None => p.positions[b.a as usize].distance(p.positions[b.b as usize]),
+            };
+            bar_rest.push(rest);
+        }
+        let mut anchor_distance = Vec::with_capacity(self.anchors.len());
+        for (i, a) in self.anchors.iter().enumerate() {
+            let v = V::at(Item::Anchor, Some(i), prec);
+            v.particle("particle", a.particle, n)?;
+            v.vec("point", a.point)?;
+            let d = match a.distance {
+                Some(d) => {
+                    v.length("distance", d)?;
+                    d
+                }
+                None => p.positions[a.particle as usize].distance(a.point),
+            };
+            anchor_distance.push(d);
+        }
+        for (i, g) in self.guides.iter().enumerate() {
+            let v = V::at(Item::Guide, Some(i), prec);
+            v.particle("particle", g.particle, n)?;
+            guide_shape(&v, &g.shape)?;
+            v.length("distance", g.distance)?;
+        }
+        for (i, c) in self.colliders.iter().enumerate() {
+            collider(&V::at(Item::Collider, Some(i), prec), c)?;
+        }
+        Ok((bar_rest, anchor_distance))
+    }
+
+    /// The stages the scene needs (docs/MODEL.md §8) and the grid's cell
+    /// size, with the collision and iteration rules.
+    fn stages_and_cell(&self, max_radius: f64) -> Result<(Stages, Option<f64>), SceneError> {
+        let prec = self.solver.precision;
+        let n = self.particles.len();
+        let p = &self.particles;
+        let mut stages = Stages::default();
+        let any_free = (0..n).any(|i| p.inv_mass.get(i) > 0.0);
+        if any_free {
+            stages.insert(Stage::Integrate);
+        }
+        if !self.bars.is_empty() {
+            stages.insert(Stage::Bars);
+        }
+        if !self.anchors.is_empty() {
+            stages.insert(Stage::Anchors);
+        }
+        if !self.guides.is_empty() {
+            stages.insert(Stage::Guides);
+        }
+        if !self.colliders.is_empty() && n > 0 {
+            stages.insert(Stage::Colliders);
+        }
+        // A fixed cell size is checked even where no grid is built (no
+        // collisions, or fewer than two particles): a NaN in the scene must
+        // not pass silently and turn up when the scene is edited later.
+        if let CellSize::Fixed(c) = self.collisions.cell_size {
+            V::at(Item::Collisions, None, prec).positive("cell_size", c)?;
+        }
+        if let Some(v) = self.collisions.max_depenetration_speed {
+            // A speed > 0; its displacement per substep, v·h, is a length
+            // the pipeline compares with (docs/MODEL.md §4.5).
+            let c = V::at(Item::Collisions, None, prec);
+            c.positive("max_depenetration_speed", v)?;
+            c.positive("max_depenetration_speed", v * self.solver.h())?;
+        }
+        let mut cell_size = None;
+        if self.collisions.enabled && n > 1 {
+            let cell = match self.collisions.cell_size {
+                CellSize::Auto => 2.0 * max_radius * (1.0 + AUTO_CELL_MARGIN),
+                CellSize::Fixed(c) => {
+                    let v = V::at(Item::Collisions, None, prec);
+                    v.positive("cell_size", c)?;
+                    if c < 2.0 * max_radius {
+                        return Err(v.err(
+                            "cell_size",
+                            c,
+                            &format!(
+                                "must be at least the largest diameter {} (docs/MODEL.md §5), or contacts are missed",
+                                2.0 * max_radius
+                            ),
+                        ));
+                    }
+                    c
+                }
+            };
+            stages.insert(Stage::Grid);
+            stages.insert(Stage::Contacts);
+            cell_size = Some(cell);
+        }
+        if stages.relaxes() && self.solver.iterations == Some(0) {
+            return Err(V::at(Item::Solver, None, prec).err(
+                "iterations",
+                0,
+                "must be >= 1 when the scene has constraints, contacts or colliders",
+            ));
+        }
+        Ok((stages, cell_size))
+    }
+}
+
+impl Plan {
+    /// Checks kinematic targets ([`crate::Backend::set_kinematic`]) against
+    /// this plan: see [`check_kinematic_targets`].
+    pub fn check_kinematic(&self, targets: &[(u32, DVec3)]) -> Result<(), SceneError> {
+        check_kinematic_targets(self, targets)
+    }
+
+    fn assemble(mut scene: Scene, c: Checked) -> Plan {
+        normalise(&mut scene);
+        let origin = scene_origin(&scene.particles.positions, c.max_radius);
+        Plan {
+            order: scene.solver.order,
+            grid: scene.collisions.strategy,
+            counts: (
+                scene.solver.substeps.unwrap_or(1),
+                scene.solver.iterations.unwrap_or(0),
+            ),
+            chosen: Arc::new(c.chosen),
+            data: Arc::new(PlanData {
+                scene,
+                stages: c.stages,
+                bar_rest: c.bar_rest,
+                anchor_distance: c.anchor_distance,
+                cell_size: c.cell_size,
+                max_radius: c.max_radius,
+                origin,
+                memory: c.memory,
+            }),
+        }
+    }
+}
+
+/// Validates kinematic targets against a plan: every index in range and
+/// given once, every particle pinned, every target finite and within the
+/// precision's length range (±[`Precision::max_length`], as positions are
+/// at validation). Every backend's `set_kinematic` calls this (through
+/// [`crate::backend::check_kinematic`]) so they reject exactly the same
+/// input; nothing is allocated beyond a set of the given indices.
+pub fn check_kinematic_targets(plan: &Plan, targets: &[(u32, DVec3)]) -> Result<(), SceneError> {
+    let p = &plan.scene().particles;
+    let prec = plan.scene().solver.precision;
+    let mut seen = std::collections::HashSet::with_capacity(targets.len().min(p.len()));
+    for &(i, x) in targets {
+        let v = V::at(Item::Particle, Some(i as usize), prec);
+        if i as usize >= p.len() {
+            return Err(v.err(
+                "index",
+                i,
+                &format!(
+                    "kinematic target out of range (the scene has {} particles)",
+                    p.len()
+                ),
+            ));
+        }
+        if !seen.insert(i) {
+            return Err(v.err(
+                "index",
+                i,
+                "kinematic target given more than once in one call",
+            ));
+        }
+        let w = p.inv_mass.get(i as usize);
+        if w != 0.0 {
+            return Err(v.err(
+                "inv_mass",
+                w,
+                "kinematic targets are for pinned particles (inv_mass = 0)",
+            ));
+        }
+        v.vec("kinematic position", x)?;
+    }
+    Ok(())
+}
+
+/// Checks a state given to [`crate::Backend::write_state`]: both slices as
+/// long as the particle count, every position and displacement finite and
+/// within the precision's length range (the rule of scene positions and of
+/// [`check_kinematic_targets`]). A pinned particle may take any such
+/// position and displacement: that is what `set_kinematic` leaves behind
+/// (its displacement is its last move), so a saved state writes back as
+/// it was read.
+pub fn check_state(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Result<(), SceneError> {
+    let n = plan.len();
+    let prec = plan.scene().solver.precision;
+    for (field, len) in [("positions", x.len()), ("displacements", d.len())] {
+        if len != n {
+            return Err(SceneError::new(
+                Item::Scene,
+                None,
+                field,
+                len,
+                format!("state length must equal the particle count {n}"),
+            ));
+        }
+    }
+    for (i, (&xi, &di)) in x.iter().zip(d).enumerate() {
+        let v = V::at(Item::Particle, Some(i), prec);
+        v.vec("position", xi)?;
+        v.vec("displacement", di)?;
+    }
+    Ok(())
+}
