@@ -22,7 +22,7 @@ pub mod degrade;
 mod sim;
 
 use particula_core::host::{Engine, Host};
-use particula_core::memory::{host_bytes, resolved};
+use particula_core::memory::host_bytes;
 use particula_core::{BackendInfo, Capabilities, Plan};
 
 pub use sim::Sim;
@@ -53,7 +53,7 @@ pub const INFO: BackendInfo = BackendInfo {
 /// compare this with what it reports it holds (`Backend::read_stats`'s
 /// grid bytes and the state's bytes).
 pub fn memory(plan: &Plan) -> u64 {
-    let (order, grid) = resolved(&Serial::supported(), plan);
+    let (order, grid) = Serial::supported().settings(plan);
     host_bytes(plan.scene(), order, grid)
 }
 

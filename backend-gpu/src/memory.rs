@@ -3,7 +3,7 @@
 
 use crate::context::NAME;
 use crate::GpuBackend;
-use particula_core::memory::{resolved, Counts, MULTI_CELLS};
+use particula_core::memory::{Counts, MULTI_CELLS};
 use particula_core::{BackendInfo, GridStrategy, Order, Plan};
 
 /// This backend's entry in the facade's registry (`particula::backends()`):
@@ -30,7 +30,7 @@ pub const INFO: BackendInfo = BackendInfo {
 /// row, guides 64 B + a row, polyline points 16 B, colliders 48 B, 64 B of
 /// parameters; for the order and grid it resolves the plan to.
 pub fn memory(plan: &Plan) -> u64 {
-    let (order, grid) = resolved(&GpuBackend::supported(), plan);
+    let (order, grid) = GpuBackend::supported().settings(plan);
     let c = Counts::of(plan.scene());
     let (n, m) = (c.n, c.table);
     let jacobi = order != Order::GaussSeidel;

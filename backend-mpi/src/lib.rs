@@ -307,8 +307,7 @@ pub const INFO: particula_core::BackendInfo = particula_core::BackendInfo {
     summary: "slab domain decomposition over MPI ranks (run under mpirun)",
     capabilities: <Distributed as Engine>::supported,
     memory: |plan| {
-        let (order, grid) =
-            particula_core::memory::resolved(&<Distributed as Engine>::supported(), plan);
+        let (order, grid) = <Distributed as Engine>::supported().settings(plan);
         particula_core::memory::host_bytes(plan.scene(), order, grid)
     },
     new: particula_core::BackendInfo::boxed::<MpiBackend>,

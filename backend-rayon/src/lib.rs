@@ -67,7 +67,7 @@
 mod sim;
 
 use particula_core::host::{Engine, Host};
-use particula_core::memory::{host_bytes, resolved, scalar_vector, Counts, Hardware};
+use particula_core::memory::{host_bytes, scalar_vector, Counts, Hardware};
 use particula_core::scene::GridStrategy;
 use particula_core::{BackendInfo, Capabilities, Order, Plan, Precision};
 
@@ -104,7 +104,7 @@ pub const INFO: BackendInfo = BackendInfo {
 /// particle) and both corrections (2 vectors per bar); anchor and guide
 /// gathers a row per particle and an index per item.
 pub fn memory(plan: &Plan) -> u64 {
-    let (order, grid) = resolved(&Parallel::supported(), plan);
+    let (order, grid) = Parallel::supported().settings(plan);
     let scene = plan.scene();
     let c = Counts::of(scene);
     let (_, v) = scalar_vector(scene);

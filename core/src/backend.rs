@@ -1,6 +1,7 @@
 //! The [`Backend`] trait, capabilities, errors and step statistics.
 
-use crate::plan::{Plan, SceneError, Stage};
+use crate::error::SceneError;
+use crate::plan::{Plan, Stage};
 use crate::scene::{GridStrategy, Order, Precision};
 use glam::DVec3;
 use std::time::Duration;
@@ -84,6 +85,21 @@ impl Capabilities {
         }
         self.check(&plan)?;
         Ok(plan)
+    }
+
+    /// The order and grid strategy this backend runs `plan` in: what
+    /// [`Capabilities::resolve`] sets, without its checks (for the memory
+    /// estimates of plans that leave either `Auto`).
+    pub fn settings(&self, plan: &Plan) -> (Order, GridStrategy) {
+        let order = match plan.order() {
+            Order::Auto => self.auto_order(),
+            o => o,
+        };
+        let grid = match plan.grid() {
+            GridStrategy::Auto => self.auto_grid(),
+            g => g,
+        };
+        (order, grid)
     }
 
     /// `Ok` when every option the plan uses is supported, else the first
@@ -363,7 +379,7 @@ pub fn check_len(out_len: usize, n: usize, field: &str) -> Result<(), BackendErr
         Ok(())
     } else {
         Err(SceneError::new(
-            crate::plan::Item::Scene,
+            crate::error::Item::Scene,
             None,
             field,
             out_len,
@@ -374,14 +390,14 @@ pub fn check_len(out_len: usize, n: usize, field: &str) -> Result<(), BackendErr
 }
 
 /// Validates a state for [`Backend::write_state`] against a plan
-/// ([`crate::plan::check_state`]). Shared by all backends so they reject
+/// ([`crate::validate::check_state`]). Shared by all backends so they reject
 /// exactly the same input.
 pub fn check_state(
     plan: &Plan,
     positions: &[DVec3],
     displacements: &[DVec3],
 ) -> Result<(), BackendError> {
-    crate::plan::check_state(plan, positions, displacements).map_err(BackendError::from)
+    crate::validate::check_state(plan, positions, displacements).map_err(BackendError::from)
 }
 
 /// Validates a time for [`Backend::set_time`]: finite and not negative.
@@ -390,7 +406,7 @@ pub fn check_time(time: f64) -> Result<(), BackendError> {
         Ok(())
     } else {
         Err(SceneError::new(
-            crate::plan::Item::Scene,
+            crate::error::Item::Scene,
             None,
             "time",
             time,
@@ -404,7 +420,7 @@ pub fn check_time(time: f64) -> Result<(), BackendError> {
 /// given once, every particle pinned, every target finite. Shared by all backends so they
 /// reject exactly the same input.
 pub fn check_kinematic(plan: &Plan, targets: &[(u32, DVec3)]) -> Result<(), BackendError> {
-    crate::plan::check_kinematic_targets(plan, targets).map_err(BackendError::from)
+    crate::validate::check_kinematic_targets(plan, targets).map_err(BackendError::from)
 }
 
 #[cfg(test)]

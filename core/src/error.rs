@@ -1,3 +1,9 @@
+//! The error of validation and of the backends' input checks: a
+//! [`SceneError`] names the [`Item`], its index, the field, the value and
+//! the rule it breaks.
+
+use std::fmt;
+
 /// The kind of scene item an error is about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Item {
@@ -75,4 +81,3 @@ impl SceneError {
         }
     }
 }
-

@@ -1,3 +1,6 @@
+//! Size limits validation checks before anything is allocated
+//! ([`Limits`]), and the bounds on vectors and sweeps per step.
+
 /// Hard ceiling on the particle count: indices are u32 and `u32::MAX` is
 /// the "no particle" marker of the linked-cell lists. [`Limits`] may be
 /// raised up to this, never beyond.
@@ -18,7 +21,7 @@ pub const MAX_PARTICLES: usize = 1 << 24;
 pub const MAX_ITEMS: usize = 1 << 26;
 
 /// The default memory ceiling, 2³⁵ B = 32 GiB: validation refuses a scene
-/// whose plan plus core's host structures ([`MemoryEstimate::total`])
+/// whose plan plus core's host structures ([`crate::MemoryEstimate::total`])
 /// would need more, before anything is allocated.
 pub const MAX_BYTES: u64 = 1 << 35;
 
@@ -41,7 +44,7 @@ pub const MAX_SWEEPS_PER_STEP: u64 = 1 << 20;
 /// vectors.
 pub const NORMAL_LENGTH_RANGE: (f64, f64) = (1e-12, 1e12);
 
-/// Size limits checked by [`Scene::validate_with`] and
+/// Size limits checked by [`crate::Scene::validate_with`] and
 /// [`crate::SceneBuilder`] before anything large is allocated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Limits {
@@ -51,7 +54,7 @@ pub struct Limits {
     /// Largest number of bars + anchors + guides + colliders + polyline
     /// vertices (default [`MAX_ITEMS`]).
     pub max_items: usize,
-    /// Largest [`MemoryEstimate::total`] in bytes (default [`MAX_BYTES`]).
+    /// Largest [`crate::MemoryEstimate::total`] in bytes (default [`MAX_BYTES`]).
     pub max_bytes: u64,
 }
 
@@ -71,4 +74,3 @@ impl Limits {
         self.max_particles.min(MAX_INDEXABLE_PARTICLES)
     }
 }
-

@@ -10,13 +10,11 @@
 //! code that allocates them. Validation checks [`MemoryEstimate::total`]
 //! against [`crate::Limits::max_bytes`].
 
-use crate::backend::Capabilities;
-use crate::plan::Plan;
 use crate::scene::*;
 
 /// Kinds of hardware a grid strategy is chosen for
 /// ([`crate::advice::auto_grid`]): not backends, which say their own
-/// choice in [`Capabilities::auto_grid`].
+/// choice in [`crate::Capabilities::auto_grid`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Hardware {
     /// CPU cores (the serial, rayon and MPI backends).
@@ -116,21 +114,6 @@ pub fn scalar_vector(scene: &Scene) -> (u64, u64) {
 /// Multi-cell inserts a particle in every cell its box touches: at most 8
 /// with the cell at least a diameter (docs/MODEL.md §5).
 pub const MULTI_CELLS: u64 = 8;
-
-/// The order and grid strategy a backend with `caps` runs `plan` in (its
-/// [`Capabilities::resolve`] without the checks), for estimates of plans
-/// that leave either `Auto`.
-pub fn resolved(caps: &Capabilities, plan: &Plan) -> (Order, GridStrategy) {
-    let order = match plan.order() {
-        Order::Auto => caps.auto_order(),
-        o => o,
-    };
-    let grid = match plan.grid() {
-        GridStrategy::Auto => caps.auto_grid(),
-        g => g,
-    };
-    (order, grid)
-}
 
 /// The plan: the f64 scene (positions, velocities, per-particle attributes,
 /// items) and one f64 per bar and anchor.

@@ -14,7 +14,7 @@
 //!
 //! To add a stage: a [`Stage`] variant (and [`Stage::COUNT`]), its place in
 //! [`RELAXATION`] or before it, the rule that puts it in a plan
-//! (`plan.rs`), and its work in every backend.
+//! (`validate.rs`), and its work in every backend.
 
 use crate::{Plan, Stage, Stages, StepStats};
 

@@ -1,22 +1,17 @@
-//! Validation (`Scene::validate`) and the [`Plan`]: the stages a scene needs,
-//! and nothing else.
-//!
-//! Validation refuses, with the item, index, field, value and rule:
-//! - builder mistakes recorded by [`crate::SceneBuilder`] (an index past the
-//!   end, a block beyond the particle limit);
-//! - scenes beyond the size [`Limits`] or whose [`MemoryEstimate`] exceeds
-//!   the memory limit, before anything is allocated;
-//! - values the solver's precision cannot carry (docs/MODEL.md §7): points,
-//!   displacements v·h and a·h² beyond ±[`Precision::max_length`] (so every
-//!   squared distance across the scene stays finite), radii below
-//!   [`Precision::min_length`], inverse masses that round to 0 or overflow
-//!   w_a + w_b, h² outside the normal range, degenerate normals;
-//! - more than [`MAX_SWEEPS_PER_STEP`] substeps × iterations.
+//! The [`Plan`]: the validated scene, the stages it needs ([`Stage`],
+//! [`Stages`]), the derived data and the settings a backend runs.
+//! Validation, which makes a plan, is [`crate::validate`]; its error
+//! [`crate::error`]; the size limits it checks [`crate::limits`] (all
+//! re-exported here under their former paths).
 
+pub use crate::error::{Item, SceneError};
+pub use crate::limits::{
+    Limits, MAX_BYTES, MAX_INDEXABLE_PARTICLES, MAX_ITEMS, MAX_PARTICLES, MAX_SWEEPS_PER_STEP,
+    NORMAL_LENGTH_RANGE,
+};
 use crate::memory::MemoryEstimate;
 use crate::scene::*;
 use glam::DVec3;
-use std::fmt;
 use std::sync::Arc;
 
 /// A pipeline stage (docs/MODEL.md §2–§6).
@@ -112,30 +107,31 @@ impl Stages {
 /// then gets unit vectors instead of rounding a long or short one).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plan {
-    data: Arc<PlanData>,
+    pub(crate) data: Arc<PlanData>,
     /// The relaxation order the backend runs: the scene's, or what a
     /// backend resolved [`Order::Auto`] to ([`Plan::with_order`]).
-    order: Order,
+    pub(crate) order: Order,
     /// The grid strategy the backend runs: the scene's, or what a backend
     /// resolved [`GridStrategy::Auto`] to ([`Plan::with_grid`]).
-    grid: GridStrategy,
+    pub(crate) grid: GridStrategy,
     /// Substeps and iterations run: the scene's, or chosen
     /// ([`Plan::chosen`]).
-    counts: (u32, u32),
+    pub(crate) counts: (u32, u32),
     /// What was chosen for unset counts, and why.
-    chosen: Arc<crate::advice::Chosen>,
+    pub(crate) chosen: Arc<crate::advice::Chosen>,
 }
 
+/// What validation derived, shared by every copy of a plan.
 #[derive(Debug, PartialEq)]
-struct PlanData {
-    scene: Scene,
-    stages: Stages,
-    bar_rest: Vec<f64>,
-    anchor_distance: Vec<f64>,
-    cell_size: Option<f64>,
-    max_radius: f64,
-    origin: DVec3,
-    memory: MemoryEstimate,
+pub(crate) struct PlanData {
+    pub(crate) scene: Scene,
+    pub(crate) stages: Stages,
+    pub(crate) bar_rest: Vec<f64>,
+    pub(crate) anchor_distance: Vec<f64>,
+    pub(crate) cell_size: Option<f64>,
+    pub(crate) max_radius: f64,
+    pub(crate) origin: DVec3,
+    pub(crate) memory: MemoryEstimate,
 }
 
 impl Plan {

@@ -725,7 +725,7 @@ pub struct Scene {
     /// The first mistake a [`crate::SceneBuilder`] recorded; validation
     /// and writing report it. Never part of a scene file.
     #[serde(skip)]
-    builder_error: Option<Box<crate::plan::SceneError>>,
+    builder_error: Option<Box<crate::error::SceneError>>,
 }
 
 /// A scene file that could not be read or parsed.
@@ -905,7 +905,7 @@ impl Scene {
     /// reads back equal. A non-finite number (JSON has none: it would be
     /// written as `null`, which cannot be read back) or a recorded builder
     /// mistake is refused with the item, index and field.
-    pub fn to_json(&self) -> Result<String, crate::plan::SceneError> {
+    pub fn to_json(&self) -> Result<String, crate::error::SceneError> {
         if let Some(e) = self.builder_error() {
             return Err(e.clone());
         }
@@ -914,20 +914,20 @@ impl Scene {
     }
 
     /// The first builder mistake recorded in this scene, if any.
-    pub fn builder_error(&self) -> Option<&crate::plan::SceneError> {
+    pub fn builder_error(&self) -> Option<&crate::error::SceneError> {
         self.builder_error.as_deref()
     }
 
     /// Records a builder mistake (only the first is kept).
-    pub(crate) fn record_builder_error(&mut self, e: crate::plan::SceneError) {
+    pub(crate) fn record_builder_error(&mut self, e: crate::error::SceneError) {
         if self.builder_error.is_none() {
             self.builder_error = Some(Box::new(e));
         }
     }
 
     /// Every number of the scene finite, else the first non-finite one.
-    fn check_finite(&self) -> Result<(), crate::plan::SceneError> {
-        use crate::plan::{Item, SceneError};
+    fn check_finite(&self) -> Result<(), crate::error::SceneError> {
+        use crate::error::{Item, SceneError};
         let bad = |item, index, field: &str, value: &dyn std::fmt::Debug| {
             SceneError::new(
                 item,

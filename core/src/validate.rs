@@ -1,3 +1,27 @@
+//! Validation: `Scene::validate` turns a scene into a [`Plan`] or a
+//! [`SceneError`].
+//!
+//! Validation refuses, with the item, index, field, value and rule:
+//! - builder mistakes recorded by [`crate::SceneBuilder`] (an index past the
+//!   end, a block beyond the particle limit);
+//! - scenes beyond the size [`crate::Limits`] or whose [`crate::MemoryEstimate`] exceeds
+//!   the memory limit, before anything is allocated;
+//! - values the solver's precision cannot carry (docs/MODEL.md §7): points,
+//!   displacements v·h and a·h² beyond ±[`Precision::max_length`] (so every
+//!   squared distance across the scene stays finite), radii below
+//!   [`Precision::min_length`], inverse masses that round to 0 or overflow
+//!   w_a + w_b, h² outside the normal range, degenerate normals;
+//! - more than [`crate::limits::MAX_SWEEPS_PER_STEP`] substeps × iterations.
+
+use crate::error::{Item, SceneError};
+use crate::limits::*;
+use crate::memory::MemoryEstimate;
+use crate::plan::{scene_origin, Plan, PlanData, Stage, Stages, AUTO_CELL_MARGIN};
+use crate::scene::*;
+use glam::DVec3;
+use std::fmt;
+use std::sync::Arc;
+
 /// Human-readable bytes (three significant digits).
 fn bytes(b: u64) -> String {
     const UNITS: [&str; 5] = ["B", "KB", "MB", "GB", "TB"];

@@ -3,8 +3,9 @@
 //! then overflows in the solver's precision (docs/MODEL.md §7).
 
 use glam::{DVec3, UVec3};
-use particula_core::plan::{check_kinematic_targets, MAX_SWEEPS_PER_STEP};
+use particula_core::plan::MAX_SWEEPS_PER_STEP;
 use particula_core::state::State;
+use particula_core::validate::check_kinematic_targets;
 use particula_core::*;
 
 /// One pinned and one free particle joined by a bar, an anchor, a plane
