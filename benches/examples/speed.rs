@@ -1,6 +1,6 @@
 //! Serial vs rayon ms/step on the granular box and the cloth, with the
-//! rayon per-stage times: `cargo run --release -p particula-rayon --example
-//! speed -- 10000 100000`.
+//! rayon per-stage times: `cargo run --release -p particula-benches
+//! --example speed -- 10000 100000`.
 
 use particula_core::{scenes, Backend, GridStrategy, Order, Plan, Stage};
 use particula_cpu::CpuBackend;
