@@ -1,6 +1,7 @@
 //! The [`Backend`] trait, capabilities, errors and step statistics.
 
-use crate::plan::{Plan, SceneError, Stage};
+use crate::error::SceneError;
+use crate::plan::{Plan, Stage};
 use crate::scene::{GridStrategy, Order, Precision};
 use glam::DVec3;
 use std::time::Duration;
@@ -33,7 +34,7 @@ impl Capabilities {
             precisions: vec![Precision::F32, Precision::F64],
             orders: Order::ALL.to_vec(),
             strategies: GridStrategy::ALL.to_vec(),
-            auto_grid: crate::advice::auto_grid(crate::plan::BackendKind::Cpu),
+            auto_grid: crate::advice::auto_grid(crate::memory::Hardware::Cpu),
             parallel,
         }
     }
@@ -84,6 +85,21 @@ impl Capabilities {
         }
         self.check(&plan)?;
         Ok(plan)
+    }
+
+    /// The order and grid strategy this backend runs `plan` in: what
+    /// [`Capabilities::resolve`] sets, without its checks (for the memory
+    /// estimates of plans that leave either `Auto`).
+    pub fn settings(&self, plan: &Plan) -> (Order, GridStrategy) {
+        let order = match plan.order() {
+            Order::Auto => self.auto_order(),
+            o => o,
+        };
+        let grid = match plan.grid() {
+            GridStrategy::Auto => self.auto_grid(),
+            g => g,
+        };
+        (order, grid)
     }
 
     /// `Ok` when every option the plan uses is supported, else the first
@@ -293,6 +309,43 @@ pub trait Backend {
     fn set_time(&mut self, time: f64) -> Result<(), BackendError>;
 }
 
+/// What a backend crate says about itself: one value per backend crate
+/// (its `INFO`), collected by the `particula` facade's registry
+/// (`particula::backends()`), which every program, the conformance suite
+/// and the benches run backends through.
+#[derive(Clone, Copy, Debug)]
+pub struct BackendInfo {
+    /// The name programs choose it by (`--backend`), also its Cargo
+    /// feature in the facade.
+    pub name: &'static str,
+    /// One line on what it is.
+    pub summary: &'static str,
+    /// What it can run.
+    pub capabilities: fn() -> Capabilities,
+    /// Bytes it allocates at creation for a plan, as it resolves the plan
+    /// ([`Capabilities::resolve`]), from the plan's counts only and beside
+    /// the code that allocates them; buffers that grow with the contacts
+    /// found while stepping are not counted.
+    pub memory: fn(&Plan) -> u64,
+    /// Creates it for a plan.
+    pub new: fn(&Plan) -> Result<Box<dyn Backend>, BackendError>,
+    /// What it runs on here (threads, the GPU adapter), for reports.
+    pub describe: fn() -> String,
+}
+
+impl BackendInfo {
+    /// Creates the backend for `plan` ([`BackendInfo::new`]).
+    pub fn create(&self, plan: &Plan) -> Result<Box<dyn Backend>, BackendError> {
+        (self.new)(plan)
+    }
+
+    /// `B::new` boxed: the constructor of a backend type, for
+    /// [`BackendInfo::new`].
+    pub fn boxed<B: Backend + 'static>(plan: &Plan) -> Result<Box<dyn Backend>, BackendError> {
+        Ok(Box::new(B::new(plan)?))
+    }
+}
+
 /// A test's verdict when the device it needs (a GPU adapter, an MPI
 /// runtime) is missing, the one rule every suite follows: `Err` with a
 /// failure message where a device is required ([`device_required`]),
@@ -326,7 +379,7 @@ pub fn check_len(out_len: usize, n: usize, field: &str) -> Result<(), BackendErr
         Ok(())
     } else {
         Err(SceneError::new(
-            crate::plan::Item::Scene,
+            crate::error::Item::Scene,
             None,
             field,
             out_len,
@@ -337,14 +390,14 @@ pub fn check_len(out_len: usize, n: usize, field: &str) -> Result<(), BackendErr
 }
 
 /// Validates a state for [`Backend::write_state`] against a plan
-/// ([`crate::plan::check_state`]). Shared by all backends so they reject
+/// ([`crate::validate::check_state`]). Shared by all backends so they reject
 /// exactly the same input.
 pub fn check_state(
     plan: &Plan,
     positions: &[DVec3],
     displacements: &[DVec3],
 ) -> Result<(), BackendError> {
-    crate::plan::check_state(plan, positions, displacements).map_err(BackendError::from)
+    crate::validate::check_state(plan, positions, displacements).map_err(BackendError::from)
 }
 
 /// Validates a time for [`Backend::set_time`]: finite and not negative.
@@ -353,7 +406,7 @@ pub fn check_time(time: f64) -> Result<(), BackendError> {
         Ok(())
     } else {
         Err(SceneError::new(
-            crate::plan::Item::Scene,
+            crate::error::Item::Scene,
             None,
             "time",
             time,
@@ -367,7 +420,7 @@ pub fn check_time(time: f64) -> Result<(), BackendError> {
 /// given once, every particle pinned, every target finite. Shared by all backends so they
 /// reject exactly the same input.
 pub fn check_kinematic(plan: &Plan, targets: &[(u32, DVec3)]) -> Result<(), BackendError> {
-    crate::plan::check_kinematic_targets(plan, targets).map_err(BackendError::from)
+    crate::validate::check_kinematic_targets(plan, targets).map_err(BackendError::from)
 }
 
 #[cfg(test)]
