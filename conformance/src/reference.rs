@@ -359,6 +359,39 @@ pub fn rest_substep(plan: &particula_core::Plan, x: &[DVec3]) -> Result<Vec<DVec
     Ok(y)
 }
 
+/// The weight-balance residual of a packing: the mean over the free
+/// particles of the displacement one [`rest_substep`] makes from `x`, along
+/// −g (up), in units of |g|·h² (the distance gravity moves a particle in
+/// one substep from rest, docs/MODEL.md §2).
+///
+/// Why it measures the size of the contact corrections: with equal masses
+/// the pair corrections of a Jacobi pass (shared divisor, docs/MODEL.md
+/// §4.3) cancel in the sum over particles, so the mean moves only by
+/// gravity (−1 in these units) and by the colliders, whose projections
+/// carry the pile's weight. At a rest state of the model's settings the
+/// substep is a fixed point and the residual is exactly 0. A solver whose
+/// contact corrections are s times the model's settles where s times the
+/// relaxation's push carries the weight; the model's substep from that
+/// state pushes 1/s times as hard, and the residual reads ≈ 1/s − 1 (0.25
+/// for corrections × 0.8, −0.2 for × 1.25, 1 for ω halved or every other
+/// pass skipped) wherever the relaxation is load-limited (too few
+/// iterations to converge within a substep, as in the deep piles that use
+/// it). NaN in `x` gives NaN.
+pub fn weight_residual(plan: &particula_core::Plan, x: &[DVec3]) -> Result<f64, String> {
+    let s = plan.scene();
+    let g = s.forces.gravity.length();
+    let h = plan.h();
+    if g == 0.0 {
+        return Err("weight_residual: the scene has no gravity".into());
+    }
+    let up = -s.forces.gravity / g;
+    let y = rest_substep(plan, x)?;
+    let p = &s.particles;
+    let free: Vec<usize> = (0..p.len()).filter(|&i| p.inv_mass.get(i) > 0.0).collect();
+    let sum: f64 = free.iter().map(|&i| (y[i] - x[i]).dot(up)).sum();
+    Ok(sum / free.len() as f64 / (g * h * h))
+}
+
 /// How far the state `x` is from the rest state nearest it
 /// ([`rest_state`]): `(max |strain − strain_eq|, max |x − x_eq| in m)`,
 /// the strain over the plan's bars. NaN in `x` gives NaN (or an error from

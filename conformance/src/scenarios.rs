@@ -187,11 +187,11 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "sphere_container",
         twin: "1 substep instead of 2 (h doubled)",
-        must_catch: &[D::SkipPasses, D::NoDisplacement],
-        summary: "40 colliding spheres dropped inside a sphere collider: all stay inside, overlaps bounded",
-        metric: "max penetration / r",
+        must_catch: PILE_CATCHES,
+        summary: "40 colliding spheres settle inside a sphere collider: all stay inside, the packing carries its weight as the model does",
+        metric: "weight-balance residual (g·h²)",
         scene: sphere_container_scene,
-        steps: 120,
+        steps: 240,
         check: sphere_container,
         agreement_tol: 1e-3,
     },
@@ -220,9 +220,9 @@ static SCENARIOS: [Scenario; 34] = [
     Scenario {
         name: "granular_pile",
         twin: "1 iteration instead of 2",
-        must_catch: &[D::OmegaHalf, D::SkipPasses, D::NoDisplacement],
+        must_catch: PILE_CATCHES,
         summary: "128 spheres (r = 0.5) settle into a pile in a box, 4 substeps, 2 Jacobi iterations with averaging",
-        metric: "max penetration / r",
+        metric: "weight-balance residual (g·h²)",
         scene: granular_pile_scene,
         steps: 240,
         check: granular_pile,
@@ -481,6 +481,18 @@ use projectile::*;
 use rope::*;
 use sphere_container::*;
 use unequal_masses::*;
+
+/// What a load-limited packing's weight balance catches (granular_pile,
+/// sphere_container): every regression that changes the size of the
+/// contact corrections, and the velocity left without them.
+const PILE_CATCHES: &[D] = &[
+    D::ContactWeak,
+    D::ContactStrong,
+    D::OmegaHalf,
+    D::SkipPasses,
+    D::NoDisplacement,
+    D::PerParticleDivisor,
+];
 
 fn momentum_scene() -> Scene {
     momentum::scene(Order::Jacobi, true, true)

@@ -12,7 +12,8 @@
 //!   bit-identical (determinism).
 //! * `twin::SCENARIO` — the scenario's degraded twin on cpu must FAIL the
 //!   scenario's checks: each bound is shown to bite.
-//! * `seeds::energy_closed` — energy_closed's derived dissipation on ten
+//! * `seeds::energy_closed`, `seeds::granular_pile`, `seeds::sphere_container`
+//!   — energy_closed's derived dissipation, the piles' weight balance, on ten
 //!   other random starts.
 //! * `degrade::SCENARIO` — under each standard solver regression the
 //!   scenario declares it must catch ([`particula_conformance::Scenario::must_catch`]),
@@ -89,19 +90,35 @@ fn main() {
             must_catch(s)
         }));
     }
-    trials.push(Trial::test("seeds::energy_closed", || {
-        let s = scenarios::by_name("energy_closed").expect("energy_closed exists");
-        let factory = |p: &particula_core::Plan| {
-            <CpuBackend as particula_core::Backend>::new(p)
-                .map(|b| Box::new(b) as Box<dyn particula_core::Backend>)
-        };
-        let mut ctx = particula_conformance::harness::Ctx::new(s, &factory);
-        match scenarios::energy::pairs_ensemble(&mut ctx) {
-            Ok(c) if c.ok() => Ok(()),
-            Ok(c) => Err(c.failures.join("; ").into()),
-            Err(e) => Err(format!("{e:?}").into()),
-        }
-    }));
+    // Random starts: each scenario's checks on ten seeds (the primary and
+    // nine others).
+    type Ensemble =
+        fn(
+            &mut particula_conformance::harness::Ctx<'_>,
+        ) -> Result<particula_conformance::Checks, particula_conformance::harness::Stop>;
+    let ensembles: [(&'static str, Ensemble); 3] = [
+        ("energy_closed", scenarios::energy::pairs_ensemble),
+        ("granular_pile", scenarios::granular_pile::pile_ensemble),
+        (
+            "sphere_container",
+            scenarios::sphere_container::container_ensemble,
+        ),
+    ];
+    for (name, ensemble) in ensembles {
+        trials.push(Trial::test(format!("seeds::{name}"), move || {
+            let s = scenarios::by_name(name).expect("the scenario exists");
+            let factory = |p: &particula_core::Plan| {
+                <CpuBackend as particula_core::Backend>::new(p)
+                    .map(|b| Box::new(b) as Box<dyn particula_core::Backend>)
+            };
+            let mut ctx = particula_conformance::harness::Ctx::new(s, &factory);
+            match ensemble(&mut ctx) {
+                Ok(c) if c.ok() => Ok(()),
+                Ok(c) => Err(c.failures.join("; ").into()),
+                Err(e) => Err(format!("{e:?}").into()),
+            }
+        }));
+    }
     for s in scenarios::all() {
         trials.push(Trial::ignorable_test(
             format!("twin::{}", s.name),

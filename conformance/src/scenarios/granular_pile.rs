@@ -36,58 +36,111 @@ pub fn granular_pile_seeded(seed: u64) -> Scene {
     s
 }
 
-/// Layers of the pile.
-pub(super) const PILE_LAYERS: f64 = 8.0;
+/// Steps at the end of a run over which [`settled_balance`] averages (one
+/// second at 60 Hz).
+pub(super) const BALANCE_STEPS: u32 = 60;
 
-/// The residual overlap a resting column keeps under Jacobi relaxation with
-/// averaging, from the scene's own settings (docs/MODEL.md §2, §4.2–§4.3):
-/// each substep gravity moves every sphere down by g·h², and the contacts
-/// must push each back up by as much over k iterations. A contact between
-/// layers j and j+1 of an L-layer column carries the L−1−j layers above
-/// it, and a load-bearing pair whose spheres have `divisor` = max(c_a, c_b)
-/// contacts gets ω/divisor·½ of its overlap per iteration (the shared
-/// divisor of docs/MODEL.md §4.3, equal masses), so at rest the overlaps
-/// grow linearly downward, o_j = 2·divisor·g·h²·(L−1−j)/(ω·k), and the
-/// bottom one is o_0 = 2·divisor·g·h²·(L−1)/(ω·k). In a stacked column
-/// (one sphere above, one below) the divisor is 2; a sphere nested in the
-/// hollow of three below it and carrying one above has 4. Returned as a
-/// fraction of r.
-pub fn column_overlap(
-    g: f64,
-    h: f64,
-    layers: f64,
-    omega: f64,
-    k: u32,
-    r: f64,
-    divisor: f64,
-) -> f64 {
-    2.0 * divisor * g * h * h * (layers - 1.0) / (omega * k as f64) / r
+/// The largest |[`reference::weight_residual`]| a run of the model passes
+/// with: half the residual of the nearest standard regression (contact
+/// corrections × 0.8 read ≈ 1/0.8 − 1 = 0.25, × 1.25 read ≈ −0.2), i.e. the
+/// resolution of the check is a 10 % error in the size of the contact
+/// corrections. The model's own value is 0 at rest; what the residual
+/// motion of a frictionless pile adds is removed by the time average of
+/// [`settled_balance`]: over a window the colliders' mean reaction equals
+/// the weight up to the change of the centre of mass's vertical velocity,
+/// which a pile resting on the floor bounds by its jiggle.
+pub(super) const BALANCE_TOL: f64 = 0.1;
+
+/// Runs `sim` to the end of the scenario's steps and returns the time
+/// average over the last [`BALANCE_STEPS`] steps of the weight-balance
+/// residual [`reference::weight_residual`], evaluated with the *primary*
+/// scene's plan `primary` (so a twin with other settings is judged by the
+/// primary's model).
+pub(super) fn settled_balance(
+    ctx: &Ctx<'_>,
+    sim: &mut crate::harness::Sim,
+    primary: &particula_core::Plan,
+) -> Result<f64, Stop> {
+    let steps = ctx.scenario.steps;
+    sim.step(steps - BALANCE_STEPS)?;
+    let mut sum = 0.0;
+    for _ in 0..BALANCE_STEPS {
+        sim.step(1)?;
+        let x = sim.positions()?;
+        sum += reference::weight_residual(primary, x).map_err(Stop::Error)?;
+    }
+    Ok(sum / f64::from(BALANCE_STEPS))
 }
 
 /// A column of 4×8×4 spheres (r = 0.5, jittered) in a 4.3 m wide box,
 /// gravity, 4 substeps at 60 Hz, 2 Jacobi iterations with constraint
 /// averaging, 240 steps (4 s) to settle.
 /// * None escapes: every centre inside the box shrunk by r, to 1e-5 m.
-/// * Max penetration ≤ 10·[`column_overlap`] = 10 × 0.0049·r = 0.049·r.
-///   The 1-D column estimate (0.0049·r here) is the mean load path; in a
-///   3-D random packing the load runs along contacts inclined to the
-///   vertical (normal overlap = vertical / cos θ) and concentrates on a few
-///   force chains, and the maximum over ≈ 500 contacts sits in that tail:
-///   a factor 10 allows cos θ ≈ 0.5 and a chain carrying 5× the mean load.
-///   The pile never quite rests (frictionless, δ = 1), so more iterations
-///   converge slowly (8 iterations: 0.021·r); a converged run (8 substeps ×
-///   32 Gauss–Seidel iterations) is below 1e-3·r. One iteration (the twin,
-///   estimate doubled) must exceed the bound.
+/// * The pile carries its weight as the model's relaxation does: the
+///   weight-balance residual [`reference::weight_residual`] of the f64
+///   reference substep, averaged over the last second
+///   ([`settled_balance`]), within ±[`BALANCE_TOL`]. Two Jacobi iterations
+///   cannot resolve an 8-layer column within a substep, so the overlaps
+///   the pile keeps are load-limited and the residual reads 1/s − 1 for
+///   corrections s times the model's: contact × 0.8 and × 1.25, ω halved,
+///   skipped passes and the per-particle divisor all fail, and so does the
+///   twin (1 iteration: the model's 2 push twice as hard, ≈ +1). This
+///   replaces a bound on the maximum penetration (10 × a 1-D column
+///   estimate) that depended on the jitter seed; `seeds::granular_pile`
+///   runs ten seeds.
 /// * No NaN; energy never grows: E(end) ≤ E(0) + 1e-4·|E(0)| (position
 ///   projections only remove energy, see the `energy_closed` scenario;
 ///   the allowance is f32 rounding of PE = Σ m·g·y over 240·4 substeps).
 pub(super) fn granular_pile(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
-    let scene = granular_pile_scene();
+    let mut c = Checks::new();
+    pile_checks(ctx, &mut c, PILE_SEED, "")?;
+    Ok(c)
+}
+
+/// One seeded run's checks, each failure's text prefixed by the label.
+pub(super) type SeededChecks = fn(&mut Ctx<'_>, &mut Checks, u64, &str) -> Result<(), Stop>;
+
+/// `checks` on ten seeds, `first + i·7919` for i = 0..10 (the primary seed
+/// and nine others), into one [`Checks`].
+pub(super) fn over_seeds(
+    ctx: &mut Ctx<'_>,
+    first: u64,
+    checks: SeededChecks,
+) -> Result<Checks, Stop> {
+    let mut c = Checks::new();
+    for seed in (0..10u64).map(|i| first + i * 7919) {
+        checks(ctx, &mut c, seed, &format!("seed {seed:#x}: "))?;
+    }
+    Ok(c)
+}
+
+/// [`granular_pile`]'s checks on ten seeds ([`over_seeds`]).
+pub fn pile_ensemble(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
+    over_seeds(ctx, PILE_SEED, pile_checks)
+}
+
+/// The checks both piles share: no NaN, and the weight-balance residual
+/// `balance` within ±[`BALANCE_TOL`].
+pub(super) fn balance_checks(c: &mut Checks, label: &str, finite: bool, balance: f64) {
+    c.that(&format!("{label}finite"), finite, || {
+        "NaN or infinity in the state".into()
+    });
+    c.le(
+        &format!("{label}|weight-balance residual| (g·h²)"),
+        balance.abs(),
+        BALANCE_TOL,
+    );
+    c.key(balance);
+}
+
+fn pile_checks(ctx: &mut Ctx<'_>, c: &mut Checks, seed: u64, label: &str) -> Result<(), Stop> {
+    let scene = granular_pile_seeded(seed);
+    let primary = scene.validate()?;
     let mut run = scene.clone();
     run.solver.iterations = Some(ctx.pick(2, 1));
     let mut sim = ctx.sim(&run)?;
     let e0 = sim.metrics()?.energy();
-    sim.step(ctx.scenario.steps)?;
+    let balance = settled_balance(ctx, &mut sim, &primary)?;
     let m = sim.metrics()?;
     let r = 0.5;
     let x = sim.positions()?;
@@ -96,24 +149,25 @@ pub(super) fn granular_pile(ctx: &mut Ctx<'_>) -> Result<Checks, Stop> {
     let out = x
         .iter()
         .map(|p| (lo - *p).max(*p - hi).max_element().max(0.0))
-        .fold(0.0, f64::max);
-    let s = &scene.solver;
-    let bound = 10.0
-        * column_overlap(
-            scene.forces.gravity.length(),
-            s.h(),
-            PILE_LAYERS,
-            s.omega,
-            super::counts(&scene).1,
-            r,
-            // A jittered cubic lattice settles into stacked columns.
-            2.0,
-        );
-    let mut c = Checks::new();
-    c.that("finite", m.finite, || "NaN or infinity in the state".into());
-    c.le("max distance outside the box (m)", out, 1e-5);
-    c.le("max penetration / r", m.penetration_max, bound);
-    c.le("E(end) - E(0) (J)", m.energy() - e0, 1e-4 * e0.abs());
-    c.key(m.penetration_max);
-    Ok(c)
+        .fold(0.0, max_nan);
+    c.that(&format!("{label}finite"), m.finite, || {
+        "NaN or infinity in the state".into()
+    });
+    c.le(
+        &format!("{label}max distance outside the box (m)"),
+        out,
+        1e-5,
+    );
+    c.le(
+        &format!("{label}|weight-balance residual| (g·h²)"),
+        balance.abs(),
+        BALANCE_TOL,
+    );
+    c.le(
+        &format!("{label}E(end) - E(0) (J)"),
+        m.energy() - e0,
+        1e-4 * e0.abs(),
+    );
+    c.key(balance);
+    Ok(())
 }
