@@ -41,14 +41,21 @@ pub fn granular_pile_seeded(seed: u64) -> Scene {
 pub(super) const BALANCE_STEPS: u32 = 60;
 
 /// The largest |[`reference::weight_residual`]| a run of the model passes
-/// with: half the residual of the nearest standard regression (contact
-/// corrections × 0.8 read ≈ 1/0.8 − 1 = 0.25, × 1.25 read ≈ −0.2), i.e. the
-/// resolution of the check is a 10 % error in the size of the contact
-/// corrections. The model's own value is 0 at rest; what the residual
-/// motion of a frictionless pile adds is removed by the time average of
-/// [`settled_balance`]: over a window the colliders' mean reaction equals
-/// the weight up to the change of the centre of mass's vertical velocity,
-/// which a pile resting on the floor bounds by its jiggle.
+/// with. The model's own value is derived: 0 at a rest state (the
+/// reference substep is then a fixed point), rounding aside (f64 on f32
+/// positions: ≈ 1e-7 m ≪ g·h² = 1.7e-4 m here). The frictionless piles
+/// never quite rest; the time average of [`settled_balance`] removes most
+/// of what their residual motion adds, because over a window the
+/// colliders' mean reaction equals the weight up to the change of the
+/// centre of mass's vertical momentum, and the state-to-state jiggle
+/// averages out. The tolerance is not derived from that motion: it is the
+/// resolution the check must have, half the residual of the nearest
+/// standard regression (contact corrections × 0.8 read ≈ 1/0.8 − 1 =
+/// 0.25, × 1.25 read ≈ −0.2), i.e. a 10 % error in the size of the
+/// contact corrections. Measured on cpu: the model ≤ 1.5e-3 in
+/// magnitude (pile and container, two seeds each), ×0.8 ≥ 0.19, ×1.25
+/// ≤ −0.16; `seeds::granular_pile` and `seeds::sphere_container` show the
+/// model within it on ten seeds each.
 pub(super) const BALANCE_TOL: f64 = 0.1;
 
 /// Runs `sim` to the end of the scenario's steps and returns the time

@@ -38,7 +38,7 @@ pub fn sphere_container_seeded(seed: u64) -> Scene {
 
 /// 40 spheres (r = 0.15), random and overlapping, fall inside a sphere
 /// collider of radius 0.7 (a bowl of reachable centres of radius 0.55,
-/// filled about five layers deep); contacts, 2 substeps, 2 Jacobi
+/// filled three to four layers deep: 40·(4/3)π·0.15³ = 0.57 m³ of spheres at a packing fraction ≈ 0.6 fill a cap ≈ 0.85 m high, layers ≈ 0.25 m apart); contacts, 2 substeps, 2 Jacobi
 /// iterations, 240 steps.
 /// * All inside: |x| ≤ R − r + 1e-5 m (the sphere projection runs last in
 ///   every iteration; f32 rounding of |x| ≈ 1e-7 m).
@@ -47,7 +47,7 @@ pub fn sphere_container_seeded(seed: u64) -> Scene {
 ///   reference substep; the collider's radial projections carry the
 ///   weight) averaged over the last second, within ±[`BALANCE_TOL`] (see
 ///   granular_pile: the residual reads 1/s − 1 for corrections s times
-///   the model's, here where two iterations leave a five-layer packing
+///   the model's, here where two iterations leave a three-to-four-layer packing
 ///   load-limited). The twin, 1 substep (h doubled, the load per substep
 ///   ×4), settles with overlaps the model's substep over-corrects
 ///   (≈ +3). This replaces a bound on the maximum penetration (4 × a 1-D
