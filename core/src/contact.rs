@@ -15,7 +15,7 @@
 //! MPI rank.
 
 use crate::cells::{Grid, Sorted};
-use crate::lanes::{fill, Isa, LaneBuffers, LanePass};
+use crate::lanes::{fill, fill_one, Entries, Isa, LaneBuffers, LanePass};
 use crate::math::{pair_correction_a, PairEnd, PairKind};
 use crate::real::{Real, Vector};
 use crate::scene::Attribute;
@@ -592,19 +592,25 @@ impl<R: Real> JacobiBuffers<R> {
         let n = x.len();
         if let (Grid::Sorted(g), Kernel::Lanes) = (grid, self.kernel) {
             let averaging = self.counts.is_some();
+            let rebuild = self.stale || self.last != Some(Kernel::Lanes);
+            self.last = Some(Kernel::Lanes);
+            self.stale = false;
             let pc = lane_pass(
                 &mut self.lanes,
-                self.isa,
+                (self.isa, rebuild),
                 schedule,
                 (g, radius, inv_mass, user_of),
                 (x, disp),
                 (omega, max_sep, averaging),
             );
-            // A switch back to the list starts from a fresh one.
-            self.stale = true;
             stats.pair_tests += pc.tests;
             stats.contacts += pc.contacts;
             return;
+        }
+        if self.last != Some(Kernel::List) {
+            // A switch from the lanes starts from a fresh list.
+            self.stale = true;
+            self.last = Some(Kernel::List);
         }
         if self.dx.len() != n {
             self.dx.resize(n, R::V::ZERO);
@@ -695,47 +701,70 @@ impl<R: Real> JacobiBuffers<R> {
     }
 }
 
-/// The Jacobi contact pass in lanes on the cell-ordered grid
-/// ([`crate::lanes`], [`Kernel::Lanes`]), in three schedule runs: the axis copies of the
-/// previous iterate, the counts c_i (averaging only), and the gather with
-/// the apply fused (it reads only the copies, so it writes `x` and `disp`
-/// of its own slots directly). Returns the own pieces' pair tests and
+/// The Jacobi contact pass in lanes over the merged rows of the
+/// cell-ordered grid ([`crate::lanes`], [`Kernel::Lanes`]): the merged
+/// rows rebuilt after a grid build (`rebuild`), then per pass the entry
+/// copies of the previous iterate, under averaging the counts c_i and
+/// their entry copies, and the gather with the apply fused (it reads the
+/// other particles from the entries only, so it writes `x` and `disp` of
+/// its own slots directly). Returns the own pieces' pair tests and
 /// contacts.
 #[allow(clippy::type_complexity)]
 fn lane_pass<R: Real, S: Schedule>(
     buf: &mut LaneBuffers<R>,
-    isa: Isa,
+    (isa, rebuild): (Isa, bool),
     schedule: &S,
     (grid, radius, inv_mass, user_of): (&Sorted<R>, &Attribute<R>, &Attribute<R>, Option<&[u32]>),
     (x, disp): (&mut Vec<R::V>, &mut Vec<R::V>),
     (omega, max_sep, averaging): (R, R, bool),
 ) -> PassCounts {
     let n = x.len();
-    for v in [&mut buf.x, &mut buf.y, &mut buf.z] {
-        v.resize(n, R::ZERO);
+    if rebuild || buf.rows.slot.len() < n || buf.slot_counts.len() != if averaging { n } else { 0 }
+    {
+        buf.build(grid, radius, inv_mass, averaging);
     }
-    buf.counts.resize(if averaging { n } else { 0 }, R::ZERO);
     let LaneBuffers {
+        rows,
         x: xs,
         y: ys,
         z: zs,
+        radius: radius_e,
+        inv_mass: inv_mass_e,
         counts,
+        slot_counts,
     } = buf;
+    let m = rows.slot.len();
+    fn entries<P>(slots: usize, len: usize, parts: P) -> Entries<P> {
+        Entries { slots, len, parts }
+    }
     let xr = &**x;
     schedule.run(
         n,
-        (xs.as_mut_slice(), (ys.as_mut_slice(), zs.as_mut_slice())),
-        |r, (a, (b, c)), _| fill(xr, r.start, a, b, c),
+        entries(
+            n,
+            m,
+            (
+                rows.slot.as_slice(),
+                (xs.as_mut_slice(), (ys.as_mut_slice(), zs.as_mut_slice())),
+            ),
+        ),
+        |_, e, _| {
+            let (sl, (a, (b, c))) = e.parts;
+            fill(xr, sl, a, b, c)
+        },
         |_, _| (),
         (),
     );
     let pass = LanePass {
         grid,
+        rows,
         x: xs,
         y: ys,
         z: zs,
         radius,
+        radius_e,
         inv_mass,
+        inv_mass_e,
         user_of,
         omega,
         isa,
@@ -743,13 +772,21 @@ fn lane_pass<R: Real, S: Schedule>(
     if averaging {
         schedule.run(
             n,
-            counts.as_mut_slice(),
-            |r, c, _| pass.count(r, c),
+            slot_counts.as_mut_slice(),
+            |r, c, _| pass.count(r, xr, c),
+            |_, _| (),
+            (),
+        );
+        let sc = slot_counts.as_slice();
+        schedule.run(
+            n,
+            entries(n, m, (rows.slot.as_slice(), counts.as_mut_slice())),
+            |_, e, _| fill_one(sc, e.parts.0, e.parts.1),
             |_, _| (),
             (),
         );
     }
-    let counts = averaging.then_some(counts.as_slice());
+    let counts = averaging.then_some((slot_counts.as_slice(), counts.as_slice()));
     schedule.run(
         n,
         (x.as_mut_slice(), disp.as_mut_slice()),
@@ -849,6 +886,8 @@ pub struct JacobiBuffers<R: Real> {
     pub lanes: LaneBuffers<R>,
     /// Which compiled variant of the lane kernels runs.
     pub isa: Isa,
+    /// The kernel of the last pass (a switch rebuilds the other's buffers).
+    last: Option<Kernel>,
 }
 
 /// The kernel of a Jacobi contact pass on `SortedCells` (the other
@@ -867,6 +906,19 @@ pub enum Kernel {
     Lanes,
 }
 
+impl Kernel {
+    /// The kernel named by the environment variable `PARTICULA_KERNEL`
+    /// (`list` or `lanes`), else the default: a switch for benchmarks that
+    /// compare the two in one run (benches/benches/contacts.rs).
+    pub fn from_env() -> Self {
+        match std::env::var("PARTICULA_KERNEL").as_deref() {
+            Ok("lanes") => Kernel::Lanes,
+            Ok("list") => Kernel::List,
+            _ => Kernel::default(),
+        }
+    }
+}
+
 impl<R: Real> JacobiBuffers<R> {
     /// Buffers for `n` particles; `list_cell` is the cell edge when the grid
     /// is `SortedCells` (then a candidate list is kept).
@@ -877,9 +929,10 @@ impl<R: Real> JacobiBuffers<R> {
             list: None,
             list_cell,
             stale: true,
-            kernel: Kernel::default(),
+            kernel: Kernel::from_env(),
             lanes: LaneBuffers::default(),
             isa: Isa::default(),
+            last: None,
         }
     }
 

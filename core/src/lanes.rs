@@ -1,17 +1,22 @@
-//! The Jacobi contact pass in lanes on the dense cell-ordered grid
-//! (docs/MODEL.md §4.2, §5.4).
+//! The Jacobi contact pass in lanes over merged rows of the dense
+//! cell-ordered grid (docs/MODEL.md §4.2, §5.4).
 //!
 //! With [`crate::cells::Layout::Dense`] the state is in cell order, x
-//! fastest, so the 27 neighbour cells of a particle are 9 contiguous slot
-//! ranges (rows of 3 cells along x). This module walks those ranges
-//! directly, [`LANES`] candidates at a time over a structure-of-arrays copy
-//! of the positions ([`LaneBuffers`]), with a mask for a range's tail and
-//! for the particle itself — no per-substep candidate list, no copy per
-//! cell. Each lane keeps its own partial sums; the [`LANES`] partial sums
-//! are reduced once per particle in a fixed tree order, so a particle's
-//! correction depends only on its ranges' contents, not on how the slots
-//! are cut into pieces: the serial, rayon and MPI schedules give the same
-//! bits.
+//! fastest. After each grid build every particle is stored again, as
+//! structure-of-arrays entries ([`LaneBuffers`]), in the three *merged
+//! rows* (y − 1, z), (y, z), (y + 1, z): a merged row holds, for each x,
+//! the cells (x, y − 1), (x, y), (x, y + 1) one after the other
+//! ([`crate::cells::Sorted::merged_rows`]). The 27 neighbour cells of a
+//! particle are then 3 contiguous entry ranges of about 12 candidates in a
+//! settled pile (instead of 9 rows of 3 cells of about 4, or 27 cells of
+//! about 1.3). This module walks those ranges [`LANES`] candidates at a
+//! time, with a mask for a range's tail and for the particle itself; the
+//! entry arrays are padded so a lane load never leaves them. No
+//! per-substep candidate list, no copy per cell. Each lane keeps its own
+//! partial sums; the [`LANES`] partial sums are reduced once per particle
+//! in a fixed tree order, so a particle's correction depends only on its
+//! ranges' contents, not on how the slots are cut into pieces: the serial,
+//! rayon and MPI schedules give the same bits.
 //!
 //! The pair projection is docs/MODEL.md §3 with one square root and one
 //! division per pair (§5.4):
@@ -28,8 +33,8 @@
 //! is aarch64's baseline); [`Isa::Dispatched`] picks the widest the
 //! running CPU has, once per process.
 
-use crate::cells::Sorted;
-use crate::contact::PassCounts;
+use crate::cells::{MergedRows, Sorted};
+use crate::contact::{PassCounts, SlotParts};
 use crate::math::{contact_displacement, pair_correction_a, PairEnd, PairKind};
 use crate::real::{Real, Vector};
 use crate::scene::Attribute;
@@ -37,7 +42,7 @@ use multiversion::multiversion;
 use std::ops::Range;
 
 /// Candidates evaluated together: 8 (one AVX2 register of f32, half an
-/// AVX-512 one; a row of 3 cells holds about 4 particles in a settled
+/// AVX-512 one; a merged range holds about 12 particles of a settled
 /// pile, so wider lanes would mostly be masked).
 pub const LANES: usize = 8;
 
@@ -51,67 +56,160 @@ pub enum Isa {
     /// The code compiled for the build's baseline target only.
     Portable,
     /// One candidate at a time, each added to the partial sum of the lane
-    /// it would occupy (its position in its row mod [`LANES`]): the same
-    /// bits as the lanes, on either layout. The hashed layout (whose rows
-    /// are several runs) always runs it.
+    /// it would occupy (its position in its merged range mod [`LANES`]):
+    /// the same bits as the lanes, on either layout. The hashed layout
+    /// (which has no merged rows) always runs it.
     Scalar,
 }
 
-/// Structure-of-arrays buffers of the lane pass, by state slot: the
-/// positions of the previous iterate per axis and, under averaging, the
-/// counts c_i as reals (small integers, exact).
+/// The lane pass's buffers: the merged rows of the current grid and, per
+/// entry (structure of arrays, padded by [`LANES`]), the positions of the
+/// previous iterate, the per-particle radii and inverse masses (empty when
+/// uniform) and under averaging the counts c_i as reals (small integers,
+/// exact), plus the counts per slot.
 #[derive(Debug, Default)]
 pub struct LaneBuffers<R> {
-    /// x coordinates.
+    /// Entry → slot map of the merged rows (identity on the hashed layout).
+    pub rows: MergedRows,
+    /// x coordinates, per entry.
     pub x: Vec<R>,
-    /// y coordinates.
+    /// y coordinates, per entry.
     pub y: Vec<R>,
-    /// z coordinates.
+    /// z coordinates, per entry.
     pub z: Vec<R>,
-    /// c_i of docs/MODEL.md §4.3 (averaging only; else empty).
+    /// Radii per entry (per-particle radii only; else empty).
+    pub radius: Vec<R>,
+    /// Inverse masses per entry (per-particle masses only; else empty).
+    pub inv_mass: Vec<R>,
+    /// c_i of docs/MODEL.md §4.3 per entry (averaging only; else empty).
     pub counts: Vec<R>,
+    /// c_i per slot (averaging only; else empty).
+    pub slot_counts: Vec<R>,
 }
 
 impl<R: Real> LaneBuffers<R> {
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        (self.x.capacity() + self.y.capacity() + self.z.capacity() + self.counts.capacity())
-            * std::mem::size_of::<R>()
+        self.rows.bytes()
+            + (self.x.capacity()
+                + self.y.capacity()
+                + self.z.capacity()
+                + self.radius.capacity()
+                + self.inv_mass.capacity()
+                + self.counts.capacity()
+                + self.slot_counts.capacity())
+                * std::mem::size_of::<R>()
+    }
+
+    /// Rebuilds the merged rows for a new grid build (the state permuted
+    /// into its cell order) and the entries of the per-particle
+    /// attributes, which are constant until the next build.
+    pub fn build(
+        &mut self,
+        grid: &Sorted<R>,
+        radius: &Attribute<R>,
+        inv_mass: &Attribute<R>,
+        averaging: bool,
+    ) {
+        grid.merged_rows(&mut self.rows, LANES);
+        let m = self.rows.slot.len();
+        for v in [&mut self.x, &mut self.y, &mut self.z] {
+            v.clear();
+            v.resize(m, R::ZERO);
+        }
+        for (attr, out) in [(radius, &mut self.radius), (inv_mass, &mut self.inv_mass)] {
+            out.clear();
+            if let Attribute::PerParticle(v) = attr {
+                out.extend(
+                    self.rows
+                        .slot
+                        .iter()
+                        .map(|&s| v.get(s as usize).copied().unwrap_or(R::ZERO)),
+                );
+            }
+        }
+        self.counts.clear();
+        self.slot_counts.clear();
+        if averaging {
+            self.counts.resize(m, R::ONE);
+            self.slot_counts.resize(grid.len(), R::ZERO);
+        }
     }
 }
 
-/// Copies `x` (slots `off..off + xs.len()`) into the axis slices.
-pub fn fill<V: Vector>(x: &[V], off: usize, xs: &mut [V::S], ys: &mut [V::S], zs: &mut [V::S]) {
-    for (k, p) in x[off..off + xs.len()].iter().enumerate() {
-        xs[k] = p.get(0);
-        ys[k] = p.get(1);
-        zs[k] = p.get(2);
+/// Entry-indexed pieces for a [`crate::contact::Schedule`] over slots: a
+/// cut at slot k cuts the entries at k·entries/slots (the merged rows hold
+/// each slot about 3 times, in nearly slot order), so every entry lies in
+/// exactly one piece, whatever the schedule.
+#[derive(Debug)]
+pub struct Entries<P> {
+    /// Slots covered.
+    pub slots: usize,
+    /// Entries covered.
+    pub len: usize,
+    /// The entry-indexed slices.
+    pub parts: P,
+}
+
+impl<P: SlotParts> SlotParts for Entries<P> {
+    fn split_at(self, k: usize) -> (Self, Self) {
+        let at = if k >= self.slots {
+            self.len
+        } else {
+            (k as u128 * self.len as u128 / self.slots.max(1) as u128) as usize
+        };
+        let (a, b) = self.parts.split_at(at);
+        (
+            Entries {
+                slots: k.min(self.slots),
+                len: at,
+                parts: a,
+            },
+            Entries {
+                slots: self.slots.saturating_sub(k),
+                len: self.len - at,
+                parts: b,
+            },
+        )
     }
 }
 
-/// [`LANES`] consecutive values of `v` from `s`, `pad` past its end.
+/// Copies the positions `x` (by slot) into the entry slices (`slot`: the
+/// entries' slots; padding entries are left as they are).
+pub fn fill<V: Vector>(x: &[V], slot: &[u32], xs: &mut [V::S], ys: &mut [V::S], zs: &mut [V::S]) {
+    for (k, &s) in slot.iter().enumerate() {
+        if let Some(p) = x.get(s as usize) {
+            xs[k] = p.get(0);
+            ys[k] = p.get(1);
+            zs[k] = p.get(2);
+        }
+    }
+}
+
+/// Copies per-slot values into the entry slice `out` (padding left).
+pub fn fill_one<T: Copy>(v: &[T], slot: &[u32], out: &mut [T]) {
+    for (o, &s) in out.iter_mut().zip(slot) {
+        if let Some(&c) = v.get(s as usize) {
+            *o = c;
+        }
+    }
+}
+
+/// [`LANES`] consecutive values of `v` from `s` (the entry arrays are
+/// padded, so the load stays inside them).
 #[inline(always)]
-fn load<T: Copy>(v: &[T], s: usize, pad: T) -> [T; LANES] {
-    match v.get(s..s + LANES) {
-        Some(c) => {
-            let mut a = [pad; LANES];
-            a.copy_from_slice(c);
-            a
-        }
-        None => {
-            let mut a = [pad; LANES];
-            let tail = &v[s.min(v.len())..];
-            a[..tail.len()].copy_from_slice(tail);
-            a
-        }
-    }
+fn load<T: Copy + Default>(v: &[T], s: usize) -> [T; LANES] {
+    let mut a = [T::default(); LANES];
+    a.copy_from_slice(&v[s..s + LANES]);
+    a
 }
 
 /// A per-particle attribute as the kernels read it: one value for all
-/// (read once) or one per slot (read as lanes).
+/// (read once) or one per slot (the particle) and per entry (the lanes).
 trait Col<R: Real>: Copy + Sync {
-    fn one(self, k: usize) -> R;
-    fn lanes(self, s: usize) -> [R; LANES];
+    fn one(self, slot: usize) -> R;
+    fn entry(self, e: usize) -> R;
+    fn lanes(self, e: usize) -> [R; LANES];
 }
 
 #[derive(Clone, Copy)]
@@ -123,41 +221,58 @@ impl<R: Real> Col<R> for Uniform<R> {
         self.0
     }
     #[inline(always)]
+    fn entry(self, _: usize) -> R {
+        self.0
+    }
+    #[inline(always)]
     fn lanes(self, _: usize) -> [R; LANES] {
         [self.0; LANES]
     }
 }
 
 #[derive(Clone, Copy)]
-struct Per<'a, R>(&'a [R]);
+struct Per<'a, R> {
+    slot: &'a [R],
+    entry: &'a [R],
+}
 
 impl<R: Real> Col<R> for Per<'_, R> {
     #[inline(always)]
     fn one(self, k: usize) -> R {
-        self.0[k]
+        self.slot[k]
     }
     #[inline(always)]
-    fn lanes(self, s: usize) -> [R; LANES] {
-        load(self.0, s, R::ZERO)
+    fn entry(self, e: usize) -> R {
+        self.entry[e]
+    }
+    #[inline(always)]
+    fn lanes(self, e: usize) -> [R; LANES] {
+        load(self.entry, e)
     }
 }
 
-/// What one lane pass reads: the grid, the axis slices of the previous
-/// iterate, the attributes, the slot → user map and ω.
+/// What one lane pass reads: the grid, its merged rows, the entry arrays
+/// of the previous iterate, the attributes, the slot → user map and ω.
 #[derive(Clone, Copy, Debug)]
 pub struct LanePass<'a, R: Real> {
-    /// The dense cell-ordered grid of this substep.
+    /// The cell-ordered grid of this substep.
     pub grid: &'a Sorted<R>,
-    /// Positions of the previous iterate, per axis, state order.
+    /// Its merged rows ([`LaneBuffers::build`]).
+    pub rows: &'a MergedRows,
+    /// Positions of the previous iterate, x per entry.
     pub x: &'a [R],
-    /// y.
+    /// y per entry.
     pub y: &'a [R],
-    /// z.
+    /// z per entry.
     pub z: &'a [R],
     /// Radii, state order.
     pub radius: &'a Attribute<R>,
+    /// Radii per entry (per-particle radii only).
+    pub radius_e: &'a [R],
     /// Inverse masses, state order.
     pub inv_mass: &'a Attribute<R>,
+    /// Inverse masses per entry (per-particle masses only).
+    pub inv_mass_e: &'a [R],
     /// State index → user index (the coincident-pair normal).
     pub user_of: Option<&'a [u32]>,
     /// Relaxation factor ω.
@@ -176,15 +291,30 @@ macro_rules! with_cols {
                 $body
             }
             (Attribute::Uniform(a), Attribute::PerParticle(b)) => {
-                let ($r, $w) = (Uniform(*a), Per(b.as_slice()));
+                let $r = Uniform(*a);
+                let $w = Per {
+                    slot: b.as_slice(),
+                    entry: $pass.inv_mass_e,
+                };
                 $body
             }
             (Attribute::PerParticle(a), Attribute::Uniform(b)) => {
-                let ($r, $w) = (Per(a.as_slice()), Uniform(*b));
+                let $r = Per {
+                    slot: a.as_slice(),
+                    entry: $pass.radius_e,
+                };
+                let $w = Uniform(*b);
                 $body
             }
             (Attribute::PerParticle(a), Attribute::PerParticle(b)) => {
-                let ($r, $w) = (Per(a.as_slice()), Per(b.as_slice()));
+                let $r = Per {
+                    slot: a.as_slice(),
+                    entry: $pass.radius_e,
+                };
+                let $w = Per {
+                    slot: b.as_slice(),
+                    entry: $pass.inv_mass_e,
+                };
                 $body
             }
         }
@@ -195,37 +325,46 @@ impl<R: Real> LanePass<'_, R> {
     /// Writes `out[i − range.start]` = c_i (docs/MODEL.md §4.3) as a real:
     /// the candidates overlapping particle i (L² < (r_i + r_j)²) with
     /// w_i + w_j > 0, the same test as [`crate::contact::ContactPass::count`].
-    pub fn count(&self, range: Range<usize>, out: &mut [R]) {
+    /// `x`: the positions of the previous iterate by slot (the same values
+    /// as the entries).
+    pub fn count(&self, range: Range<usize>, x: &[R::V], out: &mut [R]) {
         with_cols!(self, |r, w| match self.isa_here() {
-            Isa::Portable => count_body(self, range, out, r, w),
-            Isa::Dispatched => count_dispatched(self, range, out, r, w),
-            Isa::Scalar => count_rows(self, range, out, r, w),
+            Isa::Portable => count_body(self, range, x, out, r, w),
+            Isa::Dispatched => count_dispatched(self, range, x, out, r, w),
+            Isa::Scalar => count_runs(self, range, x, out, r, w),
         })
     }
 
     /// The Jacobi contact correction of every particle of `range`
     /// (docs/MODEL.md §4.2), added at once to its position and displacement
-    /// (`x`, `d`: that range's slots; the pass reads only the axis slices,
-    /// so writing the state is safe), the displacement's separating part
-    /// limited to `max_sep` (§4.5). `counts`: c_i of every slot under
+    /// (`x`, `d`: that range's slots, `x` the previous iterate on entry;
+    /// the pass reads the other particles from the entries, so writing the
+    /// state is safe), the displacement's separating part limited to
+    /// `max_sep` (§4.5). `counts`: c_i per slot and per entry under
     /// averaging ([`LanePass::count`]). Returns the pair tests and contacts
     /// counted from the lower slot of each pair.
     pub fn gather_apply(
         &self,
         range: Range<usize>,
-        counts: Option<&[R]>,
+        counts: Option<(&[R], &[R])>,
         x: &mut [R::V],
         d: &mut [R::V],
         max_sep: R,
     ) -> PassCounts {
         let out = Out { x, d, max_sep };
         with_cols!(self, |r, w| match (self.isa_here(), counts) {
-            (Isa::Scalar, None) => gather_rows(self, range, NoCounts, out, r, w),
-            (Isa::Scalar, Some(c)) => gather_rows(self, range, Counts(c), out, r, w),
+            (Isa::Scalar, None) => gather_runs(self, range, NoCounts, out, r, w),
+            (Isa::Scalar, Some((s, e))) => {
+                gather_runs(self, range, Counts { slot: s, entry: e }, out, r, w)
+            }
             (Isa::Portable, None) => gather_body(self, range, NoCounts, out, r, w),
-            (Isa::Portable, Some(c)) => gather_body(self, range, Counts(c), out, r, w),
+            (Isa::Portable, Some((s, e))) => {
+                gather_body(self, range, Counts { slot: s, entry: e }, out, r, w)
+            }
             (Isa::Dispatched, None) => gather_dispatched(self, range, NoCounts, out, r, w),
-            (Isa::Dispatched, Some(c)) => gather_dispatched(self, range, Counts(c), out, r, w),
+            (Isa::Dispatched, Some((s, e))) => {
+                gather_dispatched(self, range, Counts { slot: s, entry: e }, out, r, w)
+            }
         })
     }
 
@@ -243,6 +382,23 @@ impl<R: Real> LanePass<'_, R> {
     fn id(&self, k: usize) -> u32 {
         self.user_of.map_or(k as u32, |u| u[k])
     }
+
+    /// Calls `f(range, e0, e1)` for the entry runs of slot `i`'s
+    /// candidates (i included) in merged-row order: the 3 merged ranges on
+    /// the dense layout, the cells' slot runs on the hashed one (whose
+    /// entries are the slots).
+    #[inline(always)]
+    fn for_each_run(&self, i: usize, mut f: impl FnMut(usize, usize, usize)) {
+        if self.grid.is_dense() {
+            for (r, &(s0, s1)) in self.grid.merged_ranges(self.rows, i).iter().enumerate() {
+                if s1 > s0 {
+                    f(r, s0 as usize, s1 as usize);
+                }
+            }
+        } else {
+            self.grid.for_each_merged_run(i, f);
+        }
+    }
 }
 
 /// Where the gather writes: positions and displacements of its range.
@@ -256,8 +412,9 @@ struct Out<'o, V: Vector> {
 /// ω / max(c_i, c_j).
 trait Divisor<R: Real>: Copy {
     const AVERAGING: bool;
-    fn one(self, k: usize) -> R;
-    fn lanes(self, s: usize) -> [R; LANES];
+    fn one(self, slot: usize) -> R;
+    fn entry(self, e: usize) -> R;
+    fn lanes(self, e: usize) -> [R; LANES];
 }
 
 #[derive(Clone, Copy)]
@@ -270,23 +427,34 @@ impl<R: Real> Divisor<R> for NoCounts {
         R::ONE
     }
     #[inline(always)]
+    fn entry(self, _: usize) -> R {
+        R::ONE
+    }
+    #[inline(always)]
     fn lanes(self, _: usize) -> [R; LANES] {
         [R::ONE; LANES]
     }
 }
 
 #[derive(Clone, Copy)]
-struct Counts<'a, R>(&'a [R]);
+struct Counts<'a, R> {
+    slot: &'a [R],
+    entry: &'a [R],
+}
 
 impl<R: Real> Divisor<R> for Counts<'_, R> {
     const AVERAGING: bool = true;
     #[inline(always)]
     fn one(self, k: usize) -> R {
-        self.0[k]
+        self.slot[k]
     }
     #[inline(always)]
-    fn lanes(self, s: usize) -> [R; LANES] {
-        load(self.0, s, R::ONE)
+    fn entry(self, e: usize) -> R {
+        self.entry[e]
+    }
+    #[inline(always)]
+    fn lanes(self, e: usize) -> [R; LANES] {
+        load(self.entry, e)
     }
 }
 
@@ -294,11 +462,12 @@ impl<R: Real> Divisor<R> for Counts<'_, R> {
 fn count_dispatched<R: Real, A: Col<R>, B: Col<R>>(
     p: &LanePass<'_, R>,
     range: Range<usize>,
+    x: &[R::V],
     out: &mut [R],
     rad: A,
     w: B,
 ) {
-    count_body(p, range, out, rad, w)
+    count_body(p, range, x, out, rad, w)
 }
 
 #[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma",))]
@@ -316,59 +485,48 @@ fn gather_dispatched<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
 /// Lane numbers, for the masks (32-bit, the width of the f32 lanes).
 const IOTA: [i32; LANES] = [0, 1, 2, 3, 4, 5, 6, 7];
 
-/// The 9 row ranges of slot `i`, reused while consecutive slots share a
-/// cell (they are contiguous in cell order).
+/// The 3 merged ranges of slot `i`, reused while consecutive slots share
+/// a cell (they are contiguous in cell order).
 #[derive(Default)]
-struct Rows {
+struct Ranges3 {
     cell: Option<glam::IVec3>,
-    rows: [(u32, u32); 9],
+    ranges: [(u32, u32); 3],
 }
 
-impl Rows {
+impl Ranges3 {
     #[inline(always)]
-    fn of<R: Real>(&mut self, g: &Sorted<R>, i: usize) -> &[(u32, u32); 9] {
-        let c = g.cell_of(i);
+    fn of<R: Real>(&mut self, p: &LanePass<'_, R>, i: usize) -> &[(u32, u32); 3] {
+        let c = p.grid.cell_of(i);
         if self.cell != Some(c) {
-            self.rows = g.rows(i).expect("the lane pass runs on the dense layout");
+            self.ranges = p.grid.merged_ranges(p.rows, i);
             self.cell = Some(c);
         }
-        &self.rows
+        &self.ranges
     }
-}
-
-/// Where lane 0 of a chunk from slot `s` stands against the range end
-/// `s1` and the particle `i`: lanes `l < end` are in the range, lane `me`
-/// is the particle itself (−1 or `LANES` when it is not in the chunk).
-#[inline(always)]
-fn marks(s: usize, s1: usize, i: usize) -> (i32, i32) {
-    let end = (s1 - s).min(LANES) as i32;
-    let me = (i as i64 - s as i64).clamp(-1, LANES as i64) as i32;
-    (end, me)
 }
 
 #[inline(always)]
 fn count_body<R: Real, A: Col<R>, B: Col<R>>(
     p: &LanePass<'_, R>,
     range: Range<usize>,
+    x: &[R::V],
     out: &mut [R],
     rad: A,
     w: B,
 ) {
-    let (xs, ys, zs) = (p.x, p.y, p.z);
-    let mut rows = Rows::default();
+    let (xs, ys, zs, slots) = (p.x, p.y, p.z, p.rows.slot.as_slice());
+    let mut ranges = Ranges3::default();
     for (o, i) in out.iter_mut().zip(range) {
-        let (xi, yi, zi, ri, wi) = (xs[i], ys[i], zs[i], rad.one(i), w.one(i));
+        let (xi, yi, zi) = (x[i].get(0), x[i].get(1), x[i].get(2));
+        let (ri, wi, me) = (rad.one(i), w.one(i), i as i32);
         let mut c = [0u32; LANES];
-        for &(s0, s1) in rows.of(p.grid, i) {
+        for &(s0, s1) in ranges.of(p, i) {
             let (s0, s1) = (s0 as usize, s1 as usize);
             let mut s = s0;
             while s < s1 {
-                let (end, me) = marks(s, s1, i);
-                let (xj, yj, zj) = (
-                    load(xs, s, R::ZERO),
-                    load(ys, s, R::ZERO),
-                    load(zs, s, R::ZERO),
-                );
+                let end = (s1 - s).min(LANES) as i32;
+                let (xj, yj, zj) = (load(xs, s), load(ys, s), load(zs, s));
+                let sl = load(slots, s);
                 let (rj, wj) = (rad.lanes(s), w.lanes(s));
                 for l in 0..LANES {
                     let (dx, dy, dz) = (xj[l] - xi, yj[l] - yi, zj[l] - zi);
@@ -376,7 +534,7 @@ fn count_body<R: Real, A: Col<R>, B: Col<R>>(
                     let l2 = dx * dx + dy * dy + dz * dz;
                     let rest = ri + rj[l];
                     let hit = (IOTA[l] < end)
-                        & (IOTA[l] != me)
+                        & (sl[l] as i32 != me)
                         & (l2 < rest * rest)
                         & (wi + wj[l] > R::ZERO);
                     c[l] += hit as u32;
@@ -403,32 +561,27 @@ fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
     rad: A,
     w: B,
 ) -> PassCounts {
-    let (xs, ys, zs) = (p.x, p.y, p.z);
+    let (xs, ys, zs, slots) = (p.x, p.y, p.z, p.rows.slot.as_slice());
     let omega = p.omega;
-    let mut rows = Rows::default();
+    let mut ranges = Ranges3::default();
     let mut pc = PassCounts::default();
     let Out { x, d, max_sep } = out;
     for (k, i) in range.enumerate() {
-        let (xi, yi, zi, ri, wi) = (xs[i], ys[i], zs[i], rad.one(i), w.one(i));
-        let ci = cs.one(i);
+        let (xi, yi, zi) = (x[k].get(0), x[k].get(1), x[k].get(2));
+        let (ri, wi, ci, me) = (rad.one(i), w.one(i), cs.one(i), i as i32);
         let free = wi > R::ZERO;
         // ω enters each pair's numerator under averaging, the sum otherwise.
         let wi_num = if C::AVERAGING { wi * omega } else { wi };
         let (mut sx, mut sy, mut sz) = ([R::ZERO; LANES], [R::ZERO; LANES], [R::ZERO; LANES]);
-        let mut contacts = [0u32; LANES];
+        let (mut tests, mut contacts) = ([0u32; LANES], [0u32; LANES]);
         let mut extra = R::V::ZERO;
-        for &(s0, s1) in rows.of(p.grid, i) {
+        for &(s0, s1) in ranges.of(p, i) {
             let (s0, s1) = (s0 as usize, s1 as usize);
-            // Partners after i are the slots after i (cell order).
-            pc.tests += s1.saturating_sub(s0.max(i + 1)) as u64;
             let mut s = s0;
             while s < s1 {
-                let (end, me) = marks(s, s1, i);
-                let (xj, yj, zj) = (
-                    load(xs, s, R::ZERO),
-                    load(ys, s, R::ZERO),
-                    load(zs, s, R::ZERO),
-                );
+                let end = (s1 - s).min(LANES) as i32;
+                let (xj, yj, zj) = (load(xs, s), load(ys, s), load(zs, s));
+                let sl = load(slots, s);
                 let (rj, wj, cj) = (rad.lanes(s), w.lanes(s), cs.lanes(s));
                 let mut coincident = false;
                 for l in 0..LANES {
@@ -436,9 +589,11 @@ fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
                     let l2 = dx * dx + dy * dy + dz * dz;
                     let rest = ri + rj[l];
                     let ws = wi + wj[l];
-                    let touch =
-                        (IOTA[l] < end) & (IOTA[l] != me) & (l2 < rest * rest) & (ws > R::ZERO);
-                    contacts[l] += (touch & (IOTA[l] > me)) as u32;
+                    let inside = IOTA[l] < end;
+                    let up = inside & (sl[l] as i32 > me);
+                    let touch = inside & (sl[l] as i32 != me) & (l2 < rest * rest) & (ws > R::ZERO);
+                    tests[l] += up as u32;
+                    contacts[l] += (touch & up) as u32;
                     let apart = l2 > R::TINY_L2;
                     coincident |= touch & free & !apart;
                     // docs/MODEL.md §5.4: w_i(L − L0)s / ((w_i + w_j)L),
@@ -453,11 +608,13 @@ fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
                     sz[l] += dz * f;
                 }
                 if coincident {
-                    extra += coincident_terms(p, i, s, s1, &rad, &w, &cs);
+                    let (e1, xv) = (s1.min(s + LANES), R::V::new(xi, yi, zi));
+                    extra += coincident_terms(p, i, xv, s..e1, &rad, &w, &cs);
                 }
                 s += LANES;
             }
         }
+        pc.tests += tests.iter().map(|&c| c as u64).sum::<u64>();
         pc.contacts += contacts.iter().map(|&c| c as u64).sum::<u64>();
         let mut c = R::V::new(reduce(sx), reduce(sy), reduce(sz)) + extra;
         if !C::AVERAGING {
@@ -469,37 +626,39 @@ fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
     pc
 }
 
-/// [`count_body`] one candidate at a time over the row runs of either
-/// layout (counts are integers: any order gives the same).
-fn count_rows<R: Real, A: Col<R>, B: Col<R>>(
+/// [`count_body`] one candidate at a time over the runs of either layout
+/// (counts are integers: any order gives the same).
+fn count_runs<R: Real, A: Col<R>, B: Col<R>>(
     p: &LanePass<'_, R>,
     range: Range<usize>,
+    x: &[R::V],
     out: &mut [R],
     rad: A,
     w: B,
 ) {
-    let (xs, ys, zs) = (p.x, p.y, p.z);
+    let (xs, ys, zs, slots) = (p.x, p.y, p.z, p.rows.slot.as_slice());
     for (o, i) in out.iter_mut().zip(range) {
-        let (xi, yi, zi, ri, wi) = (xs[i], ys[i], zs[i], rad.one(i), w.one(i));
+        let (xi, yi, zi) = (x[i].get(0), x[i].get(1), x[i].get(2));
+        let (ri, wi) = (rad.one(i), w.one(i));
         let mut c = 0u32;
-        p.grid.for_each_row_run(i, |_, s0, s1| {
-            for j in (s0..s1).filter(|&j| j != i) {
-                let (dx, dy, dz) = (xs[j] - xi, ys[j] - yi, zs[j] - zi);
+        p.for_each_run(i, |_, e0, e1| {
+            for e in (e0..e1).filter(|&e| slots[e] as usize != i) {
+                let (dx, dy, dz) = (xs[e] - xi, ys[e] - yi, zs[e] - zi);
                 let l2 = dx * dx + dy * dy + dz * dz;
-                let rest = ri + rad.one(j);
-                c += (l2 < rest * rest && wi + w.one(j) > R::ZERO) as u32;
+                let rest = ri + rad.entry(e);
+                c += (l2 < rest * rest && wi + w.entry(e) > R::ZERO) as u32;
             }
         });
         *o = R::from_f64(c as f64);
     }
 }
 
-/// [`gather_body`] one candidate at a time over the row runs of either
+/// [`gather_body`] one candidate at a time over the runs of either
 /// layout: each candidate's term, computed by the same operations, goes to
 /// the partial sum of the lane it occupies in the lane kernel (its
-/// position in the concatenated row, mod [`LANES`]), and the partial sums
-/// are reduced in the same tree — the same bits as the lanes.
-fn gather_rows<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
+/// position in its merged range, mod [`LANES`]), and the partial sums are
+/// reduced in the same tree — the same bits as the lanes.
+fn gather_runs<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
     p: &LanePass<'_, R>,
     range: Range<usize>,
     cs: C,
@@ -507,33 +666,34 @@ fn gather_rows<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
     rad: A,
     w: B,
 ) -> PassCounts {
-    let (xs, ys, zs) = (p.x, p.y, p.z);
+    let (xs, ys, zs, slots) = (p.x, p.y, p.z, p.rows.slot.as_slice());
     let omega = p.omega;
     let mut pc = PassCounts::default();
     let Out { x, d, max_sep } = out;
     for (k, i) in range.enumerate() {
-        let (xi, yi, zi, ri, wi) = (xs[i], ys[i], zs[i], rad.one(i), w.one(i));
-        let ci = cs.one(i);
+        let (xi, yi, zi) = (x[k].get(0), x[k].get(1), x[k].get(2));
+        let (ri, wi, ci) = (rad.one(i), w.one(i), cs.one(i));
         let free = wi > R::ZERO;
         let wi_num = if C::AVERAGING { wi * omega } else { wi };
         let (mut sx, mut sy, mut sz) = ([R::ZERO; LANES], [R::ZERO; LANES], [R::ZERO; LANES]);
         let mut extra = R::V::ZERO;
-        let (mut row, mut pos) = (usize::MAX, 0usize);
-        p.grid.for_each_row_run(i, |r, s0, s1| {
-            if r != row {
-                (row, pos) = (r, 0);
+        let (mut run, mut pos) = (usize::MAX, 0usize);
+        p.for_each_run(i, |r, e0, e1| {
+            if r != run {
+                (run, pos) = (r, 0);
             }
-            for j in s0..s1 {
+            for e in e0..e1 {
                 let l = pos % LANES;
                 pos += 1;
+                let j = slots[e] as usize;
                 if j == i {
                     continue;
                 }
                 pc.tests += (j > i) as u64;
-                let (dx, dy, dz) = (xs[j] - xi, ys[j] - yi, zs[j] - zi);
+                let (dx, dy, dz) = (xs[e] - xi, ys[e] - yi, zs[e] - zi);
                 let l2 = dx * dx + dy * dy + dz * dz;
-                let rest = ri + rad.one(j);
-                let ws = wi + w.one(j);
+                let rest = ri + rad.entry(e);
+                let ws = wi + w.entry(e);
                 if !(l2 < rest * rest && ws > R::ZERO) {
                     continue;
                 }
@@ -544,7 +704,7 @@ fn gather_rows<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
                 if l2 > R::TINY_L2 {
                     let len = l2.sqrt();
                     let cmax = if C::AVERAGING {
-                        ci.max(cs.one(j))
+                        ci.max(cs.entry(e))
                     } else {
                         R::ONE
                     };
@@ -553,7 +713,8 @@ fn gather_rows<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
                     sy[l] += dy * f;
                     sz[l] += dz * f;
                 } else {
-                    extra += coincident_terms(p, i, j, j + 1, &rad, &w, &cs);
+                    let xv = R::V::new(xi, yi, zi);
+                    extra += coincident_terms(p, i, xv, e..e + 1, &rad, &w, &cs);
                 }
             }
         });
@@ -567,25 +728,32 @@ fn gather_rows<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
     pc
 }
 
-/// The coincident pairs of particle `i` among the lanes from slot `s`
-/// (before `s1`): [`pair_correction_a`] with its hashed normal, scaled as
-/// the lanes are (rare: centres within 1e-15 m in f32).
+/// The coincident pairs of particle `i` (at `xi`) among the entries
+/// `es`: [`pair_correction_a`] with its hashed normal, scaled as the lanes
+/// are (rare: centres within 1e-15 m in f32).
 #[cold]
 #[inline(never)]
 fn coincident_terms<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
     p: &LanePass<'_, R>,
     i: usize,
-    s: usize,
-    s1: usize,
+    xi: R::V,
+    es: Range<usize>,
     rad: &A,
     w: &B,
     cs: &C,
 ) -> R::V {
-    let at = |k: usize| R::V::new(p.x[k], p.y[k], p.z[k]);
-    let (xi, ri, wi) = (at(i), rad.one(i), w.one(i));
+    let (ri, wi) = (rad.one(i), w.one(i));
     let mut sum = R::V::ZERO;
-    for j in (s..s1.min(s + LANES)).filter(|&j| j != i) {
-        let (xj, rest, wj) = (at(j), ri + rad.one(j), w.one(j));
+    for e in es {
+        let j = p.rows.slot[e] as usize;
+        if j == i {
+            continue;
+        }
+        let (xj, rest, wj) = (
+            R::V::new(p.x[e], p.y[e], p.z[e]),
+            ri + rad.entry(e),
+            w.entry(e),
+        );
         let dl = xj - xi;
         if dl.dot(dl) > R::TINY_L2 || wi + wj <= R::ZERO || dl.dot(dl) >= rest * rest {
             continue;
@@ -597,7 +765,7 @@ fn coincident_terms<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
             rest,
         ) {
             sum += if C::AVERAGING {
-                c * (p.omega / cs.one(i).max(cs.one(j)))
+                c * (p.omega / cs.one(i).max(cs.entry(e)))
             } else {
                 c
             };
@@ -685,32 +853,40 @@ mod tests {
             unreachable!()
         };
         let n = st.len();
-        let (mut xs, mut ys, mut zs) = (vec![R::ZERO; n], vec![R::ZERO; n], vec![R::ZERO; n]);
-        fill(&st.x, 0, &mut xs, &mut ys, &mut zs);
+        let mut buf = LaneBuffers::default();
+        buf.build(sorted, &st.radius, &st.inv_mass, averaging);
+        let LaneBuffers {
+            rows,
+            x: xs,
+            y: ys,
+            z: zs,
+            radius: re,
+            inv_mass: we,
+            counts,
+            slot_counts,
+        } = &mut buf;
+        fill(&st.x, &rows.slot, xs, ys, zs);
         let pass = LanePass {
             grid: sorted,
-            x: &xs,
-            y: &ys,
-            z: &zs,
+            rows,
+            x: xs,
+            y: ys,
+            z: zs,
             radius: &st.radius,
+            radius_e: re,
             inv_mass: &st.inv_mass,
+            inv_mass_e: we,
             user_of: g.slots().user_of,
             omega,
             isa,
         };
-        let counts = averaging.then(|| {
-            let mut c = vec![R::ZERO; n];
-            pass.count(0..n, &mut c);
-            c
-        });
+        if averaging {
+            pass.count(0..n, &st.x, slot_counts);
+            fill_one(slot_counts, &rows.slot, counts);
+        }
+        let cs = averaging.then_some((slot_counts.as_slice(), counts.as_slice()));
         let (mut x, mut d) = (st.x.clone(), vec![R::V::ZERO; n]);
-        let pc = pass.gather_apply(
-            0..n,
-            counts.as_deref(),
-            &mut x,
-            &mut d,
-            R::from_f64(f64::INFINITY),
-        );
+        let pc = pass.gather_apply(0..n, cs, &mut x, &mut d, R::from_f64(f64::INFINITY));
         (d, pc)
     }
 
