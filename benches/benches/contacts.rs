@@ -172,6 +172,13 @@ fn main() {
         .map(|v| v.split(',').filter_map(|k| k.trim().parse().ok()).collect())
         .unwrap_or_else(|| vec![1, 2, 4]);
     let reps = env_usize("PARTICULA_BENCH_REPS", 1).max(1);
+    // The contact kernels to compare, alternately in each round
+    // (`particula_core::contact::Kernel::from_env`).
+    let kernels: Vec<String> = std::env::var("PARTICULA_BENCH_KERNELS")
+        .unwrap_or_else(|_| "default".into())
+        .split(',')
+        .map(|k| k.trim().to_string())
+        .collect();
     let threads = particula_rayon::threads();
     println!(
         "granular box, SortedCells, 60 Hz, 4 substeps, Jacobi + averaging, f32; rayon on {threads} threads; \
@@ -187,30 +194,37 @@ fn main() {
             let mut s = scenes::granular_box(n as u32, GridStrategy::SortedCells);
             s.solver.iterations = Some(k);
             let plan = s.validate().expect("standard scene");
-            let (mut serial, mut par): (Option<Run>, Option<Run>) = (None, None);
+            let mut best: Vec<(Option<Run>, Option<Run>)> =
+                kernels.iter().map(|_| (None, None)).collect();
             for _ in 0..reps {
-                let a = run::<CpuBackend>(&plan, |b| b.state_bytes());
-                let b = run::<RayonBackend>(&plan, |b| b.state_bytes());
-                if serial.as_ref().is_none_or(|s| a.ms < s.ms) {
-                    serial = Some(a);
-                }
-                if par.as_ref().is_none_or(|p| b.ms < p.ms) {
-                    par = Some(b);
+                for (kern, (serial, par)) in kernels.iter().zip(best.iter_mut()) {
+                    // Read by the backends when they build their buffers.
+                    std::env::set_var("PARTICULA_KERNEL", kern);
+                    let a = run::<CpuBackend>(&plan, |b| b.state_bytes());
+                    let b = run::<RayonBackend>(&plan, |b| b.state_bytes());
+                    if serial.as_ref().is_none_or(|s| a.ms < s.ms) {
+                        *serial = Some(a);
+                    }
+                    if par.as_ref().is_none_or(|p| b.ms < p.ms) {
+                        *par = Some(b);
+                    }
                 }
             }
             let steps = timed_steps(n) as f64;
-            for (name, r, cores) in [
-                ("cpu", serial.unwrap(), 1usize),
-                ("rayon", par.unwrap(), threads),
-            ] {
-                println!(
-                    "| {n} | {k} | {name} | {:.2} | {:.1} | {:.3e} | {:.4} | {:.0} |",
-                    r.ms,
-                    r.ms * 1e6 / n as f64,
-                    r.pair_tests as f64 / steps / (r.ms * 1e-3) / cores as f64,
-                    r.penetration,
-                    r.bytes as f64 / n as f64,
-                );
+            for (kern, (serial, par)) in kernels.iter().zip(best) {
+                for (name, r, cores) in [
+                    ("cpu", serial.unwrap(), 1usize),
+                    ("rayon", par.unwrap(), threads),
+                ] {
+                    println!(
+                        "| {n} | {k} | {name} {kern} | {:.2} | {:.1} | {:.3e} | {:.4} | {:.0} |",
+                        r.ms,
+                        r.ms * 1e6 / n as f64,
+                        r.pair_tests as f64 / steps / (r.ms * 1e-3) / cores as f64,
+                        r.penetration,
+                        r.bytes as f64 / n as f64,
+                    );
+                }
             }
         }
     }

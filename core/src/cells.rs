@@ -970,6 +970,57 @@ mod tests {
     }
 
     #[test]
+    fn merged_ranges_cover_exactly_the_27_neighbour_cells() {
+        // Random clouds of several sizes (1 particle, a few, dense, a
+        // loose one whose box has empty cells and ranges ending at the last
+        // entry): the 3 merged ranges of every slot hold exactly the slots
+        // of its 27 neighbour cells, each once, every pair closer than a
+        // cell edge (brute force) among them, and the lane loads from any
+        // entry of a range stay inside the padded array. The same slots in
+        // the same order as the cell-by-cell walk.
+        const PAD: usize = 8;
+        for (n, spread, seed) in [(1, 1.0, 1), (5, 2.0, 2), (300, 4.0, 3), (200, 8.0, 4)] {
+            let mut st = state(n, spread, seed);
+            let mut g = Grid::new(GridStrategy::SortedCells, n, 1.0);
+            g.build(&mut st);
+            let Grid::Sorted(sg) = &g else { unreachable!() };
+            assert!(sg.is_dense(), "n = {n}");
+            let mut rows = MergedRows::default();
+            sg.merged_rows(&mut rows, PAD);
+            let m = rows.slot.len() - PAD;
+            assert!(rows.slot[m..].iter().all(|&s| s == u32::MAX));
+            assert!(rows.slot[..m].iter().all(|&s| (s as usize) < n));
+            for i in 0..n {
+                let ranges = sg.merged_ranges(&rows, i);
+                let mut merged = Vec::new();
+                for &(s0, s1) in &ranges {
+                    assert!(s0 <= s1 && s1 as usize <= m, "range past the entries");
+                    merged.extend(
+                        rows.slot[s0 as usize..s1 as usize]
+                            .iter()
+                            .map(|&s| s as usize),
+                    );
+                }
+                let mut walked = Vec::new();
+                sg.for_each_merged_run(i, |_, s0, s1| walked.extend(s0..s1));
+                assert_eq!(merged, walked, "n = {n}, slot {i}: entry order");
+                let mut cells = Vec::new();
+                sg.for_each_range(i, |s0, s1| cells.extend(s0..s1));
+                let (mut a, mut b) = (merged.clone(), cells);
+                a.sort_unstable();
+                b.sort_unstable();
+                assert_eq!(a, b, "n = {n}, slot {i}: not the 27 cells");
+                assert!(a.windows(2).all(|w| w[0] != w[1]), "slot twice");
+                for j in 0..n {
+                    if (st.x[i] - st.x[j]).length() < 1.0 {
+                        assert!(a.binary_search(&j).is_ok(), "n = {n}: missed ({i}, {j})");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn sorted_state_is_a_permutation_in_cell_order() {
         let mut st = state(500, 6.0, 3);
         let (x0, r0) = (st.x.clone(), st.radius.clone());
