@@ -725,6 +725,7 @@ fn lane_pass<R: Real, S: Schedule>(
     }
     let LaneBuffers {
         rows,
+        ranges,
         x: xs,
         y: ys,
         z: zs,
@@ -758,6 +759,7 @@ fn lane_pass<R: Real, S: Schedule>(
     let pass = LanePass {
         grid,
         rows,
+        ranges,
         x: xs,
         y: ys,
         z: zs,

@@ -71,6 +71,9 @@ pub enum Isa {
 pub struct LaneBuffers<R> {
     /// Entry → slot map of the merged rows (identity on the hashed layout).
     pub rows: MergedRows,
+    /// Per slot, its 3 merged ranges (dense layout only; else empty),
+    /// computed once per grid build.
+    pub ranges: Vec<[(u32, u32); 3]>,
     /// x coordinates, per entry.
     pub x: Vec<R>,
     /// y coordinates, per entry.
@@ -91,6 +94,7 @@ impl<R: Real> LaneBuffers<R> {
     /// Bytes held.
     pub fn bytes(&self) -> usize {
         self.rows.bytes()
+            + self.ranges.capacity() * 24
             + (self.x.capacity()
                 + self.y.capacity()
                 + self.z.capacity()
@@ -112,6 +116,21 @@ impl<R: Real> LaneBuffers<R> {
         averaging: bool,
     ) {
         grid.merged_rows(&mut self.rows, LANES);
+        self.ranges.clear();
+        if grid.is_dense() {
+            // Consecutive slots of one cell share their ranges.
+            let mut last = None;
+            for i in 0..grid.len() {
+                let c = grid.cell_of(i);
+                if last != Some(c) {
+                    last = Some(c);
+                    self.ranges.push(grid.merged_ranges(&self.rows, i));
+                } else {
+                    let r = self.ranges[i - 1];
+                    self.ranges.push(r);
+                }
+            }
+        }
         let m = self.rows.slot.len();
         for v in [&mut self.x, &mut self.y, &mut self.z] {
             v.clear();
@@ -259,6 +278,8 @@ pub struct LanePass<'a, R: Real> {
     pub grid: &'a Sorted<R>,
     /// Its merged rows ([`LaneBuffers::build`]).
     pub rows: &'a MergedRows,
+    /// Per slot, its 3 merged ranges ([`LaneBuffers::ranges`]).
+    pub ranges: &'a [[(u32, u32); 3]],
     /// Positions of the previous iterate, x per entry.
     pub x: &'a [R],
     /// y per entry.
@@ -390,7 +411,7 @@ impl<R: Real> LanePass<'_, R> {
     #[inline(always)]
     fn for_each_run(&self, i: usize, mut f: impl FnMut(usize, usize, usize)) {
         if self.grid.is_dense() {
-            for (r, &(s0, s1)) in self.grid.merged_ranges(self.rows, i).iter().enumerate() {
+            for (r, &(s0, s1)) in self.ranges[i].iter().enumerate() {
                 if s1 > s0 {
                     f(r, s0 as usize, s1 as usize);
                 }
@@ -485,24 +506,25 @@ fn gather_dispatched<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
 /// Lane numbers, for the masks (32-bit, the width of the f32 lanes).
 const IOTA: [i32; LANES] = [0, 1, 2, 3, 4, 5, 6, 7];
 
-/// The 3 merged ranges of slot `i`, reused while consecutive slots share
-/// a cell (they are contiguous in cell order).
-#[derive(Default)]
-struct Ranges3 {
-    cell: Option<glam::IVec3>,
-    ranges: [(u32, u32); 3],
-}
-
-impl Ranges3 {
-    #[inline(always)]
-    fn of<R: Real>(&mut self, p: &LanePass<'_, R>, i: usize) -> &[(u32, u32); 3] {
-        let c = p.grid.cell_of(i);
-        if self.cell != Some(c) {
-            self.ranges = p.grid.merged_ranges(p.rows, i);
-            self.cell = Some(c);
-        }
-        &self.ranges
-    }
+/// The chunks of [`LANES`] entries from `s0` covering `s0..s1` (the last
+/// one reaching into the next range or the padding): x, y, z and slot of
+/// each, and the chunk's first entry.
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn chunks<'a, R: Real>(
+    p: &LanePass<'a, R>,
+    s0: usize,
+    s1: usize,
+) -> impl Iterator<Item = (usize, &'a [R], &'a [R], &'a [R], &'a [u32])> + 'a {
+    let span = s0..s0 + (s1 - s0).div_ceil(LANES) * LANES;
+    let (x, y, z, sl) = (p.x, p.y, p.z, p.rows.slot.as_slice());
+    x[span.clone()]
+        .chunks_exact(LANES)
+        .zip(y[span.clone()].chunks_exact(LANES))
+        .zip(z[span.clone()].chunks_exact(LANES))
+        .zip(sl[span].chunks_exact(LANES))
+        .enumerate()
+        .map(move |(c, (((x, y), z), sl))| (s0 + c * LANES, x, y, z, sl))
 }
 
 #[inline(always)]
@@ -514,19 +536,14 @@ fn count_body<R: Real, A: Col<R>, B: Col<R>>(
     rad: A,
     w: B,
 ) {
-    let (xs, ys, zs, slots) = (p.x, p.y, p.z, p.rows.slot.as_slice());
-    let mut ranges = Ranges3::default();
     for (o, i) in out.iter_mut().zip(range) {
         let (xi, yi, zi) = (x[i].get(0), x[i].get(1), x[i].get(2));
         let (ri, wi, me) = (rad.one(i), w.one(i), i as i32);
         let mut c = [0u32; LANES];
-        for &(s0, s1) in ranges.of(p, i) {
+        for &(s0, s1) in &p.ranges[i] {
             let (s0, s1) = (s0 as usize, s1 as usize);
-            let mut s = s0;
-            while s < s1 {
+            for (s, xj, yj, zj, sl) in chunks(p, s0, s1) {
                 let end = (s1 - s).min(LANES) as i32;
-                let (xj, yj, zj) = (load(xs, s), load(ys, s), load(zs, s));
-                let sl = load(slots, s);
                 let (rj, wj) = (rad.lanes(s), w.lanes(s));
                 for l in 0..LANES {
                     let (dx, dy, dz) = (xj[l] - xi, yj[l] - yi, zj[l] - zi);
@@ -539,7 +556,6 @@ fn count_body<R: Real, A: Col<R>, B: Col<R>>(
                         & (wi + wj[l] > R::ZERO);
                     c[l] += hit as u32;
                 }
-                s += LANES;
             }
         }
         *o = R::from_f64(c.iter().sum::<u32>() as f64);
@@ -561,9 +577,7 @@ fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
     rad: A,
     w: B,
 ) -> PassCounts {
-    let (xs, ys, zs, slots) = (p.x, p.y, p.z, p.rows.slot.as_slice());
     let omega = p.omega;
-    let mut ranges = Ranges3::default();
     let mut pc = PassCounts::default();
     let Out { x, d, max_sep } = out;
     for (k, i) in range.enumerate() {
@@ -575,13 +589,10 @@ fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
         let (mut sx, mut sy, mut sz) = ([R::ZERO; LANES], [R::ZERO; LANES], [R::ZERO; LANES]);
         let (mut tests, mut contacts) = ([0u32; LANES], [0u32; LANES]);
         let mut extra = R::V::ZERO;
-        for &(s0, s1) in ranges.of(p, i) {
+        for &(s0, s1) in &p.ranges[i] {
             let (s0, s1) = (s0 as usize, s1 as usize);
-            let mut s = s0;
-            while s < s1 {
+            for (s, xj, yj, zj, sl) in chunks(p, s0, s1) {
                 let end = (s1 - s).min(LANES) as i32;
-                let (xj, yj, zj) = (load(xs, s), load(ys, s), load(zs, s));
-                let sl = load(slots, s);
                 let (rj, wj, cj) = (rad.lanes(s), w.lanes(s), cs.lanes(s));
                 let mut coincident = false;
                 for l in 0..LANES {
@@ -611,7 +622,6 @@ fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>>(
                     let (e1, xv) = (s1.min(s + LANES), R::V::new(xi, yi, zi));
                     extra += coincident_terms(p, i, xv, s..e1, &rad, &w, &cs);
                 }
-                s += LANES;
             }
         }
         pc.tests += tests.iter().map(|&c| c as u64).sum::<u64>();
@@ -857,6 +867,7 @@ mod tests {
         buf.build(sorted, &st.radius, &st.inv_mass, averaging);
         let LaneBuffers {
             rows,
+            ranges,
             x: xs,
             y: ys,
             z: zs,
@@ -869,6 +880,7 @@ mod tests {
         let pass = LanePass {
             grid: sorted,
             rows,
+            ranges,
             x: xs,
             y: ys,
             z: zs,
