@@ -32,7 +32,14 @@ fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
 /// overlapping at the start (per-particle radii).
 fn mixed_pile(n: u32) -> Scene {
     let mut b = SceneBuilder::new();
-    b.random_fill(DVec3::ZERO, DVec3::new(6.0, 12.0, 6.0), n, (0.2, 0.35), 1.0, 3);
+    b.random_fill(
+        DVec3::ZERO,
+        DVec3::new(6.0, 12.0, 6.0),
+        n,
+        (0.2, 0.35),
+        1.0,
+        3,
+    );
     b.collisions(GridStrategy::SortedCells);
     let mut s = b.build();
     s.solver.order = particula_core::Order::Jacobi;

@@ -22,34 +22,31 @@
 //!
 //! ## The lane pass against the candidate list (docs/MODEL.md §5.3, §5.4)
 //!
-//! Measured with this bench on one shared 2-core AMD EPYC (AVX2, no
-//! AVX-512), two builds side by side, alternately, in one run: the
-//! candidate list (`Kernel::List`, the default) and the lane pass
-//! (`Kernel::Lanes`, AVX2 variant dispatched) as the default. The machine
-//! was loaded by other builds (load average 6–12), so wall-clock times vary
-//! by ±50 % between runs; callgrind's instruction counts do not.
+//! `PARTICULA_BENCH_KERNELS=list,lanes` runs both kernels alternately in
+//! each round of one run (`PARTICULA_KERNEL`, read when the backends build
+//! their buffers); rows are labelled by kernel.
 //!
-//! | N | k | cpu list | cpu lanes | rayon list | rayon lanes | ms/step |
-//! |---:|---:|---:|---:|---:|---:|---|
-//! | 10³ | 1 | 2.16 | 2.39 | 2.63 | 2.99 | |
-//! | 10³ | 2 | 3.18 | 5.29 | 4.28 | 6.24 | |
-//! | 10³ | 4 | 4.94 | 10.34 | 7.73 | 12.95 | |
-//! | 10⁴ | 1 | 29.6 | 27.5 | 69.6 | 87.4 | (noise-dominated) |
-//! | 10⁴ | 2 | 140 | 150 | 161 | 115 | (noise-dominated) |
-//! | 10⁴ | 4 | 235 | 293 | 92 | 389 | (noise-dominated) |
+//! callgrind, granular box at 10³, 120 warm-up + 60 timed steps, serial
+//! and rayon (2 threads) in one process, whole run (one shared 2-core AMD
+//! EPYC, AVX2 variant dispatched):
 //!
-//! callgrind, 10³, k = 2 (120 warm-up + 60 timed steps, serial and rayon):
-//! 4.22·10⁹ instructions for the whole run with the list, 7.94·10⁹ with the
-//! lanes; the serial contact pass alone 1.68·10⁹ against 3.54·10⁹ over the
-//! same 1 440 passes (1 170 against 2 460 instructions per particle and
-//! pass). Where the lanes' run goes (callgrind, inclusive): the gather
-//! 51 %, the counts 38 % (every pass, where the list counts at its build),
-//! each including the 9 row ranges per particle (`Sorted::rows`, 22 % of
-//! the run together). A row of 3 cells holds about 4 particles of a settled
-//! pile, so an 8-lane chunk is half empty and a particle evaluates 9 chunks
-//! (72 lanes) at every pass, where the list holds about 14 candidates
-//! built once per substep. The lanes hold 110 bytes per particle against
-//! 186 (no list). So the list stays the default.
+//! | k | list | lanes over 9 rows (before) | lanes over 3 merged rows |
+//! |---:|---:|---:|---:|
+//! | 2 | 4.22·10⁹ | 7.94·10⁹ | 4.19·10⁹ |
+//! | 4 | 6.66·10⁹ | — | 7.61·10⁹ |
+//!
+//! The merged rows bring the lanes to parity at k = 2 and leave them 14 %
+//! behind at k = 4, so the list stays the default. Where the lanes' run
+//! goes at k = 4 (inclusive, serial + rayon, 2.88·10⁶ particle-passes):
+//! the gather 3.46·10⁹ (1 200 instructions per particle and pass, against
+//! 960 for the list's gather over about 14 listed candidates), the counts
+//! 1.96·10⁹ (680, against 240 for counting over the list), the merged-row
+//! build about 0.2·10⁹ per 720 grid builds. The list pays its build
+//! (1.66·10⁹) once per substep, so it wins as k grows. In the lanes'
+//! gather about a quarter of the instructions are the chunk iteration
+//! (`div_ceil`, the zipped chunk iterators) rather than the pair
+//! arithmetic: the next step is a plain indexed loop over the padded
+//! entries, and a count fused into the previous pass's gather.
 
 use particula_core::{measure, scenes, Backend, GridStrategy, Plan};
 use particula_cpu::CpuBackend;

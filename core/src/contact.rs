@@ -866,8 +866,8 @@ impl<V: Vector> Accum<V> {
 /// Buffers of a backend's Jacobi contact stage, kept between passes (no
 /// allocation once warm): one correction per particle, the counts c_i
 /// under averaging, and with `SortedCells` the candidate list (each
-/// allocated on first use); with [`Kernel::Lanes`] instead axis copies of
-/// the positions and the counts as reals ([`crate::lanes`]). O(N), no
+/// allocated on first use); with [`Kernel::Lanes`] instead the merged
+/// rows and their entry copies of the positions ([`crate::lanes`]). O(N), no
 /// per-contact storage.
 #[derive(Debug)]
 pub struct JacobiBuffers<R: Real> {
@@ -901,10 +901,11 @@ pub enum Kernel {
     /// pile (benches/benches/contacts.rs).
     #[default]
     List,
-    /// The lane pass of docs/MODEL.md §5.4 ([`crate::lanes`]): no list, 9
-    /// row ranges walked 8 candidates at a time. Bit-identical between
-    /// schedules and layouts, but a different summation order from
-    /// [`Kernel::List`], and slower today.
+    /// The lane pass of docs/MODEL.md §5.4 ([`crate::lanes`]): no list,
+    /// the 3 merged-row ranges of a particle walked 8 candidates at a time.
+    /// Bit-identical between schedules and layouts, but a different
+    /// summation order from [`Kernel::List`]; opt-in (the measurements are
+    /// in benches/benches/contacts.rs).
     Lanes,
 }
 
