@@ -32,11 +32,13 @@
 //!
 //! | k | list | lanes over 9 rows (before) | lanes over 3 merged rows |
 //! |---:|---:|---:|---:|
+//! | 1 | 2.99·10⁹ | — | 2.48·10⁹ |
 //! | 2 | 4.22·10⁹ | 7.94·10⁹ | 4.19·10⁹ |
 //! | 4 | 6.66·10⁹ | — | 7.61·10⁹ |
 //!
-//! The merged rows bring the lanes to parity at k = 2 and leave them 14 %
-//! behind at k = 4, so the list stays the default. Where the lanes' run
+//! The merged rows make the lanes 17 % cheaper than the list at k = 1,
+//! even at k = 2, and 14 % dearer at k = 4: not a win at every k, so the
+//! list stays the default. Where the lanes' run
 //! goes at k = 4 (inclusive, serial + rayon, 2.88·10⁶ particle-passes):
 //! the gather 3.46·10⁹ (1 200 instructions per particle and pass, against
 //! 960 for the list's gather over about 14 listed candidates), the counts
