@@ -9,7 +9,9 @@
 //!
 //! Arguments: particles (total), timed steps, optional `--per-rank` (the
 //! count is per rank: weak scaling) or `--cpu` (the serial backend, no
-//! MPI). Two untimed steps come first. Rank 0 prints one table row.
+//! MPI). Two untimed steps come first. Rank 0 prints one table row. The
+//! layout comes from `PARTICULA_MPI_LAYOUT` (`auto`, `slabs`, `2x2x2`, …;
+//! pass it to every rank with `mpirun -x PARTICULA_MPI_LAYOUT`).
 
 use particula_core::{scenes, Backend, GridStrategy, Plan};
 use std::time::Instant;
@@ -43,8 +45,8 @@ fn main() {
     let flag = args.get(2).map(String::as_str);
     let header = || {
         println!(
-            "| backend | ranks | N | s/step | particle-steps/s | halo B/step | \
-             messages/step | ghosts/substep | comm share | imbalance |"
+            "| backend | ranks | blocks | N | s/step | particle-steps/s | halo B/step | \
+             messages/rank/substep | bytes/rank/substep | ghosts/substep | comm share | imbalance |"
         )
     };
     if flag == Some("--cpu") {
@@ -53,7 +55,7 @@ fn main() {
         let s = timed(&mut sim, steps);
         header();
         println!(
-            "| cpu | 1 | {n} | {s:.4} | {:.3e} | – | – | – | – | – |",
+            "| cpu | 1 | – | {n} | {s:.4} | {:.3e} | – | – | – | – | – | – |",
             n as f64 / s
         );
         return;
@@ -82,10 +84,14 @@ fn main() {
     if particula_mpi::rank() == 0 {
         header();
         println!(
-            "| mpi | {ranks} | {n} | {s:.4} | {:.3e} | {:.0} | {:.1} | {:.0} | {:.0} % | {:.3} |",
+            "| mpi | {ranks} | {}×{}×{} | {n} | {s:.4} | {:.3e} | {:.0} | {:.2} | {:.0} | {:.0} | {:.0} % | {:.3} |",
+            m.blocks[0],
+            m.blocks[1],
+            m.blocks[2],
             n as f64 / s,
             m.halo_bytes as f64 / steps as f64,
-            m.messages as f64 / steps as f64,
+            m.messages as f64 / substeps / ranks as f64,
+            m.bytes as f64 / substeps / ranks as f64,
             m.ghosts as f64 / substeps,
             100.0 * comm,
             m.imbalance(n),

@@ -15,7 +15,8 @@ pub struct Comm {
     pub bytes: u64,
     /// Of which halo refreshes.
     pub halo_bytes: u64,
-    /// Point-to-point messages sent by this rank.
+    /// Messages sent by this rank: point-to-point, and the size − 1
+    /// messages each all-to-all or all-gather payload call fans out to.
     pub messages: u64,
     /// Collective calls.
     pub collectives: u64,
@@ -74,6 +75,7 @@ impl Comm {
             self.world.all_to_all_varcount_into(&sp, &mut rp);
         }
         self.collectives += 2;
+        self.messages += (self.size - 1) as u64;
         self.wait += t.elapsed();
         self.bytes += (flat.len() - 1 - send[self.rank].len()) as u64;
         recv.pop();
@@ -102,6 +104,7 @@ impl Comm {
         }
         recv.pop();
         self.collectives += 2;
+        self.messages += (self.size - 1) as u64;
         self.wait += t.elapsed();
         self.bytes += (send.len() * (self.size - 1)) as u64;
         let mut starts: Vec<usize> = displs(&counts).iter().map(|&d| d as usize).collect();
@@ -139,6 +142,38 @@ impl Comm {
         v.resize(n as usize, 0);
         root.broadcast_into(&mut v[..]);
         self.collectives += 2;
+    }
+
+    /// Point-to-point exchange with the same peers both ways, of sizes the
+    /// receiver does not know: `send[k]` goes to `peers[k]`, and what
+    /// `peers[k]` sent here is returned at `k` (a probe sizes each receive).
+    /// Every peer must make the matching call.
+    pub fn exchange_var(&mut self, peers: &[usize], send: &[Vec<u8>]) -> Vec<Vec<u8>> {
+        let t = std::time::Instant::now();
+        let world = &self.world;
+        let recv = mpi::request::scope(|scope| {
+            let reqs: Vec<_> = peers
+                .iter()
+                .zip(send)
+                .map(|(&p, buf)| {
+                    world
+                        .process_at_rank(p as i32)
+                        .immediate_send(scope, &buf[..])
+                })
+                .collect();
+            let recv: Vec<Vec<u8>> = peers
+                .iter()
+                .map(|&p| world.process_at_rank(p as i32).receive_vec::<u8>().0)
+                .collect();
+            for r in reqs {
+                r.wait();
+            }
+            recv
+        });
+        self.wait += t.elapsed();
+        self.bytes += send.iter().map(|v| v.len() as u64).sum::<u64>();
+        self.messages += send.len() as u64;
+        recv
     }
 
     /// Point-to-point exchange with a fixed set of peers: `send[k]` goes to

@@ -1,9 +1,18 @@
 //! One rank's part of the decomposition at precision `R`: its own
-//! particles plus ghosts, the slab boundaries, and the substep of
+//! particles plus ghosts, the block boundaries, and the substep of
 //! docs/MODEL.md §2–§6 run with core's code on that local state (see the
 //! crate documentation for the order that makes it bit-identical).
+//!
+//! The local arrays, the grid, the contact buffers and the accumulator
+//! persist between substeps: while a rank's set of particles is unchanged
+//! (no ghosts, no migrants: one rank, or a rank without neighbours) the grid
+//! is rebuilt in place from the state it left in cell order, as the serial
+//! backend's; otherwise the arrays are updated in place (compacted,
+//! appended, permuted through scratch) and only the grid and contact
+//! buffers, whose slot labels changed, are created anew.
 
 use crate::comm::Comm;
+use crate::Layout;
 use glam::{DVec3, IVec3};
 use particula_core::cells::Grid;
 use particula_core::contact::{
@@ -20,7 +29,7 @@ const NONE: u32 = u32::MAX;
 /// beyond the window count in its last bin (their slab is then the last).
 const HISTOGRAM_BINS: i64 = 1 << 16;
 
-/// Rebalance when the largest slab would hold more than this factor of the
+/// Rebalance when the largest block would hold more than this factor of the
 /// mean count.
 pub const REBALANCE_ABOVE: f64 = 1.1;
 
@@ -69,8 +78,9 @@ fn take_u32(b: &[u8]) -> u32 {
     u32::from_le_bytes(b[..4].try_into().expect("4 bytes"))
 }
 
-/// Slab boundaries at the particle-count quantiles of a layer histogram
-/// starting at layer `lo`: rank r owns layers `[b[r], b[r + 1])`.
+/// Boundaries along one axis at the particle-count quantiles of a layer
+/// histogram starting at layer `lo`: block k holds layers `[b[k], b[k + 1])`
+/// (`b[0]` = −∞, `b[size]` = +∞).
 fn quantile_bounds(hist: &[i64], lo: i64, size: usize) -> Vec<i64> {
     let total: i64 = hist.iter().sum();
     let mut b = vec![i64::MIN; size + 1];
@@ -96,6 +106,131 @@ fn histogram(layers: impl Iterator<Item = i64>, lo: i64, bins: usize) -> Vec<i64
     h
 }
 
+/// Makes every interior block (all but the two unbounded end blocks) at
+/// least `min` layers thick, pushing boundaries up: a halo of `min` layers
+/// then comes from the adjacent block alone (one hop per axis).
+fn thicken(b: &mut [i64], min: i64) {
+    for k in 2..b.len().saturating_sub(1) {
+        b[k] = b[k].max(b[k - 1] + min);
+    }
+}
+
+/// The decomposition: `dims` blocks per axis, and per axis the boundaries
+/// shared by every block of that row (a tensor-product grid, so that the
+/// staged exchange along x, then y, then z reaches edge and corner
+/// neighbours through face neighbours).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Blocks {
+    /// Blocks along x, y, z.
+    pub dims: [usize; 3],
+    /// Per axis `dims[a] + 1` boundaries (in cells).
+    pub bounds: [Vec<i64>; 3],
+}
+
+impl Blocks {
+    /// Boundaries at the quantiles of the cells' counts along each axis,
+    /// interior blocks at least `min` cells thick.
+    fn from_cells(dims: [usize; 3], cells: &[IVec3], min: i64) -> Self {
+        let bounds = std::array::from_fn(|a| {
+            let lo = cells.iter().map(|c| c[a] as i64).min().unwrap_or(0);
+            let hi = cells.iter().map(|c| c[a] as i64).max().unwrap_or(0);
+            let bins = (hi - lo + 1).clamp(1, HISTOGRAM_BINS) as usize;
+            let h = histogram(cells.iter().map(|c| c[a] as i64), lo, bins);
+            let mut b = quantile_bounds(&h, lo, dims[a]);
+            thicken(&mut b, min);
+            b
+        });
+        Blocks { dims, bounds }
+    }
+
+    /// The block index along axis `a` of layer `l`.
+    #[inline]
+    fn index(&self, a: usize, l: i64) -> usize {
+        self.bounds[a].partition_point(|&b| b <= l) - 1
+    }
+
+    #[inline]
+    fn coords(&self, c: IVec3) -> [usize; 3] {
+        std::array::from_fn(|a| self.index(a, c[a] as i64))
+    }
+
+    /// Rank of block `k` (x fastest).
+    #[inline]
+    fn rank_of(&self, k: [usize; 3]) -> usize {
+        (k[2] * self.dims[1] + k[1]) * self.dims[0] + k[0]
+    }
+
+    fn coords_of(&self, r: usize) -> [usize; 3] {
+        [
+            r % self.dims[0],
+            (r / self.dims[0]) % self.dims[1],
+            r / (self.dims[0] * self.dims[1]),
+        ]
+    }
+}
+
+/// Blocks per axis for `size` ranks and a scene `extent` cells wide per
+/// axis, with halos of `min` cells. `Auto`: among the factorisations
+/// Px·Py·Pz = size whose cut axes are at least `min` cells per block, the
+/// one with the least halo surface per block, Σ over cut axes of the face
+/// area Π_{b≠a} extent_b / P_b (the ghost volume per layer, SCALING.md);
+/// without a feasible one, the least surface of all. `Slabs`: all along the
+/// axis of the largest extent.
+pub fn choose_dims(
+    layout: Layout,
+    size: usize,
+    extent: [i64; 3],
+    min: i64,
+) -> Result<[usize; 3], String> {
+    let ext = extent.map(|e| e.max(1) as f64);
+    match layout {
+        Layout::Blocks(d) => {
+            if d.iter().product::<usize>() == size {
+                Ok(d)
+            } else {
+                Err(format!(
+                    "layout {}x{}x{} has {} blocks, but {size} ranks run",
+                    d[0],
+                    d[1],
+                    d[2],
+                    d.iter().product::<usize>()
+                ))
+            }
+        }
+        Layout::Slabs => {
+            let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] {
+                0
+            } else if ext[1] >= ext[2] {
+                1
+            } else {
+                2
+            };
+            let mut d = [1; 3];
+            d[axis] = size;
+            Ok(d)
+        }
+        Layout::Auto => {
+            let mut best: Option<((bool, f64), [usize; 3])> = None;
+            for px in (1..=size).filter(|p| size % p == 0) {
+                for py in (1..=size / px).filter(|p| (size / px) % p == 0) {
+                    let d = [px, py, size / px / py];
+                    let side = |a: usize| ext[a] / d[a] as f64;
+                    let infeasible = (0..3).any(|a| d[a] > 1 && side(a) < min as f64);
+                    let surface: f64 = (0..3)
+                        .filter(|&a| d[a] > 1)
+                        .map(|a| (0..3).filter(|&b| b != a).map(side).product::<f64>())
+                        .sum();
+                    let key = (infeasible, surface);
+                    if best.as_ref().is_none_or(|(k, _)| key < *k) {
+                        best = Some((key, d));
+                    }
+                }
+            }
+            Ok(best.map_or([1, 1, size], |(_, d)| d))
+        }
+    }
+}
+
 /// Per-step counters of one rank (summed over ranks when reported).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Counters {
@@ -104,6 +239,63 @@ pub struct Counters {
     pub ghosts: u64,
     pub max_owned: u64,
     pub min_owned: u64,
+}
+
+/// One halo refresh stage: positions of `send[k]` (slots) go to
+/// `peers_out[k]`, those of `recv[k]` come from `peers_in[k]`.
+#[derive(Debug, Default)]
+struct Halo {
+    peers_out: Vec<usize>,
+    send: Vec<Vec<u32>>,
+    peers_in: Vec<usize>,
+    recv: Vec<Vec<u32>>,
+    sendbuf: Vec<Vec<u8>>,
+    recvbuf: Vec<Vec<u8>>,
+}
+
+impl Halo {
+    fn clear(&mut self) {
+        self.peers_out.clear();
+        self.send.clear();
+        self.peers_in.clear();
+        self.recv.clear();
+    }
+    fn is_empty(&self) -> bool {
+        self.peers_out.is_empty() && self.peers_in.is_empty()
+    }
+    /// The lists (arrival indices) mapped to slots, and buffers sized.
+    fn to_slots(&mut self, slot: &[u32], vb: usize) {
+        for l in self.send.iter_mut().chain(self.recv.iter_mut()) {
+            for k in l.iter_mut() {
+                *k = slot[*k as usize];
+            }
+        }
+        self.sendbuf.resize_with(self.send.len(), Vec::new);
+        self.recvbuf.resize_with(self.recv.len(), Vec::new);
+        for (b, l) in self.recvbuf.iter_mut().zip(&self.recv) {
+            b.clear();
+            b.resize(l.len() * vb, 0);
+        }
+    }
+}
+
+/// Permutes `v` so that `v_new[s] = v_old[order[s]]`, through `tmp`.
+fn permute<T: Copy>(v: &mut Vec<T>, order: &[u32], tmp: &mut Vec<T>) {
+    tmp.clear();
+    tmp.extend(order.iter().map(|&k| v[k as usize]));
+    std::mem::swap(v, tmp);
+}
+
+/// Keeps the entries of `v` where `keep` holds, in order.
+fn retain_by<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+    let mut w = 0;
+    for r in 0..v.len() {
+        if keep[r] {
+            v[w] = v[r];
+            w += 1;
+        }
+    }
+    v.truncate(w);
 }
 
 /// One rank's state.
@@ -123,9 +315,12 @@ pub struct Dom<R: Wire> {
     /// Bars incident to each particle (CSR over user indices).
     inc_start: Vec<u32>,
     inc: Vec<u32>,
-    axis: usize,
     halo: i64,
-    bounds: Vec<i64>,
+    blocks: Blocks,
+    /// This rank's block.
+    coord: [usize; 3],
+    /// Face neighbours per axis: (below, above).
+    nb: [[Option<usize>; 2]; 3],
     /// Local state in slot order: own particles and ghosts.
     st: State<R>,
     gid: Vec<u32>,
@@ -133,20 +328,30 @@ pub struct Dom<R: Wire> {
     /// User index → local slot (own and ghost), NONE elsewhere.
     slot_of: Vec<u32>,
     grid: Option<Grid<R>>,
+    /// The local state's user indices and own flags in the order the grid
+    /// was created with (its slot labels).
+    grid_gid: Vec<u32>,
+    grid_own: Vec<bool>,
     buf: Option<JacobiBuffers<R>>,
     /// Maximal slot ranges of one kind: (start, end, own).
     runs: Vec<(usize, usize, bool)>,
-    peers_out: Vec<usize>,
-    send_slots: Vec<Vec<u32>>,
-    peers_in: Vec<usize>,
-    recv_slots: Vec<Vec<u32>>,
-    sendbuf: Vec<Vec<u8>>,
-    recvbuf: Vec<Vec<u8>>,
+    /// The staged refreshes along x, y, z, then the bars' far ends.
+    halos: [Halo; 4],
+    /// Whether this substep's set of local particles is the last one's.
+    same: bool,
+    /// Scratch: cells of the own particles, an order, keep flags, copies.
+    cells: Vec<IVec3>,
+    order: Vec<u32>,
+    keep: Vec<bool>,
+    tmp_v: Vec<R::V>,
+    tmp_u: Vec<u32>,
+    tmp_b: Vec<bool>,
     dirty: bool,
     local_bars: Vec<(u32, u32, u32)>,
     local_anchors: Vec<(u32, u32)>,
     local_guides: Vec<(u32, u32)>,
     acc: Accum<R::V>,
+    acc_n: usize,
     pub counters: Counters,
     /// The run's totals of the last step (every rank holds the same).
     pub mpi_stats: crate::MpiStats,
@@ -155,27 +360,19 @@ pub struct Dom<R: Wire> {
 impl<R: Wire> Dom<R> {
     /// Every rank's part of the plan's initial state (no communication:
     /// every rank holds the plan and cuts it the same way).
-    pub fn build(plan: &Plan, comm: Comm) -> Self {
+    pub fn build(plan: &Plan, comm: Comm, layout: Layout) -> Result<Self, String> {
         let full = State::<R>::new(plan);
         let model = Model::<R>::new(plan);
         let stages = plan.stages();
         let n = full.len();
         let pos = &plan.scene().particles.positions;
-        // The axis of the largest extent.
         let (lo, hi) = pos.iter().fold(
             (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
             |(lo, hi), p| (lo.min(*p), hi.max(*p)),
         );
         let ext = if n > 0 { hi - lo } else { DVec3::ZERO };
-        let axis = if ext.x >= ext.y && ext.x >= ext.z {
-            0
-        } else if ext.y >= ext.z {
-            1
-        } else {
-            2
-        };
         let strategy = stages.has(Stage::Grid).then_some(plan.grid());
-        // Slabs are whole cells; without a grid, layers of 1/(8·ranks) of
+        // Blocks are whole cells; without a grid, layers of 1/(8·ranks) of
         // the extent (only their balance matters then).
         let cell = model.cell.unwrap_or_else(|| {
             let e = ext.max_element() / (8 * comm.size) as f64;
@@ -187,18 +384,29 @@ impl<R: Wire> Dom<R> {
         } else {
             0
         };
-        let layer = |p: R::V| p.cell(inv_cell)[axis] as i64;
-        let layers: Vec<i64> = full.x.iter().map(|&p| layer(p)).collect();
-        let lmin = layers.iter().copied().min().unwrap_or(0);
-        let lmax = layers.iter().copied().max().unwrap_or(0);
-        let bins = (lmax - lmin + 1).clamp(1, HISTOGRAM_BINS) as usize;
-        let bounds = quantile_bounds(
-            &histogram(layers.iter().copied(), lmin, bins),
-            lmin,
-            comm.size,
-        );
-        let owner = |l: i64| bounds.partition_point(|&b| b <= l) - 1;
-        let mine: Vec<usize> = (0..n).filter(|&i| owner(layers[i]) == comm.rank).collect();
+        let cells: Vec<IVec3> = full.x.iter().map(|&p| p.cell(inv_cell)).collect();
+        let extent: [i64; 3] = std::array::from_fn(|a| {
+            let lo = cells.iter().map(|c| c[a] as i64).min().unwrap_or(0);
+            let hi = cells.iter().map(|c| c[a] as i64).max().unwrap_or(0);
+            hi - lo + 1
+        });
+        let dims = choose_dims(layout, comm.size, extent, halo.max(1))?;
+        let blocks = Blocks::from_cells(dims, &cells, halo.max(1));
+        let coord = blocks.coords_of(comm.rank);
+        let nb = std::array::from_fn(|a| {
+            let at = |k: usize| {
+                let mut c = coord;
+                c[a] = k;
+                blocks.rank_of(c)
+            };
+            [
+                (coord[a] > 0).then(|| at(coord[a] - 1)),
+                (coord[a] + 1 < dims[a]).then(|| at(coord[a] + 1)),
+            ]
+        });
+        let mine: Vec<usize> = (0..n)
+            .filter(|&i| blocks.rank_of(blocks.coords(cells[i])) == comm.rank)
+            .collect();
         let local_attr = |a: &Attribute<R>, ids: &[usize]| match a {
             Attribute::Uniform(v) => Attribute::Uniform(*v),
             Attribute::PerParticle(v) => {
@@ -239,7 +447,7 @@ impl<R: Wire> Dom<R> {
             slot_of[i] = s as u32;
         }
         let own_n = mine.len();
-        Dom {
+        Ok(Dom {
             comm,
             stages,
             strategy,
@@ -251,31 +459,37 @@ impl<R: Wire> Dom<R> {
             bar_counts,
             inc_start,
             inc,
-            axis,
             halo,
-            bounds,
+            blocks,
+            coord,
+            nb,
             st,
             gid: mine.iter().map(|&i| i as u32).collect(),
             own: vec![true; own_n],
             slot_of,
             grid: None,
+            grid_gid: Vec::new(),
+            grid_own: Vec::new(),
             buf: None,
             runs: vec![(0, own_n, true)],
-            peers_out: Vec::new(),
-            send_slots: Vec::new(),
-            peers_in: Vec::new(),
-            recv_slots: Vec::new(),
-            sendbuf: Vec::new(),
-            recvbuf: Vec::new(),
+            halos: Default::default(),
+            same: false,
+            cells: Vec::new(),
+            order: Vec::new(),
+            keep: Vec::new(),
+            tmp_v: Vec::new(),
+            tmp_u: Vec::new(),
+            tmp_b: Vec::new(),
             dirty: false,
             local_bars: Vec::new(),
             local_anchors: Vec::new(),
             local_guides: Vec::new(),
             acc: Accum::default(),
+            acc_n: usize::MAX,
             counters: Counters::default(),
             mpi_stats: crate::MpiStats::default(),
             model,
-        }
+        })
     }
 
     /// Bytes this rank holds in its grid and contact buffers.
@@ -288,17 +502,20 @@ impl<R: Wire> Dom<R> {
         self.st.bytes()
     }
 
-    fn layer(&self, p: R::V) -> i64 {
-        p.cell(self.inv_cell)[self.axis] as i64
+    /// The blocks per axis.
+    pub fn dims(&self) -> [usize; 3] {
+        self.blocks.dims
     }
 
-    fn owner(&self, l: i64) -> usize {
-        self.bounds.partition_point(|&b| b <= l) - 1
+    /// This rank's face neighbours.
+    pub fn neighbours(&self) -> usize {
+        self.nb.iter().flatten().flatten().count()
     }
 
     /// One substep (docs/MODEL.md §2–§6) on this rank.
     pub fn substep(&mut self, stats: &mut StepStats) {
-        self.compact();
+        let had_ghosts = self.compact();
+        self.same = !had_ghosts;
         let stages = self.stages;
         let grid_stage = stages.has(Stage::Grid);
         run_substep(
@@ -339,338 +556,529 @@ impl<R: Wire> Dom<R> {
         );
     }
 
-    /// Drops the ghosts, keeping the own particles in slot order.
-    fn compact(&mut self) {
+    /// Drops the ghosts in place, keeping the own particles in slot order;
+    /// returns whether there were any.
+    fn compact(&mut self) -> bool {
         if self.own.iter().all(|&o| o) {
-            return;
+            return false;
         }
-        let keep: Vec<usize> = (0..self.own.len()).filter(|&s| self.own[s]).collect();
-        for &g in &self.gid {
-            self.slot_of[g as usize] = NONE;
-        }
-        self.reorder(&keep);
-        for (s, &g) in self.gid.iter().enumerate() {
-            self.slot_of[g as usize] = s as u32;
-        }
-        self.runs = vec![(0, keep.len(), true)];
-    }
-
-    /// Replaces the local arrays by their entries at `order`.
-    fn reorder(&mut self, order: &[usize]) {
-        fn pick<T: Copy>(v: &[T], order: &[usize]) -> Vec<T> {
-            order.iter().map(|&k| v[k]).collect()
-        }
-        self.st.x = pick(&self.st.x, order);
-        self.st.disp = pick(&self.st.disp, order);
-        self.gid = pick(&self.gid, order);
-        self.own = pick(&self.own, order);
-        self.st.radius = Self::global_attr(&self.radius, &self.gid);
-        self.st.inv_mass = Self::global_attr(&self.inv_mass, &self.gid);
-    }
-
-    fn global_attr(a: &Attribute<R>, ids: &[u32]) -> Attribute<R> {
-        match a {
-            Attribute::Uniform(v) => Attribute::Uniform(*v),
-            Attribute::PerParticle(v) => {
-                Attribute::PerParticle(ids.iter().map(|&i| v[i as usize]).collect())
+        for (&g, &o) in self.gid.iter().zip(&self.own) {
+            if !o {
+                self.slot_of[g as usize] = NONE;
             }
         }
+        let keep = std::mem::take(&mut self.own);
+        retain_by(&mut self.st.x, &keep);
+        retain_by(&mut self.st.disp, &keep);
+        retain_by(&mut self.gid, &keep);
+        self.own = keep;
+        self.own.retain(|&o| o);
+        true
     }
 
     /// Migration, rebalancing, ghosts and the local grid (the state holds
     /// only own particles, integrated).
     fn decompose(&mut self) {
-        let cells = self.balance();
-        self.migrate(&cells);
-        let (send, recv) = self.exchange_ghosts();
+        let inv = self.inv_cell;
+        self.cells.clear();
+        self.cells.extend(self.st.x.iter().map(|p| p.cell(inv)));
+        let all = self.balance();
+        let moved = if self.comm.size == 1 {
+            false
+        } else if all {
+            self.migrate_all()
+        } else {
+            self.migrate_staged()
+        };
+        self.same &= !moved;
+        for h in &mut self.halos {
+            h.clear();
+        }
+        if self.comm.size > 1 {
+            for (s, &g) in self.gid.iter().enumerate() {
+                self.slot_of[g as usize] = s as u32;
+            }
+            self.exchange_ghosts();
+            self.bar_ends();
+        }
+        let own_n = self.own.iter().filter(|&&o| o).count();
+        self.counters.ghosts += (self.gid.len() - own_n) as u64;
+        self.same &= self.gid.len() == own_n && self.halos.iter().all(Halo::is_empty);
         let slot = self.order_local_state();
-        self.halo_lists(&send, &recv, &slot);
+        let vb = 3 * R::BYTES;
+        for h in &mut self.halos {
+            h.to_slots(&slot, vb);
+        }
+        self.dirty = false;
         self.local_constraints();
     }
 
-    /// The global cell box (the serial grid's layout decision) and the
-    /// counts each slab would hold; moves the slab boundaries to the count
-    /// quantiles when the largest slab is above [`REBALANCE_ABOVE`] × the
-    /// mean and that helps. Returns the own particles' cells.
-    fn balance(&mut self) -> Vec<IVec3> {
+    /// The largest and smallest own counts and whether a particle left for
+    /// a block that is not a face, edge or corner neighbour (one reduction);
+    /// moves the block boundaries to the per-axis count quantiles when the
+    /// largest block is above [`REBALANCE_ABOVE`] × the mean and that
+    /// lowers it. Returns whether migration must go all-to-all (a far
+    /// migrant, or new boundaries).
+    fn balance(&mut self) -> bool {
         let size = self.comm.size;
-        let cells: Vec<IVec3> = self.st.x.iter().map(|p| p.cell(self.inv_cell)).collect();
-        let axis = self.axis;
-        // Global cell box (the serial grid's layout decision) and the
-        // counts each slab would hold.
-        let (mut lo, mut hi) = (IVec3::MAX, IVec3::MIN);
-        for &c in &cells {
-            lo = lo.min(c);
-            hi = hi.max(c);
+        let own = self.gid.len() as i64;
+        if size == 1 {
+            self.counters.max_owned = own as u64;
+            self.counters.min_owned = own as u64;
+            return false;
         }
-        // (i64: a rank without particles has hi = i32::MIN, whose negation
-        // overflows i32)
-        let mut mins = [lo.x, lo.y, lo.z, hi.x, hi.y, hi.z].map(|v| v as i64);
-        for m in &mut mins[3..] {
-            *m = -*m;
-        }
-        self.comm.min(&mut mins);
-        let (glo, ghi) = (
-            IVec3::new(mins[0] as i32, mins[1] as i32, mins[2] as i32),
-            IVec3::new(-mins[3] as i32, -mins[4] as i32, -mins[5] as i32),
-        );
-        let mut counts = vec![0i64; size];
-        for c in &cells {
-            counts[self.owner(c[axis] as i64)] += 1;
-        }
-        self.comm.sum(&mut counts);
-        let max = counts.iter().copied().max().unwrap_or(0);
-        if size > 1 && max as f64 > REBALANCE_ABOVE * self.n as f64 / size as f64 {
-            let (l0, l1) = (glo[axis] as i64, ghi[axis] as i64);
-            let bins = (l1 - l0 + 1).clamp(1, HISTOGRAM_BINS) as usize;
-            let mut h = histogram(cells.iter().map(|c| c[axis] as i64), l0, bins);
+        let c0 = self.coord;
+        let b = &self.blocks;
+        let far = self
+            .cells
+            .iter()
+            .any(|&c| (0..3).any(|a| (b.index(a, c[a] as i64) as i64 - c0[a] as i64).abs() > 1));
+        let mut v = [-own, own, -(far as i64)];
+        self.comm.min(&mut v);
+        let (mut max, mut min, mut all) = (-v[0], v[1], v[2] < 0);
+        if max as f64 > REBALANCE_ABOVE * self.n as f64 / size as f64 {
+            // The global cell box, then the count marginals of the cut axes.
+            let (mut lo, mut hi) = (IVec3::MAX, IVec3::MIN);
+            for &c in &self.cells {
+                lo = lo.min(c);
+                hi = hi.max(c);
+            }
+            // (i64: a rank without particles has hi = i32::MIN, whose
+            // negation overflows i32)
+            let mut m = [lo.x, lo.y, lo.z, hi.x, hi.y, hi.z].map(|v| v as i64);
+            for v in &mut m[3..] {
+                *v = -*v;
+            }
+            self.comm.min(&mut m);
+            let dims = self.blocks.dims;
+            let cut: Vec<usize> = (0..3).filter(|&a| dims[a] > 1).collect();
+            let range = |a: usize| {
+                (
+                    m[a],
+                    (-m[a + 3] - m[a] + 1).clamp(1, HISTOGRAM_BINS) as usize,
+                )
+            };
+            let mut h: Vec<i64> = Vec::new();
+            for &a in &cut {
+                let (l0, bins) = range(a);
+                h.extend(histogram(self.cells.iter().map(|c| c[a] as i64), l0, bins));
+            }
             self.comm.sum(&mut h);
-            let bounds = quantile_bounds(&h, l0, size);
-            let mut balanced = vec![0i64; size];
-            for (b, &c) in h.iter().enumerate() {
-                balanced[bounds.partition_point(|&x| x <= l0 + b as i64) - 1] += c;
+            let mut new = self.blocks.clone();
+            let mut off = 0;
+            for &a in &cut {
+                let (l0, bins) = range(a);
+                new.bounds[a] = quantile_bounds(&h[off..off + bins], l0, dims[a]);
+                thicken(&mut new.bounds[a], self.halo.max(1));
+                off += bins;
             }
             // Only when it helps: particles in too few layers cannot be
             // split further (every rank decides alike from the same sums).
-            if balanced.iter().copied().max().unwrap_or(0) < max {
-                self.bounds = bounds;
+            let mut per = vec![0i64; size];
+            for &c in &self.cells {
+                per[new.rank_of(new.coords(c))] += 1;
+            }
+            self.comm.sum(&mut per);
+            let bmax = per.iter().copied().max().unwrap_or(0);
+            if bmax < max {
+                self.blocks = new;
                 self.counters.rebalances += 1;
-                counts = balanced;
+                max = bmax;
+                min = per.iter().copied().min().unwrap_or(0);
+                all = true;
             }
         }
-        self.counters.max_owned = counts.iter().copied().max().unwrap_or(0) as u64;
-        self.counters.min_owned = counts.iter().copied().min().unwrap_or(0) as u64;
-        cells
+        self.counters.max_owned = max as u64;
+        self.counters.min_owned = min as u64;
+        all || std::env::var_os("PARTICULA_MPI_DEGRADE_ALL_TO_ALL").is_some()
     }
 
-    /// Migration: (user index, x, d) of every particle whose cell left the
-    /// slab, to its new owner (`cells` from [`Dom::balance`]).
-    fn migrate(&mut self, cells: &[IVec3]) {
-        let (rank, size) = (self.comm.rank, self.comm.size);
-        let own_n = self.st.len();
-        let axis = self.axis;
-        let rec = 4 + 6 * R::BYTES;
-        let mut out = vec![Vec::new(); size];
-        let mut keep = Vec::with_capacity(own_n);
-        for (s, c) in cells.iter().enumerate() {
-            let o = self.owner(c[axis] as i64);
-            if o == rank {
-                keep.push(s);
-            } else {
-                let b = &mut out[o];
-                b.extend_from_slice(&self.gid[s].to_le_bytes());
-                put_v::<R>(self.st.x[s], b);
-                put_v::<R>(self.st.disp[s], b);
-                self.slot_of[self.gid[s] as usize] = NONE;
-                self.counters.migrated += 1;
-            }
-        }
-        let (inbox, _) = self.comm.all_to_all(&out);
-        self.reorder(&keep);
-        for r in inbox.chunks_exact(rec) {
+    /// Appends (user index, x, d) records as own particles.
+    fn arrive(&mut self, inbox: &[u8]) {
+        for r in inbox.chunks_exact(4 + 6 * R::BYTES) {
             self.gid.push(take_u32(r));
             self.st.x.push(take_v::<R>(&r[4..]));
             self.st.disp.push(take_v::<R>(&r[4 + 3 * R::BYTES..]));
             self.own.push(true);
         }
-        for (s, &g) in self.gid.iter().enumerate() {
-            self.slot_of[g as usize] = s as u32;
+    }
+
+    /// Removes the own particles not kept (`self.keep`), clearing their
+    /// slots, and the matching cells.
+    fn depart(&mut self) {
+        for (s, &k) in self.keep.iter().enumerate() {
+            if !k {
+                self.slot_of[self.gid[s] as usize] = NONE;
+                self.counters.migrated += 1;
+            }
+        }
+        let keep = std::mem::take(&mut self.keep);
+        retain_by(&mut self.st.x, &keep);
+        retain_by(&mut self.st.disp, &keep);
+        retain_by(&mut self.gid, &keep);
+        retain_by(&mut self.cells, &keep);
+        self.own.truncate(self.gid.len());
+        self.keep = keep;
+    }
+
+    fn pack_migrant(&self, s: usize, b: &mut Vec<u8>) {
+        b.extend_from_slice(&self.gid[s].to_le_bytes());
+        put_v::<R>(self.st.x[s], b);
+        put_v::<R>(self.st.disp[s], b);
+    }
+
+    /// Migration to neighbours only, staged: along x every own particle
+    /// whose block lies below (above) goes to the neighbour below (above),
+    /// then along y (arrivals included), then z, so a particle reaches an
+    /// edge or corner neighbour in two or three hops. Returns whether any
+    /// particle left or arrived.
+    fn migrate_staged(&mut self) -> bool {
+        let mut moved = false;
+        for a in 0..3 {
+            let peers: Vec<usize> = self.nb[a].iter().flatten().copied().collect();
+            if peers.is_empty() {
+                continue;
+            }
+            let mut out = vec![Vec::new(); 2];
+            self.keep.clear();
+            for s in 0..self.gid.len() {
+                let k = self.blocks.index(a, self.cells[s][a] as i64);
+                let side = match k.cmp(&self.coord[a]) {
+                    std::cmp::Ordering::Less => 0,
+                    std::cmp::Ordering::Greater => 1,
+                    std::cmp::Ordering::Equal => {
+                        self.keep.push(true);
+                        continue;
+                    }
+                };
+                self.keep.push(false);
+                let mut b = std::mem::take(&mut out[side]);
+                self.pack_migrant(s, &mut b);
+                out[side] = b;
+            }
+            let send: Vec<Vec<u8>> = (0..2)
+                .filter(|&d| self.nb[a][d].is_some())
+                .map(|d| std::mem::take(&mut out[d]))
+                .collect();
+            let inbox = self.comm.exchange_var(&peers, &send);
+            moved |= self.keep.iter().any(|&k| !k) || inbox.iter().any(|v| !v.is_empty());
+            self.depart();
+            let before = self.gid.len();
+            for b in &inbox {
+                self.arrive(b);
+            }
+            let inv = self.inv_cell;
+            let new: Vec<IVec3> = self.st.x[before..].iter().map(|p| p.cell(inv)).collect();
+            self.cells.extend(new);
+        }
+        moved
+    }
+
+    /// Migration of every own particle whose block changed to its owner in
+    /// one all-to-all (after a rebalance, or when a particle went beyond
+    /// the neighbouring blocks). Returns whether any particle moved.
+    fn migrate_all(&mut self) -> bool {
+        let (rank, size) = (self.comm.rank, self.comm.size);
+        let mut out = vec![Vec::new(); size];
+        self.keep.clear();
+        for s in 0..self.gid.len() {
+            let o = self.blocks.rank_of(self.blocks.coords(self.cells[s]));
+            self.keep.push(o == rank);
+            if o != rank {
+                let mut b = std::mem::take(&mut out[o]);
+                self.pack_migrant(s, &mut b);
+                out[o] = b;
+            }
+        }
+        let (inbox, _) = self.comm.all_to_all(&out);
+        let moved = self.keep.iter().any(|&k| !k) || !inbox.is_empty();
+        self.depart();
+        self.arrive(&inbox);
+        let inv = self.inv_cell;
+        self.cells.clear();
+        self.cells.extend(self.st.x.iter().map(|p| p.cell(inv)));
+        moved
+    }
+
+    /// Appends (user index, x) records as ghosts; returns their arrival
+    /// indices.
+    fn ghosts_in(&mut self, inbox: &[u8]) -> Vec<u32> {
+        let mut ids = Vec::new();
+        for g in inbox.chunks_exact(4 + 3 * R::BYTES) {
+            ids.push(self.gid.len() as u32);
+            let id = take_u32(g);
+            self.slot_of[id as usize] = self.gid.len() as u32;
+            self.gid.push(id);
+            self.st.x.push(take_v::<R>(&g[4..]));
+            self.st.disp.push(R::V::ZERO);
+            self.own.push(false);
+        }
+        ids
+    }
+
+    fn ghost_records(&self, list: &[u32]) -> Vec<u8> {
+        let mut b = Vec::with_capacity(list.len() * (4 + 3 * R::BYTES));
+        for &s in list {
+            b.extend_from_slice(&self.gid[s as usize].to_le_bytes());
+            put_v::<R>(self.st.x[s as usize], &mut b);
+        }
+        b
+    }
+
+    /// The halo, staged along x, y, z with the face neighbours (the form
+    /// of LAMMPS and HOOMD-blue): along each axis every particle held
+    /// before that axis's stage (own, and ghosts of the earlier axes)
+    /// within [`crate::halo_cells`] layers of the block's lower (upper)
+    /// face goes to the neighbour below (above). With the tensor-product
+    /// boundaries and interior blocks at least that thick, a rank ends with
+    /// exactly the particles of its block grown by the halo on every side,
+    /// edges and corners included. The lists are kept for the refreshes.
+    fn exchange_ghosts(&mut self) {
+        let h = self.halo;
+        if h == 0 {
+            return;
+        }
+        for a in 0..3 {
+            let m = self.gid.len();
+            let c = self.coord[a];
+            let edges = [
+                self.blocks.bounds[a][c] + h,
+                self.blocks.bounds[a][c + 1] - h,
+            ];
+            let mut send = Vec::new();
+            let mut peers = Vec::new();
+            for side in 0..2 {
+                let Some(p) = self.nb[a][side] else { continue };
+                let inv = self.inv_cell;
+                let list: Vec<u32> = (0..m as u32)
+                    .filter(|&s| {
+                        let l = self.st.x[s as usize].cell(inv)[a] as i64;
+                        if side == 0 {
+                            l < edges[0]
+                        } else {
+                            l >= edges[1]
+                        }
+                    })
+                    .collect();
+                send.push(self.ghost_records(&list));
+                peers.push(p);
+                self.halos[a].send.push(list);
+            }
+            if peers.is_empty() {
+                continue;
+            }
+            let inbox = self.comm.exchange_var(&peers, &send);
+            for b in &inbox {
+                let ids = self.ghosts_in(b);
+                self.halos[a].recv.push(ids);
+            }
+            self.halos[a].peers_out = peers.clone();
+            self.halos[a].peers_in = peers;
         }
     }
 
-    /// Ghosts: the halo layers of every other slab, and the far ends of
-    /// bars with one end on another rank (requested by that rank), appended
-    /// after the own particles. Returns, per rank, the own slots sent to it
-    /// and the arrival indices received from it.
-    fn exchange_ghosts(&mut self) -> (Vec<Vec<u32>>, Vec<Vec<u32>>) {
+    /// Ghosts for bars whose far end is on a rank the halo does not cover
+    /// (long bars, or no halo without contacts): requested from every rank
+    /// by an all-gather, answered by the owners in an all-to-all — only
+    /// when some rank misses one (one reduction per substep with bars).
+    fn bar_ends(&mut self) {
+        if !self.stages.has(Stage::Bars) {
+            return;
+        }
         let (rank, size) = (self.comm.rank, self.comm.size);
-        let own_n = self.gid.len();
+        let mut req: Vec<u32> = Vec::new();
+        for s in 0..self.gid.len() {
+            if !self.own[s] {
+                continue;
+            }
+            let g = self.gid[s] as usize;
+            for &k in &self.inc[self.inc_start[g] as usize..self.inc_start[g + 1] as usize] {
+                let b = &self.model.bars[k as usize];
+                let q = if b.a as usize == g { b.b } else { b.a };
+                if self.slot_of[q as usize] == NONE {
+                    req.push(q);
+                }
+            }
+        }
+        req.sort_unstable();
+        req.dedup();
+        let mut missing = [req.len() as i64];
+        self.comm.sum(&mut missing);
+        if missing[0] == 0 {
+            return;
+        }
+        let bytes: Vec<u8> = req.iter().flat_map(|q| q.to_le_bytes()).collect();
+        let (all, starts) = self.comm.all_gather_parts(&bytes);
         let mut send: Vec<Vec<u32>> = vec![Vec::new(); size];
-        let h = self.halo;
-        if h > 0 {
-            for s in 0..own_n {
-                let l = self.layer(self.st.x[s]);
-                for (r, w) in self.bounds.windows(2).enumerate() {
-                    let (b0, b1) = (w[0], w[1]);
-                    if r != rank && b0 < b1 && b0.saturating_sub(h) <= l && l < b1.saturating_add(h)
-                    {
-                        send[r].push(s as u32);
-                    }
+        for r in (0..size).filter(|&r| r != rank) {
+            for q in all[starts[r]..starts[r + 1]].chunks_exact(4) {
+                let s = self.slot_of[take_u32(q) as usize];
+                if s != NONE && self.own[s as usize] {
+                    send[r].push(s);
                 }
             }
         }
-        if self.stages.has(Stage::Bars) {
-            let mut req: Vec<u32> = Vec::new();
-            for s in 0..own_n {
-                let g = self.gid[s] as usize;
-                for &k in &self.inc[self.inc_start[g] as usize..self.inc_start[g + 1] as usize] {
-                    let b = &self.model.bars[k as usize];
-                    let q = if b.a as usize == g { b.b } else { b.a };
-                    if self.slot_of[q as usize] == NONE {
-                        req.push(q);
-                    }
-                }
-            }
-            req.sort_unstable();
-            req.dedup();
-            let bytes: Vec<u8> = req.iter().flat_map(|q| q.to_le_bytes()).collect();
-            let (all, starts) = self.comm.all_gather_parts(&bytes);
-            for r in (0..size).filter(|&r| r != rank) {
-                for q in all[starts[r]..starts[r + 1]].chunks_exact(4) {
-                    let s = self.slot_of[take_u32(q) as usize];
-                    if s != NONE {
-                        send[r].push(s);
-                    }
-                }
-            }
-        }
-        let grec = 4 + 3 * R::BYTES;
-        let mut out = vec![Vec::new(); size];
-        for (r, list) in send.iter_mut().enumerate() {
-            list.sort_unstable();
-            list.dedup();
-            for &s in list.iter() {
-                let s = s as usize;
-                let b = &mut out[r];
-                b.extend_from_slice(&self.gid[s].to_le_bytes());
-                put_v::<R>(self.st.x[s], b);
-            }
-        }
+        let out: Vec<Vec<u8>> = send.iter().map(|l| self.ghost_records(l)).collect();
         let (inbox, starts) = self.comm.all_to_all(&out);
-        let mut recv: Vec<Vec<u32>> = vec![Vec::new(); size];
-        for r in 0..size {
-            for g in inbox[starts[r]..starts[r + 1]].chunks_exact(grec) {
-                recv[r].push(self.gid.len() as u32);
-                self.gid.push(take_u32(g));
-                let x = take_v::<R>(&g[4..]);
-                self.st.x.push(x);
-                self.st.disp.push(R::V::ZERO);
-                self.own.push(false);
+        let d = &mut self.halos[3];
+        for (r, l) in send.into_iter().enumerate() {
+            if !l.is_empty() {
+                d.peers_out.push(r);
+                d.send.push(l);
             }
         }
-        let total = self.gid.len();
-        self.counters.ghosts += (total - own_n) as u64;
-        (send, recv)
+        for r in 0..size {
+            let part = &inbox[starts[r]..starts[r + 1]];
+            if !part.is_empty() {
+                let ids = self.ghosts_in(part);
+                let d = &mut self.halos[3];
+                d.peers_in.push(r);
+                d.recv.push(ids);
+            }
+        }
     }
 
     /// The serial state's order: by user index (the serial grids keep a
     /// cell's particles in user order), then core's grid, the contact
-    /// buffers and the own/ghost runs for it. Returns arrival index → slot.
+    /// buffers and the own/ghost runs for it. While the set is unchanged
+    /// (`self.same`), the grid persists and sorts the state it left in
+    /// cell order, as the serial backend's does. Returns arrival index →
+    /// slot.
     fn order_local_state(&mut self) -> Vec<u32> {
         let total = self.gid.len();
-        let mut order: Vec<usize> = (0..total).collect();
-        order.sort_unstable_by_key(|&k| self.gid[k]);
-        self.reorder(&order);
-        // arrival index → slot
-        let mut slot = vec![0u32; total];
-        for (s, &k) in order.iter().enumerate() {
-            slot[k] = s as u32;
-        }
-        if let Some(strategy) = self.strategy {
-            let mut grid = Grid::new(strategy, total, self.cell);
-            grid.build(&mut self.st);
-            if let Some((user_of, _)) = grid.permutation() {
-                let idx: Vec<usize> = user_of.iter().map(|&u| u as usize).collect();
-                self.gid = idx.iter().map(|&k| self.gid[k]).collect();
-                self.own = idx.iter().map(|&k| self.own[k]).collect();
-                let mut inv = vec![0u32; total];
-                for (s, &k) in idx.iter().enumerate() {
-                    inv[k] = s as u32;
-                }
-                for v in slot.iter_mut() {
-                    *v = inv[*v as usize];
+        let reuse = self.same && self.grid.is_some() && self.grid_gid.len() == total;
+        let mut slot = Vec::new();
+        if !reuse {
+            self.order.clear();
+            self.order.extend(0..total as u32);
+            let gid = &self.gid;
+            self.order.sort_unstable_by_key(|&k| gid[k as usize]);
+            permute(&mut self.st.x, &self.order, &mut self.tmp_v);
+            permute(&mut self.st.disp, &self.order, &mut self.tmp_v);
+            permute(&mut self.gid, &self.order, &mut self.tmp_u);
+            permute(&mut self.own, &self.order, &mut self.tmp_b);
+            for (attr, global) in [
+                (&mut self.st.radius, &self.radius),
+                (&mut self.st.inv_mass, &self.inv_mass),
+            ] {
+                match global {
+                    Attribute::Uniform(v) => *attr = Attribute::Uniform(*v),
+                    Attribute::PerParticle(g) => {
+                        if !matches!(attr, Attribute::PerParticle(_)) {
+                            *attr = Attribute::PerParticle(Vec::new());
+                        }
+                        if let Attribute::PerParticle(l) = attr {
+                            l.clear();
+                            l.extend(self.gid.iter().map(|&i| g[i as usize]));
+                        }
+                    }
                 }
             }
-            // The contact buffers for this local state.
-            let sorted = strategy == GridStrategy::SortedCells;
-            self.buf = self.stages.has(Stage::Contacts).then(|| {
-                JacobiBuffers::new(total, self.model.averaging, sorted.then_some(self.cell))
-            });
-            self.grid = Some(grid);
+            slot = vec![0u32; total];
+            for (s, &k) in self.order.iter().enumerate() {
+                slot[k as usize] = s as u32;
+            }
+            if let Some(strategy) = self.strategy {
+                self.grid = Some(Grid::new(strategy, total, self.cell));
+                let sorted = strategy == GridStrategy::SortedCells;
+                self.buf = self.stages.has(Stage::Contacts).then(|| {
+                    JacobiBuffers::new(total, self.model.averaging, sorted.then_some(self.cell))
+                });
+            }
+            self.grid_gid.clone_from(&self.gid);
+            self.grid_own.clone_from(&self.own);
         }
-        for &g in &self.gid {
-            self.slot_of[g as usize] = NONE;
+        if let Some(grid) = self.grid.as_mut() {
+            grid.build(&mut self.st);
+            if let Some(b) = self.buf.as_mut() {
+                b.stale = true;
+            }
+            if let Some((user_of, _)) = grid.permutation() {
+                self.gid.clear();
+                self.gid
+                    .extend(user_of.iter().map(|&u| self.grid_gid[u as usize]));
+                self.own.clear();
+                self.own
+                    .extend(user_of.iter().map(|&u| self.grid_own[u as usize]));
+                if !reuse {
+                    // sorted index → slot
+                    self.tmp_u.clear();
+                    self.tmp_u.resize(total, 0);
+                    for (s, &u) in user_of.iter().enumerate() {
+                        self.tmp_u[u as usize] = s as u32;
+                    }
+                    for v in slot.iter_mut() {
+                        *v = self.tmp_u[*v as usize];
+                    }
+                }
+            }
         }
         for (s, &g) in self.gid.iter().enumerate() {
             self.slot_of[g as usize] = s as u32;
         }
-        self.runs.clear();
-        for s in 0..total {
-            match self.runs.last_mut() {
-                Some(r) if r.2 == self.own[s] => r.1 = s + 1,
-                _ => self.runs.push((s, s + 1, self.own[s])),
+        if !reuse {
+            self.runs.clear();
+            for s in 0..total {
+                match self.runs.last_mut() {
+                    Some(r) if r.2 == self.own[s] => r.1 = s + 1,
+                    _ => self.runs.push((s, s + 1, self.own[s])),
+                }
             }
         }
         slot
     }
 
-    /// Halo refresh lists (slots), peers in rank order, and their buffers.
-    fn halo_lists(&mut self, send: &[Vec<u32>], recv: &[Vec<u32>], slot: &[u32]) {
-        let size = self.comm.size;
-        self.peers_out.clear();
-        self.send_slots.clear();
-        self.peers_in.clear();
-        self.recv_slots.clear();
-        for r in 0..size {
-            if !send[r].is_empty() {
-                self.peers_out.push(r);
-                self.send_slots
-                    .push(send[r].iter().map(|&k| slot[k as usize]).collect());
-            }
-            if !recv[r].is_empty() {
-                self.peers_in.push(r);
-                self.recv_slots
-                    .push(recv[r].iter().map(|&k| slot[k as usize]).collect());
-            }
-        }
-        let vb = 3 * R::BYTES;
-        self.sendbuf = self
-            .send_slots
-            .iter()
-            .map(|l| Vec::with_capacity(l.len() * vb))
-            .collect();
-        self.recvbuf = self
-            .recv_slots
-            .iter()
-            .map(|l| vec![0u8; l.len() * vb])
-            .collect();
-        self.dirty = false;
-    }
-
     /// This substep's bars, anchors and guides with an own particle, in the
-    /// scene's order (each particle's sums then run in that order).
+    /// scene's order (each particle's sums then run in that order); with
+    /// the set unchanged only their slots are renewed.
     fn local_constraints(&mut self) {
         let total = self.gid.len();
-        self.local_bars.clear();
-        if self.stages.has(Stage::Bars) {
-            let mut ks: Vec<u32> = Vec::new();
-            for s in 0..total {
-                if self.own[s] {
-                    let g = self.gid[s] as usize;
-                    ks.extend_from_slice(
-                        &self.inc[self.inc_start[g] as usize..self.inc_start[g + 1] as usize],
-                    );
+        let has_bars = self.stages.has(Stage::Bars);
+        let fresh = !self.same || self.acc_n != total;
+        if fresh {
+            self.local_bars.clear();
+            if has_bars {
+                let mut ks: Vec<u32> = Vec::new();
+                for s in 0..total {
+                    if self.own[s] {
+                        let g = self.gid[s] as usize;
+                        ks.extend_from_slice(
+                            &self.inc[self.inc_start[g] as usize..self.inc_start[g + 1] as usize],
+                        );
+                    }
                 }
+                ks.sort_unstable();
+                ks.dedup();
+                self.local_bars.extend(ks.into_iter().map(|k| (k, 0, 0)));
             }
-            ks.sort_unstable();
-            ks.dedup();
-            for k in ks {
-                let b = &self.model.bars[k as usize];
-                let (sa, sb) = (self.slot_of[b.a as usize], self.slot_of[b.b as usize]);
-                self.local_bars.push((k, sa, sb));
-            }
+            let own_slot = |p: u32| {
+                let s = self.slot_of[p as usize];
+                s != NONE && self.own[s as usize]
+            };
+            self.local_anchors = (self.model.anchors.iter().enumerate())
+                .filter(|(_, a)| own_slot(a.particle))
+                .map(|(k, _)| (k as u32, 0))
+                .collect();
+            self.local_guides = (self.model.guides.iter().enumerate())
+                .filter(|(_, g)| own_slot(g.particle))
+                .map(|(k, _)| (k as u32, 0))
+                .collect();
         }
-        let own_slot = |p: u32| {
-            let s = self.slot_of[p as usize];
-            (s != NONE && self.own[s as usize]).then_some(s)
-        };
-        self.local_anchors = (self.model.anchors.iter().enumerate())
-            .filter_map(|(k, a)| own_slot(a.particle).map(|s| (k as u32, s)))
-            .collect();
-        self.local_guides = (self.model.guides.iter().enumerate())
-            .filter_map(|(k, g)| own_slot(g.particle).map(|s| (k as u32, s)))
-            .collect();
-        self.acc = Accum::new(total);
+        let slot_of = &self.slot_of;
+        for (k, sa, sb) in &mut self.local_bars {
+            let b = &self.model.bars[*k as usize];
+            (*sa, *sb) = (slot_of[b.a as usize], slot_of[b.b as usize]);
+        }
+        for (k, s) in &mut self.local_anchors {
+            *s = slot_of[self.model.anchors[*k as usize].particle as usize];
+        }
+        for (k, s) in &mut self.local_guides {
+            *s = slot_of[self.model.guides[*k as usize].particle as usize];
+        }
+        if self.acc_n != total {
+            self.acc = Accum::new(total);
+            self.acc_n = total;
+        }
     }
 
     /// Refreshes the ghosts' positions from their owners when any stage
@@ -680,22 +1088,25 @@ impl<R: Wire> Dom<R> {
             self.dirty = false;
             return;
         }
-        for (b, slots) in self.sendbuf.iter_mut().zip(&self.send_slots) {
-            b.clear();
-            for &s in slots {
-                put_v::<R>(self.st.x[s as usize], b);
-            }
-        }
-        self.comm.exchange(
-            &self.peers_out,
-            &self.sendbuf,
-            &self.peers_in,
-            &mut self.recvbuf,
-        );
+        // The stages in the order they were built: a ghost of an earlier
+        // axis is refreshed before it is forwarded along a later one.
         let vb = 3 * R::BYTES;
-        for (b, slots) in self.recvbuf.iter().zip(&self.recv_slots) {
-            for (k, &s) in slots.iter().enumerate() {
-                self.st.x[s as usize] = take_v::<R>(&b[k * vb..]);
+        for h in &mut self.halos {
+            if h.is_empty() {
+                continue;
+            }
+            for (b, slots) in h.sendbuf.iter_mut().zip(&h.send) {
+                b.clear();
+                for &s in slots {
+                    put_v::<R>(self.st.x[s as usize], b);
+                }
+            }
+            self.comm
+                .exchange(&h.peers_out, &h.sendbuf, &h.peers_in, &mut h.recvbuf);
+            for (b, slots) in h.recvbuf.iter().zip(&h.recv) {
+                for (k, &s) in slots.iter().enumerate() {
+                    self.st.x[s as usize] = take_v::<R>(&b[k * vb..]);
+                }
             }
         }
         self.dirty = false;
@@ -853,5 +1264,42 @@ impl Schedule for Runs<'_> {
             .fold(empty, |acc, ((r, p), &(_, _, own))| {
                 combine(acc, f(r, p, own))
             })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blocks_follow_the_extent_and_the_halo() {
+        // A cube: 2 × 2 × 2 has the least halo surface (3 faces of 50², against
+        // 7 of 100² for slabs).
+        let cube = [100, 100, 100];
+        assert_eq!(choose_dims(Layout::Auto, 8, cube, 2), Ok([2, 2, 2]));
+        assert_eq!(choose_dims(Layout::Slabs, 8, cube, 2), Ok([8, 1, 1]));
+        // A flat box 3 cells tall: y cannot be cut into blocks of ≥ 2 cells.
+        assert_eq!(
+            choose_dims(Layout::Auto, 4, [100, 3, 100], 2),
+            Ok([2, 1, 2])
+        );
+        assert_eq!(
+            choose_dims(Layout::Slabs, 4, [10, 3, 100], 2),
+            Ok([1, 1, 4])
+        );
+        let e = choose_dims(Layout::Blocks([3, 1, 1]), 2, cube, 2).unwrap_err();
+        assert!(e.contains("3x1x1") && e.contains("2 ranks"), "{e}");
+    }
+
+    #[test]
+    fn interior_blocks_are_at_least_the_halo_thick() {
+        let mut b = vec![i64::MIN, 0, 1, 1, i64::MAX];
+        thicken(&mut b, 2);
+        assert_eq!(b, vec![i64::MIN, 0, 2, 4, i64::MAX]);
+        // Quantiles of 8 particles in 4 layers over 2 blocks: 4 each.
+        assert_eq!(
+            quantile_bounds(&[2, 2, 2, 2], 10, 2),
+            vec![i64::MIN, 12, i64::MAX]
+        );
     }
 }

@@ -76,7 +76,12 @@ impl<R: Wire> host::Sim for Dom<R> {
     type Extra = MpiStats;
 
     fn new(plan: &Plan) -> Result<Self, BackendError> {
-        Ok(Dom::build(plan, world_for(plan)?))
+        let layout = crate::layout()?;
+        let comm = world_for(plan)?;
+        Dom::build(plan, comm, layout).map_err(|m| BackendError::Unsupported {
+            backend: NAME,
+            option: m,
+        })
     }
 
     fn substep(&mut self, stats: &mut StepStats) {
@@ -106,7 +111,7 @@ impl<R: Wire> host::Sim for Dom<R> {
             k.ghosts as i64,
             c.wait.as_nanos() as i64,
         ];
-        let collectives = c.collectives;
+        let (collectives, rank_messages) = (c.collectives, c.messages);
         self.comm.sum(&mut sums);
         stats.pair_tests = sums[0] as u64;
         stats.contacts = sums[1] as u64;
@@ -116,6 +121,9 @@ impl<R: Wire> host::Sim for Dom<R> {
             bytes: sums[2] as u64,
             halo_bytes: sums[3] as u64,
             messages: sums[4] as u64,
+            rank_messages,
+            neighbours: self.neighbours(),
+            blocks: self.dims(),
             collectives,
             migrated: sums[5] as u64,
             // every rank counts each rebalance

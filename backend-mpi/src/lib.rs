@@ -8,28 +8,49 @@
 //! Every rank constructs the same [`Plan`] (an MPI program is one binary
 //! started `-np` times: each rank reads the same scene); [`particula_core::Backend::new`]
 //! checks that rank 0's plan is the one every rank holds. The scene's
-//! domain is cut into slabs of whole cells along the axis of its largest
-//! extent; each rank owns the particles whose cell lies in its slab.
+//! domain is cut into P = Px × Py × Pz blocks of whole cells ([`Layout`]:
+//! by default the factorisation with the least halo surface for the
+//! scene's extent; slabs, 1 × 1 × P along the longest axis, on request;
+//! [`set_layout`] or the variable [`LAYOUT_VAR`]); the boundaries along
+//! each axis are shared by every block of that row (a tensor-product grid,
+//! as LAMMPS's `balance shift`), and each rank owns the particles whose cell
+//! lies in its block.
 //!
 //! ## A substep on one rank
 //!
 //! 1. *Integrate* its own particles (per particle, docs/MODEL.md §2).
-//! 2. *Decompose*: particles whose cell left the slab migrate to their new
-//!    owner; when the largest slab holds more than 10 % above the mean
-//!    count, the slab boundaries are moved to the particle-count quantiles
-//!    of a global layer histogram (rebalancing; skipped when the quantiles
-//!    would not lower the largest count); the ghosts are exchanged: every particle within
-//!    [`halo_cells`] cells of a neighbour's slab (two cells under
-//!    averaging, so that the contact counts `c_j` of the first ghost layer,
-//!    which the divisor ω / max(c_i, c_j) of docs/MODEL.md §4.3 reads, are
-//!    computed from complete neighbourhoods), and the far end of every bar
-//!    with one end here.
+//! 2. *Decompose*: one reduction gives the largest and smallest own counts
+//!    and whether any particle left for a block beyond the neighbouring
+//!    ones. When the largest block holds more than 10 % above the mean
+//!    count, the boundaries of every cut axis are moved to the
+//!    particle-count quantiles of that axis's global layer histogram
+//!    (rebalancing; skipped when it would not lower the largest count).
+//!    Migrants go to their new owner in three stages, x, y then z, each to
+//!    the face neighbour below or above (so an edge or corner neighbour is
+//!    two or three hops); after a rebalance or for a far migrant, in one
+//!    all-to-all. The ghosts are exchanged in the same staged form: along
+//!    each axis, every particle held before that stage (own, and ghosts of
+//!    the earlier axes) within [`halo_cells`] cells of the block's face
+//!    goes to that face's neighbour (two cells under averaging, so that the
+//!    contact counts `c_j` of the first ghost layer, which the divisor
+//!    ω / max(c_i, c_j) of docs/MODEL.md §4.3 reads, are computed from
+//!    complete neighbourhoods). Interior blocks are kept at least that
+//!    thick, so a rank then holds exactly its block grown by the halo,
+//!    edges and corners included, from its ≤ 6 face neighbours. The far end
+//!    of a bar with one end here that the halo does not bring is requested
+//!    from every rank (an all-gather, only when some rank misses one).
 //! 3. *Grid*: core's grid ([`particula_core::cells::Grid`]) is built over
 //!    the own and ghost particles, in the global order described below.
+//!    The local arrays, grid and buffers persist: a rank whose set of
+//!    particles did not change (one rank, or no neighbours) rebuilds its
+//!    grid in place, as the serial backend does; otherwise the arrays are
+//!    updated in place and only the grid and contact buffers are new.
 //! 4. *Relaxation*: the Jacobi iterations of core's code ([`ContactPass`],
 //!    the bar, anchor and guide corrections) on the own particles; before
 //!    every stage that reads neighbours (bars, contacts) the ghosts'
-//!    positions are refreshed from their owners when they changed.
+//!    positions are refreshed from their owners when they changed, along
+//!    the same stages (x, y, z: a ghost is refreshed before it is
+//!    forwarded).
 //!
 //! ## Same bits as the serial backend
 //!
@@ -45,7 +66,7 @@
 //! gather visits the 27 cells in the same order in both. Bars,
 //! anchors and guides sum per particle in the scene's order, which each rank
 //! keeps. The agreement test (`tests/ranks.rs`) checks the bits against
-//! particula-cpu at 1, 2 and 3 ranks.
+//! particula-cpu at 1, 2, 3, 4 and 8 ranks, in slabs and blocks.
 //!
 //! Supported: Jacobi (with ω and averaging), `SortedCells` and
 //! `LinkedCells`, f32 and f64. Gauss–Seidel and the coloured order are
@@ -207,6 +228,77 @@ pub fn size() -> usize {
     1
 }
 
+/// How the scene's domain is cut among the ranks (see the crate
+/// documentation): blocks of whole cells, P = Px × Py × Pz, with per-axis
+/// boundaries shared by all blocks of a row (a tensor-product grid).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Layout {
+    /// Px × Py × Pz chosen from the scene's extent in cells: the
+    /// factorisation of P with the least halo surface per block among those
+    /// whose blocks are at least [`halo_cells`] cells thick (the default).
+    #[default]
+    Auto,
+    /// Slabs: P blocks along the axis of the largest extent, 1 across it.
+    Slabs,
+    /// These blocks along x, y and z; their product must be the number of
+    /// ranks.
+    Blocks([usize; 3]),
+}
+
+impl std::str::FromStr for Layout {
+    type Err = String;
+    /// `auto`, `slabs`, or `PxxPyxPz` (e.g. `2x2x2`).
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "auto" => Ok(Layout::Auto),
+            "slabs" => Ok(Layout::Slabs),
+            t => {
+                let d: Vec<usize> = t
+                    .split('x')
+                    .map(|v| v.trim().parse::<usize>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|_| {
+                        format!("layout `{s}` (it takes auto, slabs or PxxPyxPz, e.g. 2x2x2)")
+                    })?;
+                match d[..] {
+                    [x, y, z] if x > 0 && y > 0 && z > 0 => Ok(Layout::Blocks([x, y, z])),
+                    _ => Err(format!(
+                        "layout `{s}` (it takes auto, slabs or PxxPyxPz with every count ≥ 1, e.g. 2x2x2)"
+                    )),
+                }
+            }
+        }
+    }
+}
+
+/// The environment variable a program's [`Layout`] is read from when
+/// [`set_layout`] was not called: `auto`, `slabs` or `PxxPyxPz`.
+pub const LAYOUT_VAR: &str = "PARTICULA_MPI_LAYOUT";
+
+static LAYOUT: std::sync::Mutex<Option<Layout>> = std::sync::Mutex::new(None);
+
+/// Sets the [`Layout`] of the backends this process creates from now on
+/// (every rank must set the same).
+pub fn set_layout(layout: Layout) {
+    *LAYOUT.lock().unwrap_or_else(|e| e.into_inner()) = Some(layout);
+}
+
+/// The layout backends are created with: [`set_layout`]'s, else
+/// [`LAYOUT_VAR`]'s, else [`Layout::Auto`]. An unreadable variable is
+/// [`BackendError::Unsupported`] naming it and its value.
+pub fn layout() -> Result<Layout, BackendError> {
+    if let Some(l) = *LAYOUT.lock().unwrap_or_else(|e| e.into_inner()) {
+        return Ok(l);
+    }
+    match std::env::var(LAYOUT_VAR) {
+        Ok(v) => v.parse().map_err(|m: String| BackendError::Unsupported {
+            backend: NAME,
+            option: format!("{m} given in {LAYOUT_VAR}"),
+        }),
+        Err(_) => Ok(Layout::Auto),
+    }
+}
+
 /// The decomposition's own statistics of the last [`particula_core::Backend::step`] call,
 /// summed over ranks (counts of the whole run, not per rank).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -218,13 +310,22 @@ pub struct MpiStats {
     pub bytes: u64,
     /// Of which halo refreshes (positions of ghosts) per iteration.
     pub halo_bytes: u64,
-    /// Point-to-point messages sent (halo refreshes), all ranks.
+    /// Messages sent, all ranks: point-to-point (neighbour exchanges and
+    /// halo refreshes) and the size − 1 messages of every all-to-all or
+    /// all-gather payload (the fallbacks for far migrants and bars' far
+    /// ends); reductions not counted.
     pub messages: u64,
+    /// Of [`MpiStats::messages`], those this rank sent (differs by rank).
+    pub rank_messages: u64,
+    /// This rank's neighbouring blocks (face neighbours, ≤ 6).
+    pub neighbours: usize,
+    /// The blocks per axis, Px × Py × Pz.
+    pub blocks: [usize; 3],
     /// Collective calls (all-to-all exchanges, reductions) per rank.
     pub collectives: u64,
     /// Particles that changed owner.
     pub migrated: u64,
-    /// Times the slab boundaries were moved.
+    /// Times the block boundaries were moved.
     pub rebalances: u64,
     /// Ghost particles held, summed over ranks and substeps.
     pub ghosts: u64,
@@ -258,11 +359,12 @@ impl MpiStats {
 /// `write_state` keeps each rank's own particles;
 /// [`Host::backend_stats`] returns the decomposition's [`MpiStats`].
 /// Errors of [`particula_core::Backend::new`]: `Unsupported` for Gauss–Seidel, the
-/// coloured order and `MultiCell`; `NoDevice` without MPI in the build or
+/// coloured order and `MultiCell`, and for a [`Layout`] whose block count is
+/// not the number of ranks or an unreadable [`LAYOUT_VAR`]; `NoDevice` without MPI in the build or
 /// before [`init`]; `Device` when the ranks' plans differ.
 pub type MpiBackend = Host<Distributed>;
 
-/// The MPI engine: each rank runs the stages on its own slab.
+/// The MPI engine: each rank runs the stages on its own block.
 #[derive(Debug)]
 pub struct Distributed;
 
@@ -293,5 +395,21 @@ pub fn halo_cells(plan: &Plan) -> i64 {
         2
     } else {
         1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layouts_parse_and_bad_ones_name_the_value() {
+        assert_eq!("auto".parse::<Layout>(), Ok(Layout::Auto));
+        assert_eq!("slabs".parse::<Layout>(), Ok(Layout::Slabs));
+        assert_eq!("2x3x1".parse::<Layout>(), Ok(Layout::Blocks([2, 3, 1])));
+        for bad in ["3x3", "2x0x2", "blocks", "2xx2"] {
+            let e = bad.parse::<Layout>().unwrap_err();
+            assert!(e.contains(&format!("`{bad}`")), "{e}");
+        }
     }
 }

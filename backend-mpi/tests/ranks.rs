@@ -1,10 +1,18 @@
 //! The MPI backend against the serial backend, under
-//! `mpirun --oversubscribe -np 1|2|3`, run by `cargo test` with a custom
-//! harness (`libtest-mimic`): each `ranksN::CASE` starts this same test
-//! binary under mpirun with `PARTICULA_MPI_CASE=CASE`; every rank runs the
-//! case on particula-mpi and rank 0 compares the result with particula-cpu
-//! bit for bit (Jacobi: docs/MODEL.md §4.2 makes each particle's sum
-//! independent of how the particles are split, so the tolerance is zero).
+//! `mpirun --oversubscribe -np 1|2|3|4|8`, run by `cargo test` with a custom
+//! harness (`libtest-mimic`): each `ranksN_LAYOUT::CASE` (LAYOUT `slabs`,
+//! `auto` blocks, or `2x2x2` at 8 ranks) comes from one mpirun of this same
+//! test binary per ranks and layout (`PARTICULA_MPI_CASE=cases`,
+//! `PARTICULA_MPI_LAYOUT=LAYOUT`); every rank runs every case on
+//! particula-mpi and rank 0 compares each result with particula-cpu bit for
+//! bit (Jacobi: docs/MODEL.md §4.2 makes each particle's sum independent of
+//! how the particles are split, so the tolerance is zero).
+//!
+//! `messages_neighbours_only` runs a resting cube of particles at 8 ranks
+//! (2 × 2 × 2 blocks) and 27 ranks (3 × 3 × 3): every rank's messages per
+//! substep must be the same multiple of its face-neighbour count at both
+//! sizes (neighbour exchanges only; an all-to-all would send P − 1 per
+//! call), so the corner ranks send as many at 27 ranks as at 8.
 //!
 //! `conformance1::SCENARIO` (and `conformance1::agreement::SCENARIO`)
 //! run the conformance suite (particula-conformance) on the MPI backend
@@ -73,18 +81,8 @@ type Verdicts = Result<HashMap<String, (String, String)>, String>;
 fn conformance_verdicts() -> &'static Verdicts {
     static V: OnceLock<Verdicts> = OnceLock::new();
     V.get_or_init(|| {
-        let (ok, text) = mpirun(CONFORMANCE_RANKS, "conformance")?;
-        let map: HashMap<_, _> = text
-            .lines()
-            .filter_map(|l| l.strip_prefix("VERDICT "))
-            .filter_map(|l| {
-                let mut it = l.splitn(3, ' ');
-                Some((
-                    it.next()?.to_string(),
-                    (it.next()?.to_string(), it.next().unwrap_or("").to_string()),
-                ))
-            })
-            .collect();
+        let (ok, text) = mpirun(CONFORMANCE_RANKS, "conformance", "auto")?;
+        let map = parse_verdicts(&text);
         if !ok || map.is_empty() {
             return Err(format!("mpirun -np {CONFORMANCE_RANKS} failed:\n{text}"));
         }
@@ -158,13 +156,13 @@ fn cases() -> Vec<Case> {
             migrates: false,
             rebalances: false,
         },
-        // Gravity along the slab axis: the pile slides across the slab
-        // boundaries (migration) and into one end (rebalancing).
+        // Gravity across both horizontal axes: the pile slides across the
+        // block boundaries (migration) and into a corner (rebalancing).
         Case {
             name: "box_sideways",
             scene: || {
                 let mut s = scenes::granular_box(400, GridStrategy::SortedCells);
-                s.forces.gravity = DVec3::new(-9.81, 0.0, -4.0);
+                s.forces.gravity = DVec3::new(-9.81, 0.0, -9.81);
                 s
             },
             steps: 90,
@@ -275,15 +273,11 @@ fn first_difference(what: &str, a: &[DVec3], b: &[DVec3]) -> Option<String> {
         })
 }
 
-/// One rank of a case under mpirun; returns rank 0's verdict.
-fn worker(name: &str) -> Result<String, String> {
-    let _mpi = particula_mpi::init().map_err(|e| e.to_string())?;
+/// One rank of a case under mpirun (MPI initialised); returns rank 0's
+/// verdict.
+fn run_case(case: &Case) -> Result<String, String> {
     let rank = particula_mpi::rank();
-    let case = cases()
-        .into_iter()
-        .find(|c| c.name == name)
-        .ok_or_else(|| format!("no case {name}"))?;
-    let plan = plan(&case);
+    let plan = plan(case);
     let n = plan.len();
     let mut sim = MpiBackend::new(&plan).map_err(|e| e.to_string())?;
     // Two calls, with a write-back of the state in between (must change
@@ -323,7 +317,7 @@ fn worker(name: &str) -> Result<String, String> {
             errors.push("no particle migrated".into());
         }
         if case.rebalances && rebalances == 0 {
-            errors.push("the slabs were never rebalanced".into());
+            errors.push("the blocks were never rebalanced".into());
         }
         if ms.halo_bytes == 0 || ms.messages == 0 {
             errors.push("no halo exchanged".into());
@@ -338,6 +332,146 @@ fn worker(name: &str) -> Result<String, String> {
         Ok(summary)
     } else {
         Err(format!("{summary}\n{}", errors.join("\n")))
+    }
+}
+
+/// Every case on this rank, one `VERDICT name PASS|FAIL message` line
+/// each from rank 0.
+fn cases_worker() -> Result<String, String> {
+    let _mpi = particula_mpi::init().map_err(|e| e.to_string())?;
+    let mut lines = Vec::new();
+    for c in cases() {
+        let (kind, msg) = match run_case(&c) {
+            Ok(m) => ("PASS", m),
+            Err(m) => ("FAIL", m),
+        };
+        lines.push(format!(
+            "VERDICT {} {kind} {}",
+            c.name,
+            msg.replace('\n', " / ")
+        ));
+    }
+    Ok(if particula_mpi::rank() == 0 {
+        format!("the cases\n{}", lines.join("\n"))
+    } else {
+        String::new()
+    })
+}
+
+/// A cube of 12 × 12 × 12 particles at rest, one per cell, no gravity:
+/// the blocks stay balanced (no rebalancing, no migrant), so every message
+/// is a neighbour exchange.
+fn resting_cube() -> Plan {
+    let mut b = SceneBuilder::new();
+    for k in 0..12u32.pow(3) {
+        let c = UVec3::new(k % 12, (k / 12) % 12, k / 144).as_dvec3();
+        b.particle(c + DVec3::splat(0.5), 0.5, 1.0);
+    }
+    b.collisions(GridStrategy::SortedCells);
+    b.gravity(DVec3::ZERO);
+    let s = b.solver();
+    s.order = Order::Jacobi;
+    s.averaging = true;
+    s.iterations = Some(2);
+    let mut scene = b.build();
+    scene.collisions.cell_size = CellSize::Fixed(1.0);
+    scene.validate().expect("the cube validates")
+}
+
+/// Every rank prints `MSG rank neighbours messages substeps` for two steps
+/// of the resting cube.
+fn messages_worker() -> Result<String, String> {
+    let _mpi = particula_mpi::init().map_err(|e| e.to_string())?;
+    let plan = resting_cube();
+    let mut sim = MpiBackend::new(&plan).map_err(|e| e.to_string())?;
+    sim.step(1).map_err(|e| e.to_string())?;
+    sim.step(2).map_err(|e| e.to_string())?;
+    let m = sim.backend_stats();
+    if m.rebalances > 0 || m.migrated > 0 {
+        return Err(format!("the resting cube rebalanced or migrated: {m:?}"));
+    }
+    println!(
+        "MSG {} {} {} {} {:?}",
+        particula_mpi::rank(),
+        m.neighbours,
+        m.rank_messages,
+        2 * plan.substeps(),
+        m.blocks
+    );
+    Ok(if particula_mpi::rank() == 0 {
+        "messages".into()
+    } else {
+        String::new()
+    })
+}
+
+/// (rank, neighbours, messages per substep) of every rank of one run.
+fn message_counts(np: usize, layout: &str) -> Result<Vec<(usize, u64, u64)>, String> {
+    let (ok, text) = mpirun(np, "messages", layout)?;
+    if !ok {
+        return Err(format!("mpirun -np {np}:\n{text}"));
+    }
+    let mut v: Vec<(usize, u64, u64)> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("MSG "))
+        .filter_map(|l| {
+            let f: Vec<u64> = l
+                .split(' ')
+                .take(4)
+                .filter_map(|x| x.parse().ok())
+                .collect();
+            (f.len() == 4 && f[3] > 0 && f[2] % f[3] == 0)
+                .then(|| (f[0] as usize, f[1], f[2] / f[3]))
+        })
+        .collect();
+    v.sort_unstable();
+    if v.len() != np {
+        return Err(format!(
+            "expected {np} MSG lines (whole messages per substep):\n{text}"
+        ));
+    }
+    Ok(v)
+}
+
+fn messages_trial() -> Result<Completion, Failed> {
+    if let Some(c) = not_here() {
+        return c;
+    }
+    let at8 = message_counts(8, "2x2x2")?;
+    let at27 = message_counts(27, "3x3x3")?;
+    // Messages per substep per neighbour: one constant for every rank of
+    // both runs (migration, ghosts and each refresh: one message per face
+    // neighbour).
+    let per = |&(_, nb, m): &(usize, u64, u64)| (nb > 0 && m % nb == 0).then(|| m / nb);
+    let k = per(&at8[0]).ok_or_else(|| format!("rank 0 at 8: {:?}", at8[0]))?;
+    let mut errors = Vec::new();
+    for (np, v) in [(8, &at8), (27, &at27)] {
+        for r in v.iter() {
+            if per(r) != Some(k) {
+                errors.push(format!(
+                    "{np} ranks, rank {}: {} neighbours, {} messages per substep (expected {} × {k})",
+                    r.0, r.1, r.2, r.1
+                ));
+            }
+        }
+    }
+    // A corner block has 3 neighbours at both sizes: the same count.
+    if at8[0].2 != at27[0].2 || at8[0].1 != 3 || at27[0].1 != 3 {
+        errors.push(format!(
+            "corner rank: {:?} at 8, {:?} at 27",
+            at8[0], at27[0]
+        ));
+    }
+    if at27[13].1 != 6 {
+        errors.push(format!(
+            "the centre block at 27 has {} neighbours",
+            at27[13].1
+        ));
+    }
+    if errors.is_empty() {
+        Ok(Completion::Completed)
+    } else {
+        Err(errors.join("\n").into())
     }
 }
 
@@ -363,8 +497,9 @@ fn not_here() -> Option<Result<Completion, Failed>> {
     })
 }
 
-/// Runs this binary's `case` under `mpirun -np np`: (success, output).
-fn mpirun(np: usize, case: &str) -> Result<(bool, String), String> {
+/// Runs this binary's `case` under `mpirun -np np` with the MPI layout
+/// `layout`: (success, output).
+fn mpirun(np: usize, case: &str, layout: &str) -> Result<(bool, String), String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let out = Command::new("mpirun")
         // --timeout: a hung job fails the test instead of hanging cargo.
@@ -372,11 +507,14 @@ fn mpirun(np: usize, case: &str) -> Result<(bool, String), String> {
             "--oversubscribe",
             "--timeout",
             "600",
+            "-x",
+            particula_mpi::LAYOUT_VAR,
             "-np",
             &np.to_string(),
         ])
         .arg(exe)
         .env("PARTICULA_MPI_CASE", case)
+        .env(particula_mpi::LAYOUT_VAR, layout)
         // Containers and CI run as root; OpenMPI refuses without these.
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
@@ -390,15 +528,49 @@ fn mpirun(np: usize, case: &str) -> Result<(bool, String), String> {
     Ok((out.status.success(), text))
 }
 
-fn run_under_mpirun(np: usize, case: &str) -> Result<Completion, Failed> {
+/// The verdicts of every case from one mpirun per (ranks, layout).
+fn case_verdicts(np: usize, layout: &'static str) -> Verdicts {
+    static V: OnceLock<std::sync::Mutex<HashMap<(usize, &'static str), Verdicts>>> =
+        OnceLock::new();
+    let runs = V.get_or_init(Default::default);
+    let mut runs = runs.lock().unwrap_or_else(|e| e.into_inner());
+    runs.entry((np, layout))
+        .or_insert_with(|| {
+            let (ok, text) = mpirun(np, "cases", layout)?;
+            let map = parse_verdicts(&text);
+            if map.is_empty() {
+                return Err(format!(
+                    "mpirun -np {np} ({layout}) failed (ok {ok}):\n{text}"
+                ));
+            }
+            Ok(map)
+        })
+        .clone()
+}
+
+/// `VERDICT name KIND message` lines.
+fn parse_verdicts(text: &str) -> HashMap<String, (String, String)> {
+    text.lines()
+        .filter_map(|l| l.strip_prefix("VERDICT "))
+        .filter_map(|l| {
+            let mut it = l.splitn(3, ' ');
+            Some((
+                it.next()?.to_string(),
+                (it.next()?.to_string(), it.next().unwrap_or("").to_string()),
+            ))
+        })
+        .collect()
+}
+
+fn case_trial(np: usize, layout: &'static str, name: &str) -> Result<Completion, Failed> {
     if let Some(c) = not_here() {
         return c;
     }
-    let (ok, text) = mpirun(np, case)?;
-    if ok && text.contains("PASS") {
-        Ok(Completion::Completed)
-    } else {
-        Err(format!("mpirun -np {np}:\n{text}").into())
+    let map = case_verdicts(np, layout)?;
+    match map.get(name) {
+        Some((k, _)) if k == "PASS" => Ok(Completion::Completed),
+        Some((_, m)) => Err(format!("{np} ranks, {layout}: {m}").into()),
+        None => Err(format!("no verdict for {name}").into()),
     }
 }
 
@@ -411,10 +583,10 @@ fn main() {
             report(info);
             std::process::abort();
         }));
-        let r = if case == "conformance" {
-            conformance_worker()
-        } else {
-            worker(&case)
+        let r = match case.as_str() {
+            "conformance" => conformance_worker(),
+            "messages" => messages_worker(),
+            _ => cases_worker(),
         };
         let code = match r {
             Ok(s) if s.is_empty() => 0,
@@ -431,15 +603,33 @@ fn main() {
     }
     let args = Arguments::from_args();
     let mut trials = Vec::new();
-    for np in [1usize, 2, 3] {
+    // Slabs (1 × 1 × P along the longest axis), the blocks chosen from the
+    // extent, and 2 × 2 × 2 (edges and corners in all three axes).
+    let runs: [(usize, &'static str); 10] = [
+        (1, "auto"),
+        (2, "slabs"),
+        (2, "auto"),
+        (3, "slabs"),
+        (3, "auto"),
+        (4, "slabs"),
+        (4, "auto"),
+        (8, "slabs"),
+        (8, "auto"),
+        (8, "2x2x2"),
+    ];
+    for (np, layout) in runs {
         for c in cases() {
             let name = c.name;
             trials.push(Trial::ignorable_test(
-                format!("ranks{np}::{name}"),
-                move || run_under_mpirun(np, name),
+                format!("ranks{np}_{layout}::{name}"),
+                move || case_trial(np, layout, name),
             ));
         }
     }
+    trials.push(Trial::ignorable_test(
+        "messages_neighbours_only",
+        messages_trial,
+    ));
     for s in particula_conformance::scenarios::all() {
         for name in [s.name.to_string(), format!("agreement::{}", s.name)] {
             trials.push(Trial::ignorable_test(
