@@ -571,6 +571,12 @@ impl<R: Wire> Dom<R> {
         retain_by(&mut self.st.x, &keep);
         retain_by(&mut self.st.disp, &keep);
         retain_by(&mut self.gid, &keep);
+        // Integration reads the inverse masses (pinned particles stay).
+        for attr in [&mut self.st.radius, &mut self.st.inv_mass] {
+            if let Attribute::PerParticle(v) = attr {
+                retain_by(v, &keep);
+            }
+        }
         self.own = keep;
         self.own.retain(|&o| o);
         true
