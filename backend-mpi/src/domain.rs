@@ -33,6 +33,11 @@ const HISTOGRAM_BINS: i64 = 1 << 16;
 /// mean count.
 pub const REBALANCE_ABOVE: f64 = 1.1;
 
+/// Set (to anything), migration always goes all-to-all (P − 1 messages a
+/// rank): the regression `tests/ranks.rs`'s `messages_neighbours_only`
+/// must catch. Not for use.
+pub const DEGRADE_ALL_TO_ALL: &str = "PARTICULA_MPI_DEGRADE_ALL_TO_ALL";
+
 /// A scalar as bytes on the wire (little-endian, bit-exact).
 pub trait Wire: Real {
     /// Bytes per scalar.
@@ -264,7 +269,7 @@ impl Halo {
         self.peers_out.is_empty() && self.peers_in.is_empty()
     }
     /// The lists (arrival indices) mapped to slots, and buffers sized.
-    fn to_slots(&mut self, slot: &[u32], vb: usize) {
+    fn map_to_slots(&mut self, slot: &[u32], vb: usize) {
         for l in self.send.iter_mut().chain(self.recv.iter_mut()) {
             for k in l.iter_mut() {
                 *k = slot[*k as usize];
@@ -339,6 +344,9 @@ pub struct Dom<R: Wire> {
     halos: [Halo; 4],
     /// Whether this substep's set of local particles is the last one's.
     same: bool,
+    /// Migration always all-to-all: the degraded case that shows the
+    /// neighbours-only message test bites ([`DEGRADE_ALL_TO_ALL`]).
+    force_all_to_all: bool,
     /// Scratch: cells of the own particles, an order, keep flags, copies.
     cells: Vec<IVec3>,
     order: Vec<u32>,
@@ -474,6 +482,7 @@ impl<R: Wire> Dom<R> {
             runs: vec![(0, own_n, true)],
             halos: Default::default(),
             same: false,
+            force_all_to_all: std::env::var_os(DEGRADE_ALL_TO_ALL).is_some(),
             cells: Vec::new(),
             order: Vec::new(),
             keep: Vec::new(),
@@ -613,7 +622,7 @@ impl<R: Wire> Dom<R> {
         let slot = self.order_local_state();
         let vb = 3 * R::BYTES;
         for h in &mut self.halos {
-            h.to_slots(&slot, vb);
+            h.map_to_slots(&slot, vb);
         }
         self.dirty = false;
         self.local_constraints();
@@ -696,7 +705,7 @@ impl<R: Wire> Dom<R> {
         }
         self.counters.max_owned = max as u64;
         self.counters.min_owned = min as u64;
-        all || std::env::var_os("PARTICULA_MPI_DEGRADE_ALL_TO_ALL").is_some()
+        all || self.force_all_to_all
     }
 
     /// Appends (user index, x, d) records as own particles.

@@ -12,7 +12,9 @@
 //! (2 × 2 × 2 blocks) and 27 ranks (3 × 3 × 3): every rank's messages per
 //! substep must be the same multiple of its face-neighbour count at both
 //! sizes (neighbour exchanges only; an all-to-all would send P − 1 per
-//! call), so the corner ranks send as many at 27 ranks as at 8.
+//! call), so the corner ranks send as many at 27 ranks as at 8. With
+//! `PARTICULA_MPI_DEGRADE_ALL_TO_ALL=1` (migration always all-to-all) it
+//! fails.
 //!
 //! `conformance1::SCENARIO` (and `conformance1::agreement::SCENARIO`)
 //! run the conformance suite (particula-conformance) on the MPI backend
