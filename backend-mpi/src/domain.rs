@@ -177,7 +177,8 @@ impl Blocks {
 /// Blocks per axis for `size` ranks and a scene `extent` cells wide per
 /// axis, with halos of `min` cells. `Auto`: among the factorisations
 /// Px·Py·Pz = size whose cut axes are at least `min` cells per block, the
-/// one with the least halo surface per block, Σ over cut axes of the face
+/// one with the least halo surface of an interior block: Σ over cut axes of
+/// its faces on that axis (2, or 1 when the axis is cut in two) × the face
 /// area Π_{b≠a} extent_b / P_b (the ghost volume per layer, SCALING.md);
 /// without a feasible one, the least surface of all. `Slabs`: all along the
 /// axis of the largest extent.
@@ -221,9 +222,13 @@ pub fn choose_dims(
                     let d = [px, py, size / px / py];
                     let side = |a: usize| ext[a] / d[a] as f64;
                     let infeasible = (0..3).any(|a| d[a] > 1 && side(a) < min as f64);
+                    // An interior block's faces: two per axis cut into ≥ 3.
                     let surface: f64 = (0..3)
                         .filter(|&a| d[a] > 1)
-                        .map(|a| (0..3).filter(|&b| b != a).map(side).product::<f64>())
+                        .map(|a| {
+                            let faces = (d[a] - 1).min(2) as f64;
+                            faces * (0..3).filter(|&b| b != a).map(side).product::<f64>()
+                        })
                         .sum();
                     let key = (infeasible, surface);
                     if best.as_ref().is_none_or(|(k, _)| key < *k) {
@@ -1289,7 +1294,7 @@ mod tests {
     #[test]
     fn blocks_follow_the_extent_and_the_halo() {
         // A cube: 2 × 2 × 2 has the least halo surface (3 faces of 50², against
-        // 7 of 100² for slabs).
+        // 2 of 100² for slabs and 50 × 100 + 2 × 25 × 100 for 1 × 2 × 4).
         let cube = [100, 100, 100];
         assert_eq!(choose_dims(Layout::Auto, 8, cube, 2), Ok([2, 2, 2]));
         assert_eq!(choose_dims(Layout::Slabs, 8, cube, 2), Ok([8, 1, 1]));

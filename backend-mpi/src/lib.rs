@@ -235,7 +235,7 @@ pub fn size() -> usize {
 pub enum Layout {
     /// Px × Py × Pz chosen from the scene's extent in cells: the
     /// factorisation of P with the least halo surface per block among those
-    /// whose blocks are at least [`halo_cells`] cells thick (the default).
+    /// whose blocks are at least [`halo_cells`] cells thick, counting an interior block's faces (the default).
     #[default]
     Auto,
     /// Slabs: P blocks along the axis of the largest extent, 1 across it.
