@@ -5,6 +5,14 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// Whether the program under test has backend `name`: the facade the
+/// binary links decides (under `cargo test --workspace` Cargo unifies the
+/// facade's features across the workspace, so this package's own feature
+/// flags do not say what the binary was built with).
+fn compiled(name: &str) -> bool {
+    particula::compiled_backends().contains(&name)
+}
+
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_particula"))
 }
@@ -182,7 +190,7 @@ fn run_json_summary_has_the_fields_and_a_state_hash() {
 fn save_and_resume_is_bit_identical_on_cpu_and_rayon_f32_and_f64() {
     let d = dir("resume");
     let mut backends = vec!["cpu"];
-    if cfg!(feature = "rayon") {
+    if compiled("rayon") {
         backends.push("rayon");
     }
     for backend in backends {
@@ -323,7 +331,7 @@ fn frames_and_gif_have_content() {
 #[test]
 fn unsupported_options_say_what_is_supported_and_how_to_change_it() {
     // Gauss–Seidel asked for explicitly on rayon.
-    if cfg!(feature = "rayon") {
+    if compiled("rayon") {
         let err = refused(&[
             "run",
             "rope_bridge",
@@ -352,7 +360,7 @@ fn unsupported_options_say_what_is_supported_and_how_to_change_it() {
     // A backend that is not compiled in, and one that does not exist.
     let err = refused(&["run", "bead_wire", "--backend", "quantum", "--steps", "1"]);
     assert!(err.contains("cpu") && err.contains("quantum"), "{err}");
-    if !cfg!(feature = "gpu") {
+    if !compiled("gpu") {
         let err = refused(&["run", "bead_wire", "--backend", "gpu", "--steps", "1"]);
         assert!(err.contains("--features gpu"), "{err}");
     }
@@ -364,7 +372,7 @@ fn compare_runs_every_compiled_backend_side_by_side() {
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(out.lines().any(|l| l.starts_with("| cpu |")), "{out}");
-    if cfg!(feature = "rayon") {
+    if compiled("rayon") {
         assert!(out.lines().any(|l| l.starts_with("| rayon |")), "{out}");
     }
     // One order everywhere (auto becomes coloured for all; or Jacobi): the
@@ -387,7 +395,7 @@ fn compare_runs_every_compiled_backend_side_by_side() {
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         let rows = v["backends"].as_array().unwrap();
         assert_eq!(rows[0]["order_run"], order.unwrap_or("coloured"));
-        if cfg!(feature = "rayon") {
+        if compiled("rayon") {
             assert_eq!(rows[0]["state_hash"], rows[1]["state_hash"], "{v}");
             assert_eq!(rows[1]["max_position_difference"], 0.0);
         }

@@ -409,6 +409,9 @@ fn agrees_with_cpu_on_every_stage_and_shape() {
         s.collisions.strategy = st;
         agree(&format!("every stage and shape, {st:?}"), &s, TOL_GRANULAR);
     }
+    // (Measured on the demo's earlier layout, whose pile started in
+    // contact around the ball; the pile now starts above it and its first
+    // contacts form between steps 6 and 10, 77 at step 10.)
     // The demo's dense pile around a sphere collider is chaotic under
     // constraint averaging: a pair that touches by one ulp in one backend
     // and not the other changes a particle's constraint count, hence the
@@ -767,12 +770,14 @@ fn sorted_cells_scan_handles_many_blocks() {
 fn sorted_cells_runs_are_reproducible() {
     // SortedCells settles every bucket into particle-index order after the
     // atomic scatter, so a particle's contact sum has a fixed order and two
-    // runs agree bit for bit, even in the demo's dense pile.
+    // runs agree bit for bit, even in the demo's dense pile (20 steps: the
+    // pile lands on the ball between steps 6 and 10).
     let mut s = jacobi(scenes::demo());
     s.collisions.strategy = GridStrategy::SortedCells;
     let plan = s.validate().unwrap();
-    let (a, da, sa) = run::<GpuBackend>(&plan, 6);
-    let (b, db, sb) = run::<GpuBackend>(&plan, 6);
+    let (a, da, sa) = run::<GpuBackend>(&plan, 20);
+    let (b, db, sb) = run::<GpuBackend>(&plan, 20);
+    assert!(sa.contacts > 0, "no contacts in 20 steps");
     assert_eq!(a, b);
     assert_eq!(da, db);
     assert_eq!(sa.contacts, sb.contacts);

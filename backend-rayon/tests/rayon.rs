@@ -80,8 +80,9 @@ fn jacobi_matches_serial_on_granular_box_every_strategy() {
 
 #[test]
 fn jacobi_matches_serial_on_demo_with_every_stage() {
-    // Anchors, guides, colliders of every kind, bars and contacts at once.
-    agree("demo", &jacobi(scenes::demo()), 10);
+    // Anchors, guides, colliders of every kind, bars and contacts at once
+    // (the pile lands on the ball between steps 6 and 10: 20 steps).
+    agree("demo", &jacobi(scenes::demo()), 20);
 }
 
 #[test]
@@ -336,7 +337,10 @@ fn memory_estimate_covers_the_backend() {
         sim.step(3).unwrap();
         let held = (sim.read_stats().unwrap().grid_bytes + sim.state_bytes()) as u64;
         let est = (particula_rayon::INFO.memory)(&plan);
-        assert!(held <= est, "{strategy:?}: holds {held} B, estimate {est} B");
+        assert!(
+            held <= est,
+            "{strategy:?}: holds {held} B, estimate {est} B"
+        );
         assert!(
             est <= 2 * held + 4096,
             "{strategy:?}: estimate {est} B for {held} B held"
