@@ -114,7 +114,7 @@ impl<R: Real> host::HostState for SerialState<R> {
                 }
                 Stage::Colliders => self.colliders(),
                 Stage::Restitution => {
-                    if let Some(r) = &self.restitution {
+                    if let Some(r) = self.restitution.as_mut() {
                         let before = self.dg.before_restitution(&self.state);
                         r.run(self.grid.as_ref(), &mut self.state, &self.model);
                         self.dg.weaken_restitution(before, &mut self.state);

@@ -28,9 +28,11 @@ use particula_core::{Attribute, GridStrategy, Plan, Stage, Stages, StepStats, Ve
 mod balance;
 mod constraints;
 mod exchange;
+mod restitution;
 mod wire;
 
 use balance::{choose_dims, Blocks};
+use restitution::RankRestitution;
 use constraints::{BarRec, LocalMap};
 use wire::take_u32;
 pub use wire::Wire;
@@ -178,8 +180,11 @@ pub struct Dom<R: Wire> {
     /// Whether a stage moved particles since the ghosts were refreshed.
     ghosts_stale: bool,
     /// Whether the ghosts carry their displacements (with friction, which
-    /// reads the partners' displacements, docs/MODEL.md §3.2).
+    /// reads the partners' displacements, docs/MODEL.md §3.2, and with the
+    /// restitution of contacts, §3.3).
     ghost_disp: bool,
+    /// The restitution stage (docs/MODEL.md §3.3), with the plan's.
+    restitution: Option<RankRestitution<R>>,
     /// This substep's bars with an own end: (index in `bars`, slot of a,
     /// slot of b).
     local_bars: Vec<(u32, u32, u32)>,
@@ -337,7 +342,8 @@ impl<R: Wire> Dom<R> {
             scratch_bools: Vec::new(),
             scratch_scalars: Vec::new(),
             ghosts_stale: false,
-            ghost_disp: model.friction.is_some(),
+            ghost_disp: model.friction.is_some() || restitution::ghosts_need_disp(stages),
+            restitution: RankRestitution::new(plan),
             local_bars: Vec::new(),
             local_anchors: Vec::new(),
             local_guides: Vec::new(),
@@ -355,6 +361,7 @@ impl<R: Wire> Dom<R> {
     pub fn grid_bytes(&self) -> usize {
         self.grid.as_ref().map_or(0, |g| g.bytes())
             + self.contact_buffers.as_ref().map_or(0, |b| b.bytes())
+            + self.restitution.as_ref().map_or(0, |r| r.bytes())
     }
 
     /// Bytes this rank holds in its particle state (own and ghosts).
@@ -448,9 +455,13 @@ impl<R: Wire> Dom<R> {
                     self.integrate();
                     if !grid_stage {
                         self.decompose();
+                        self.save_predicted();
                     }
                 }
-                Stage::Grid => self.decompose(),
+                Stage::Grid => {
+                    self.decompose();
+                    self.save_predicted();
+                }
                 Stage::Bars => {
                     self.refresh();
                     self.bars();
@@ -473,8 +484,7 @@ impl<R: Wire> Dom<R> {
                     self.colliders();
                     self.ghosts_stale = true;
                 }
-                // Refused by the capabilities (crate::Distributed).
-                Stage::Restitution => {}
+                Stage::Restitution => self.restitution(),
             },
         );
     }

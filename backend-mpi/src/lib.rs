@@ -81,12 +81,14 @@
 //! particula-cpu at 1, 2, 3, 4 and 8 ranks, in slabs and blocks.
 //!
 //! Supported: Jacobi (with ω and averaging), `SortedCells` and
-//! `LinkedCells`, f32 and f64, friction. Gauss–Seidel and the coloured order are
+//! `LinkedCells`, f32 and f64, friction and restitution. Restitution of
+//! contacts in the Jacobi order is a gather per particle from the
+//! displacements before the stage (docs/MODEL.md §3.3), like the contact
+//! gather: the ghosts carry their displacements (records and refreshes),
+//! and the displacements right after the decomposition are the predicted
+//! ones. Gauss–Seidel and the coloured order are
 //! serial sweeps and `MultiCell` re-inserts particles by their moving boxes
-//! during the iterations: those return [`BackendError::Unsupported`]. So
-//! does restitution (docs/MODEL.md §3.3): one serial sweep over the scene's
-//! contacts in the serial grid's pair order, each change read by the next,
-//! which no split among ranks reproduces bit for bit.
+//! during the iterations: those return [`BackendError::Unsupported`].
 //!
 //! ## Building without MPI
 //!
@@ -475,13 +477,13 @@ impl Engine for Distributed {
             parallel: true,
             // Friction reads the partners' displacements: with friction
             // the ghosts carry theirs (sent and refreshed with the
-            // positions), so the gather reads the serial bits. Restitution
-            // is one serial sweep over the scene's contacts in the serial
-            // grid's pair order, each change read by the next
-            // (docs/MODEL.md §3.3): no split of it among ranks reproduces
-            // those bits, so such a plan is refused as Unsupported.
+            // positions), so the gather reads the serial bits. So does the
+            // restitution of contacts, in the Jacobi order an order-free
+            // gather (docs/MODEL.md §3.3): with it the ghosts carry their
+            // displacements too, and those of their records are the
+            // predicted ones.
             friction: true,
-            restitution: false,
+            restitution: true,
         }
     }
 }

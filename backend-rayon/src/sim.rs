@@ -263,11 +263,15 @@ impl<R: Real> host::HostState for ParallelState<R> {
                 Stage::Guides => self.guides(),
                 Stage::Contacts => self.contacts(stats),
                 Stage::Colliders => self.colliders(),
-                // Serial, as on the cpu backend (one function, same bits):
-                // each correction changes what the next reads.
+                // Core's stage, as on the cpu backend: in the Jacobi and
+                // coloured orders (the only ones here) an order-free gather
+                // per particle, in chunks on the pool — the same bits as
+                // the serial backend for any cut (docs/MODEL.md §3.3).
                 Stage::Restitution => {
-                    if let Some(r) = &self.restitution {
-                        r.run(self.grid.as_ref(), &mut self.state, &self.model);
+                    if let Some(r) = self.restitution.as_mut() {
+                        let grid = self.grid.as_ref();
+                        let user_of = particula_core::cells::slots(grid).user_of;
+                        r.run_with(&ParContacts, grid, &mut self.state, &self.model, user_of);
                     }
                 }
             },

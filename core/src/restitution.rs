@@ -9,8 +9,11 @@
 use crate::cells::Grid;
 use crate::math::{collider_correction, normal_or_fallback, restitution_change};
 use crate::real::{Real, Vector};
+use crate::schedule::{Schedule, Whole};
+use crate::scene::Attribute;
 use crate::state::{Model, State};
-use crate::Plan;
+use crate::{Order, Plan};
+use std::ops::Range;
 
 /// The restitution stage's data: the coefficient, the threshold and the
 /// predicted displacements of the current substep (state order).
@@ -25,6 +28,11 @@ pub struct Restitution<R: Real> {
     /// particle resting on a floor or a pile (approach g·h² per substep)
     /// stays inelastic (Müller et al. 2020 §3.5 use the same 2·|g|·h).
     threshold: R,
+    /// Whether contacts take the order-free gather (Jacobi and coloured
+    /// orders) rather than the serial sweep (Gauss–Seidel).
+    gather: bool,
+    /// The gather's change per slot (empty in the Gauss–Seidel order).
+    change: Vec<R::V>,
 }
 
 impl<R: Real> Restitution<R> {
@@ -36,16 +44,20 @@ impl<R: Real> Restitution<R> {
         }
         let s = plan.scene();
         let h = plan.h();
+        let gather = plan.order() != Order::GaussSeidel;
+        let contacts = plan.stages().has(crate::Stage::Contacts);
         Some(Restitution {
             predicted: vec![R::V::ZERO; plan.len()],
             e: R::from_f64(s.material.restitution),
             threshold: R::from_f64(2.0 * s.forces.gravity.length() * h * h),
+            gather,
+            change: vec![R::V::ZERO; if gather && contacts { plan.len() } else { 0 }],
         })
     }
 
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        self.predicted.capacity() * std::mem::size_of::<R::V>()
+        (self.predicted.capacity() + self.change.capacity()) * std::mem::size_of::<R::V>()
     }
 
     /// Records the predicted displacements: called after integration and
@@ -62,24 +74,153 @@ impl<R: Real> Restitution<R> {
         x[i] - d[i] + self.predicted[i]
     }
 
-    /// The stage (docs/MODEL.md §3.3, (E12c)): particle–particle contacts
-    /// (with a grid), in the grid's pair order, then every collider on
-    /// every free slot in scene order. Serial: each correction changes the
-    /// displacement the next one reads, so the order is part of the
-    /// result, and every CPU backend runs this one function.
-    pub fn run(&self, grid: Option<&Grid<R>>, state: &mut State<R>, model: &Model<R>) {
-        if let Some(g) = grid {
-            self.contacts(g, state);
-        }
-        self.colliders(grid, state, model);
+    /// The stage on one process, all slots at once ([`Self::run_with`]
+    /// with [`Whole`] and the grid's slot labels).
+    pub fn run(&mut self, grid: Option<&Grid<R>>, state: &mut State<R>, model: &Model<R>) {
+        let user_of = crate::cells::slots(grid).user_of;
+        self.run_with(&Whole, grid, state, model, user_of);
     }
 
-    /// Pairs overlapping at their predicted positions: the relative normal
+    /// The stage (docs/MODEL.md §3.3, (E12c)), written once for every CPU
+    /// backend: particle–particle contacts (with a grid), then every
+    /// collider on every free own slot in scene order. Contacts in the
+    /// Gauss–Seidel order are one serial sweep in the grid's pair order,
+    /// each change read by the next ([`Self::sweep`]); in the Jacobi and
+    /// coloured orders every particle gathers its side of each of its
+    /// contacts, all computed from the displacements before the stage
+    /// ([`Self::gather_change`]), so any cut of the slots by `schedule` —
+    /// one piece, rayon chunks, an MPI rank's own runs (whose ghosts carry
+    /// their displacements and predicted displacements) — gives the same
+    /// bits. `user_of` maps slots to user indices (the coincident-pair
+    /// normal); `None` when they are the same.
+    pub fn run_with<S: Schedule>(
+        &mut self,
+        schedule: &S,
+        grid: Option<&Grid<R>>,
+        state: &mut State<R>,
+        model: &Model<R>,
+        user_of: Option<&[u32]>,
+    ) {
+        let n = state.x.len();
+        let mut change = std::mem::take(&mut self.change);
+        let gathered = match grid {
+            Some(g) if self.gather => {
+                change.resize(n, R::V::ZERO);
+                let st = &*state;
+                schedule.run(
+                    n,
+                    change.as_mut_slice(),
+                    |r, out, own| {
+                        if own {
+                            self.gather_change(g, st, user_of, r, out);
+                        }
+                    },
+                    |_, _| (),
+                    (),
+                );
+                true
+            }
+            Some(g) => {
+                self.sweep(g, state, user_of);
+                false
+            }
+            None => false,
+        };
+        // The gathered changes added, then each collider on the own
+        // particle alone (order-free: it reads and writes slot i only).
+        let State {
+            x,
+            disp,
+            radius,
+            inv_mass,
+            ..
+        } = state;
+        let (x, radius, inv_mass) = (&*x, &*radius, &*inv_mass);
+        let ch = gathered.then_some(change.as_slice());
+        schedule.run(
+            n,
+            (disp.as_mut_slice(), ch),
+            |r, (d, ch), own| {
+                if !own {
+                    return;
+                }
+                let start = r.start;
+                for i in r {
+                    let k = i - start;
+                    if let Some(c) = ch {
+                        if c[k] != R::V::ZERO {
+                            d[k] += c[k];
+                        }
+                    }
+                    let id = user_of.map_or(i as u32, |u| u[i]);
+                    self.collider_particle(x[i], &mut d[k], self.predicted[i], radius, inv_mass, i, id, model);
+                }
+            },
+            |_, _| (),
+            (),
+        );
+        self.change = change;
+    }
+
+    /// The order-free restitution of contacts (docs/MODEL.md §3.3):
+    /// writes `out[i − range.start]` = particle i's change, the sum over
+    /// its candidates j in the grid's order of its side of every pair that
+    /// overlaps at the predicted positions, `−n·w_i·c_ij` with
+    /// `c_ij = restitution_change((p_j − p_i)·n, (d_j − d_i)·n) / (w_i + w_j)`
+    /// and n the unit normal from i to j at the current centres — every
+    /// term read from the displacements before the stage. Pair (j, i)
+    /// gives j exactly `+n·w_j·c_ij` (n, both differences and so c are
+    /// mirrored bit for bit), so each pair keeps its momentum. Pinned
+    /// particles get 0.
+    pub fn gather_change(
+        &self,
+        grid: &Grid<R>,
+        state: &State<R>,
+        user_of: Option<&[u32]>,
+        range: Range<usize>,
+        out: &mut [R::V],
+    ) {
+        let State {
+            x,
+            disp: d,
+            radius,
+            inv_mass,
+            ..
+        } = state;
+        let p = &self.predicted;
+        let id = |k: usize| user_of.map_or(k as u32, |u| u[k]);
+        for (o, i) in out.iter_mut().zip(range) {
+            let wi = inv_mass.get(i);
+            let mut sum = R::V::ZERO;
+            if wi > R::ZERO {
+                let (xi, ri) = (self.predicted_x(x, d, i), radius.get(i));
+                grid.for_each_candidate(i, |j| {
+                    let ws = wi + inv_mass.get(j);
+                    let rest = ri + radius.get(j);
+                    let delta = self.predicted_x(x, d, j) - xi;
+                    if ws <= R::ZERO || delta.length_squared() >= rest * rest {
+                        return;
+                    }
+                    let (n, _) = normal_or_fallback(x[j] - x[i], id(i), id(j));
+                    let before = (p[j] - p[i]).dot(n);
+                    let after = (d[j] - d[i]).dot(n);
+                    let c = restitution_change(before, after, self.e, self.threshold) / ws;
+                    if c != R::ZERO {
+                        sum -= n * (wi * c);
+                    }
+                });
+            }
+            *o = sum;
+        }
+    }
+
+    /// Contacts in the Gauss–Seidel order: pairs overlapping at their
+    /// predicted positions, in the grid's pair order, the relative normal
     /// displacement `(d_b − d_a)·n` set to `−e·(p_b − p_a)·n` (p the
     /// predicted displacements), the change split by inverse mass as in
-    /// (E10), so momentum is kept.
-    fn contacts(&self, grid: &Grid<R>, state: &mut State<R>) {
-        let sl = grid.slots();
+    /// (E10), so momentum is kept; each change is read by the next pair.
+    fn sweep(&self, grid: &Grid<R>, state: &mut State<R>, user_of: Option<&[u32]>) {
+        let id = |k: usize| user_of.map_or(k as u32, |u| u[k]);
         let State {
             x,
             disp: d,
@@ -96,7 +237,7 @@ impl<R: Real> Restitution<R> {
             if ws <= R::ZERO || delta.length_squared() >= rest * rest {
                 return;
             }
-            let (n, _) = normal_or_fallback(x[b] - x[a], sl.user(a), sl.user(b));
+            let (n, _) = normal_or_fallback(x[b] - x[a], id(a), id(b));
             let before = (p[b] - p[a]).dot(n);
             let after = (d[b] - d[a]).dot(n);
             let c = restitution_change(before, after, self.e, self.threshold) / ws;
@@ -107,34 +248,38 @@ impl<R: Real> Restitution<R> {
         });
     }
 
-    /// Each collider the predicted position violated: the normal part of
-    /// `d` along the collider's normal there set to `−e` times the
-    /// predicted one (the collider is at rest and of infinite mass).
-    fn colliders(&self, grid: Option<&Grid<R>>, state: &mut State<R>, model: &Model<R>) {
-        let sl = crate::cells::slots(grid);
-        let State {
-            x,
-            disp: d,
-            radius,
-            inv_mass,
-            ..
-        } = state;
-        for i in 0..x.len() {
-            if inv_mass.get(i) <= R::ZERO {
+    /// Each collider the predicted position of free slot `i` violated:
+    /// the normal part of its displacement `d` along the collider's normal
+    /// there set to `−e` times the predicted one `p` (the collider is at
+    /// rest and of infinite mass). `x` is the slot's current position,
+    /// `id` its user index.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn collider_particle(
+        &self,
+        x: R::V,
+        d: &mut R::V,
+        p: R::V,
+        radius: &Attribute<R>,
+        inv_mass: &Attribute<R>,
+        i: usize,
+        id: u32,
+        model: &Model<R>,
+    ) {
+        if inv_mass.get(i) <= R::ZERO {
+            return;
+        }
+        let xp = x - *d + p;
+        for c in &model.colliders {
+            let cp = collider_correction(xp, radius.get(i), c, id);
+            let l2 = cp.length_squared();
+            if !(l2 > R::ZERO && l2.is_finite()) {
                 continue;
             }
-            let xp = self.predicted_x(x, d, i);
-            for c in &model.colliders {
-                let cp = collider_correction(xp, radius.get(i), c, sl.user(i));
-                let l2 = cp.length_squared();
-                if !(l2 > R::ZERO && l2.is_finite()) {
-                    continue;
-                }
-                let n = cp / l2.sqrt();
-                let before = self.predicted[i].dot(n);
-                let after = d[i].dot(n);
-                d[i] += n * restitution_change(before, after, self.e, self.threshold);
-            }
+            let n = cp / l2.sqrt();
+            let before = p.dot(n);
+            let after = d.dot(n);
+            *d += n * restitution_change(before, after, self.e, self.threshold);
         }
     }
 }
