@@ -147,7 +147,7 @@ impl Capabilities {
         }
         if plan.stages().has(Stage::Restitution) && !self.restitution {
             return Err(unsupported(format!(
-                "restitution (material.restitution = {}; backend `{}` runs inelastic contacts only: set it to 0, or use backend `cpu`, `rayon` or `gpu`)",
+                "restitution (material.restitution = {}; backend `{}` runs inelastic contacts only: set it to 0, or use backend `cpu`, `rayon`, `gpu` or `mpi`)",
                 m.restitution, self.backend
             )));
         }
