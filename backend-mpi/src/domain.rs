@@ -32,8 +32,8 @@ mod restitution;
 mod wire;
 
 use balance::{choose_dims, Blocks};
-use restitution::RankRestitution;
 use constraints::{BarRec, LocalMap};
+use restitution::RankRestitution;
 use wire::take_u32;
 pub use wire::Wire;
 

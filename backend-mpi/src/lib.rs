@@ -338,6 +338,12 @@ pub fn layout() -> Result<Layout, BackendError> {
 /// node, at least 1, so that ranks × threads never exceed the cores).
 pub const THREADS_VAR: &str = "PARTICULA_MPI_THREADS";
 
+/// Set (to anything), every rank zeroes its ghosts' predicted
+/// displacements in the restitution stage (docs/MODEL.md §3.3): the
+/// degraded twin the restitution cases of `tests/ranks.rs` must fail. Not
+/// for use.
+pub const DEGRADE_GHOST_PREDICTED: &str = "PARTICULA_MPI_DEGRADE_GHOST_PREDICTED";
+
 static THREADS: std::sync::Mutex<Option<Option<usize>>> = std::sync::Mutex::new(None);
 
 /// Sets the threads each rank of the backends this process creates from

@@ -17,7 +17,12 @@
 //! The friction cases (`box_sideways_friction`,
 //! `box_friction_linked_mixed_f32`, `demo_friction`) demand the same bits
 //! with friction (docs/MODEL.md §3.2): ghosts that did not carry their
-//! displacements fail all three at 2 ranks. `cloth_sideways` swings a
+//! displacements fail all three at 2 ranks. The restitution cases
+//! (`box_restitution`, `box_restitution_friction_linked_mixed_f32`) demand
+//! the same bits with restitution (docs/MODEL.md §3.3, the Jacobi order's
+//! gather); their twins `ranks2_slabs::twin::CASE` run them with the
+//! ghosts' predicted displacements zeroed
+//! (`PARTICULA_MPI_DEGRADE_GHOST_PREDICTED`) and must fail. `cloth_sideways` swings a
 //! cloth across the boundaries, its particles migrating with their bars
 //! and anchors (the distributed plan): migrants that left their bars
 //! behind fail it and the `demo_*` cases at 2 ranks.
@@ -370,8 +375,56 @@ fn cases() -> Vec<Case> {
             migrates: false,
             rebalances: false,
         },
+        // Restitution (docs/MODEL.md §3.3): the contacts' changes gathered
+        // per particle from the displacements before the stage, so a ghost
+        // supplies its relaxed and its predicted displacement (those of
+        // its record); the box's colliders bounce the own particles. The
+        // grains fall onto the pile and each other at up to ~2 m/s, far
+        // above the threshold 2·|g|·h (0.33 m/s at 60 Hz), so contacts
+        // across the boundaries bounce.
+        Case {
+            name: "box_restitution",
+            scene: || {
+                let mut s = jacobi(scenes::granular_box(400, GridStrategy::SortedCells));
+                s.material = Material {
+                    restitution: 0.6,
+                    ..Material::default()
+                };
+                s.solver.averaging = true;
+                s
+            },
+            steps: 60,
+            migrates: false,
+            rebalances: false,
+        },
+        // Restitution with friction, linked cells, per-particle radii and
+        // masses (the split by inverse mass reads the ghosts'), f32, pulled
+        // sideways so that particles migrate.
+        Case {
+            name: "box_restitution_friction_linked_mixed_f32",
+            scene: || {
+                let mut s = jacobi(scenes::granular_box(400, GridStrategy::LinkedCells));
+                s.forces.gravity = DVec3::new(-4.0, 0.0, -9.81);
+                s.material = Material {
+                    restitution: 0.5,
+                    ..Material::default().with_friction(0.3)
+                };
+                s.solver.precision = Precision::F32;
+                mixed(s)
+            },
+            steps: 60,
+            migrates: true,
+            rebalances: false,
+        },
     ]
 }
+
+/// The cases the degraded twin ([`particula_mpi::DEGRADE_GHOST_PREDICTED`]:
+/// ghosts without predicted displacements) must fail at 2 ranks.
+const RESTITUTION_CASES: [&str; 2] = [
+    "box_restitution",
+    "box_restitution_friction_linked_mixed_f32",
+];
 
 fn plan(c: &Case) -> Plan {
     (c.scene)().validate().expect("case scenes validate")
@@ -631,8 +684,23 @@ fn mpirun_threads(
     case: &str,
     layout: &str,
 ) -> Result<(bool, String), String> {
+    mpirun_env(np, threads, case, layout, &[])
+}
+
+/// [`mpirun_threads`] with the variables `vars` set on every rank.
+fn mpirun_env(
+    np: usize,
+    threads: usize,
+    case: &str,
+    layout: &str,
+    vars: &[(&str, &str)],
+) -> Result<(bool, String), String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-    let out = Command::new("mpirun")
+    let mut cmd = Command::new("mpirun");
+    for (k, v) in vars {
+        cmd.args(["-x", k]).env(k, v);
+    }
+    let out = cmd
         // --timeout: a hung job fails the test instead of hanging cargo.
         .args([
             "--oversubscribe",
@@ -695,6 +763,35 @@ fn parse_verdicts(text: &str) -> HashMap<String, (String, String)> {
             ))
         })
         .collect()
+}
+
+/// The degraded twin: at 2 ranks in slabs with the ghosts' predicted
+/// displacements zeroed ([`particula_mpi::DEGRADE_GHOST_PREDICTED`]),
+/// each restitution case must fail (bits differ from particula-cpu).
+fn twin_trial(name: &str) -> Result<Completion, Failed> {
+    if let Some(c) = not_here() {
+        return c;
+    }
+    static V: OnceLock<Verdicts> = OnceLock::new();
+    let map = V
+        .get_or_init(|| {
+            let vars = [(particula_mpi::DEGRADE_GHOST_PREDICTED, "1")];
+            let (ok, text) = mpirun_env(2, 1, "cases", "slabs", &vars)?;
+            let map = parse_verdicts(&text);
+            if map.is_empty() {
+                return Err(format!("mpirun -np 2 (twin) failed (ok {ok}):\n{text}"));
+            }
+            Ok(map)
+        })
+        .clone()?;
+    match map.get(name) {
+        Some((k, m)) if k == "FAIL" && m.contains("differ") => Ok(Completion::Completed),
+        Some((k, m)) => Err(format!(
+            "ghosts without predicted displacements: {k} (must fail with differing bits): {m}"
+        )
+        .into()),
+        None => Err(format!("no verdict for {name}").into()),
+    }
 }
 
 fn case_trial(
@@ -772,6 +869,12 @@ fn main() {
                 move || case_trial(np, threads, layout, name),
             ));
         }
+    }
+    for name in RESTITUTION_CASES {
+        trials.push(Trial::ignorable_test(
+            format!("ranks2_slabs::twin::{name}"),
+            move || twin_trial(name),
+        ));
     }
     trials.push(Trial::ignorable_test(
         "messages_neighbours_only",

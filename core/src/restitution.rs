@@ -9,8 +9,8 @@
 use crate::cells::Grid;
 use crate::math::{collider_correction, normal_or_fallback, restitution_change};
 use crate::real::{Real, Vector};
-use crate::schedule::{Schedule, Whole};
 use crate::scene::Attribute;
+use crate::schedule::{Schedule, Whole};
 use crate::state::{Model, State};
 use crate::{Order, Plan};
 use std::ops::Range;
@@ -153,7 +153,16 @@ impl<R: Real> Restitution<R> {
                         }
                     }
                     let id = user_of.map_or(i as u32, |u| u[i]);
-                    self.collider_particle(x[i], &mut d[k], self.predicted[i], radius, inv_mass, i, id, model);
+                    self.collider_particle(
+                        x[i],
+                        &mut d[k],
+                        self.predicted[i],
+                        radius,
+                        inv_mass,
+                        i,
+                        id,
+                        model,
+                    );
                 }
             },
             |_, _| (),

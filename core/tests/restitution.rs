@@ -49,7 +49,9 @@ fn stage(xs: &[f64], p: &[f64], order: Order) -> Vec<f64> {
     r.save(&pred);
     r.run(Some(&grid), &mut state, &model);
     let sl = grid.slots();
-    (0..xs.len()).map(|u| state.disp[sl.slot(u as u32)].x).collect()
+    (0..xs.len())
+        .map(|u| state.disp[sl.slot(u as u32)].x)
+        .collect()
 }
 
 /// One pair approaching at V: (E12c) sets its separation to e·V, split
@@ -82,9 +84,8 @@ fn a_particle_struck_from_both_sides_differs_between_the_forms() {
     let jacobi = stage(&xs, &p, Order::Jacobi);
     let gs = stage(&xs, &p, Order::GaussSeidel);
     let tol = 1e-16;
-    let close = |got: &[f64], want: [f64; 3]| {
-        got.iter().zip(want).all(|(g, w)| (g - w).abs() < tol)
-    };
+    let close =
+        |got: &[f64], want: [f64; 3]| got.iter().zip(want).all(|(g, w)| (g - w).abs() < tol);
     let ev = E * V;
     assert!(
         close(&jacobi, [-ev / 2.0, 0.0, ev / 2.0]),

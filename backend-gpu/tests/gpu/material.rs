@@ -176,9 +176,8 @@ fn friction_agrees_with_cpu_on_every_collider() {
 /// (masses 1 and 2, ±2 m/s, contact normals 0°–37° off the motion) high up,
 /// and four particles dropped 0.5 m onto a plane tilted by 20° (first
 /// contact after ≈ 0.3 s, approach 3 m/s ≫ the threshold 2·g·h).
-/// Every particle has at most one contact at a time, where the GPU's
-/// restitution gather and the reference's serial pass are the same
-/// arithmetic.
+/// Every particle has at most one contact at a time (the gather and the
+/// Gauss–Seidel sweep would agree here too).
 fn collisions(st: GridStrategy, m: Material) -> Scene {
     let mut b = SceneBuilder::new();
     let r = 0.25;
@@ -233,6 +232,48 @@ fn friction_and_restitution_agree_with_cpu_on_collisions() {
             let name = format!("collisions, {st:?}, {what}");
             agree_and_twin(&name, &s, &twin, 30, TOL_CHAIN);
         }
+    }
+}
+
+/// Simultaneous contacts, where the Jacobi order's restitution is the
+/// gather of docs/MODEL.md §3.3 (E12d) on both backends: five rows of three
+/// particles high up (masses 1, 2, 0.5), the outer two at ±2 m/s towards
+/// the middle one at rest, equal gaps, so both contacts of the middle one
+/// form in the same substep (rows 1–4 offset sideways: oblique normals);
+/// and restitution on the settling granular box, many contacts a particle.
+fn restitution_gather_agrees_with_cpu_on_simultaneous_contacts() {
+    let bounce = Material {
+        restitution: 0.5,
+        ..Material::default()
+    };
+    let rows = |st: GridStrategy, m: Material| {
+        let mut b = SceneBuilder::new();
+        let r = 0.25;
+        for k in 0..5 {
+            let z = 2.0 * k as f64;
+            let off = 0.05 * k as f64;
+            let a = b.particle(DVec3::new(-1.2, 3.0 + off, z), r, 1.0);
+            b.particle(DVec3::new(0.0, 3.0, z), r, 0.5);
+            let c = b.particle(DVec3::new(1.2, 3.0 - off, z), r, 2.0);
+            b.velocity(a, DVec3::new(2.0, 0.0, 0.0));
+            b.velocity(c, DVec3::new(-2.0, 0.0, 0.0));
+        }
+        b.collisions(st);
+        b.material(m);
+        let s = b.solver();
+        s.order = particula_core::Order::Jacobi;
+        s.substeps = Some(4);
+        s.iterations = Some(2);
+        b.build()
+    };
+    for st in GridStrategy::ALL {
+        let (s, twin) = (rows(st, bounce), rows(st, Material::default()));
+        agree_and_twin(&format!("rows of three, {st:?}, restitution"), &s, &twin, 30, TOL_CHAIN);
+        let mut s = with(scenes::granular_box(500, st), bounce);
+        s.solver.order = particula_core::Order::Jacobi;
+        let twin = with(s.clone(), Material::default());
+        let name = format!("granular_box(500, {st:?}), restitution");
+        agree_and_twin(&name, &s, &twin, 20, TOL_GRANULAR);
     }
 }
 
@@ -347,6 +388,10 @@ pub(crate) const TESTS: &[(&str, fn())] = &[
     (
         "friction_and_restitution_agree_with_cpu_on_collisions",
         friction_and_restitution_agree_with_cpu_on_collisions,
+    ),
+    (
+        "restitution_gather_agrees_with_cpu_on_simultaneous_contacts",
+        restitution_gather_agrees_with_cpu_on_simultaneous_contacts,
     ),
     (
         "friction_keeps_the_momentum_of_a_jacobi_pass",

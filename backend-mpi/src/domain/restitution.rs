@@ -8,15 +8,10 @@
 //! (`ghost_disp`), so no field is added to the records.
 
 use super::Dom;
-use crate::threads::Runs;
 use super::Wire;
+use crate::threads::Runs;
 use particula_core::restitution::Restitution;
 use particula_core::{Plan, Stage, Stages, Vector};
-
-/// Set (to anything), the ghosts' predicted displacements are zero: the
-/// regression the restitution cases of `tests/ranks.rs` must catch. Not
-/// for use.
-pub const DEGRADE_GHOST_PREDICTED: &str = "PARTICULA_MPI_DEGRADE_GHOST_PREDICTED";
 
 /// The stage's data on a rank: core's buffers (sized by the local slots
 /// at each substep) and whether the degraded twin is on.
@@ -33,7 +28,7 @@ impl<R: Wire> RankRestitution<R> {
         stage.predicted = Vec::new();
         Some(RankRestitution {
             stage,
-            degrade: std::env::var_os(DEGRADE_GHOST_PREDICTED).is_some(),
+            degrade: std::env::var_os(crate::DEGRADE_GHOST_PREDICTED).is_some(),
         })
     }
 

@@ -50,10 +50,19 @@ pub(super) fn rebound_scene() -> Scene {
 ///   step dt misses the apex by at most ½·g·dt². Together
 ///   (e² + e)·v·h + ½·g·dt² + g·h² ≈ 0.015 m on 0.25 m: e⁴·h (restitution
 ///   applied twice) or e·h would fail, as the twin (e = 0: no rebound) does.
-///   Restitution's correction 20 % weaker (restitution×0.8) rebounds at
-///   most at 0.8·e·v: apex ≤ (0.8·e)²·h = 0.16 m, at least 0.09 m off, six
-///   times the bound (measured 0.049 m: the weakened stage leaves part of
-///   the approach, which the next substep's stage sees again).
+///   Restitution's correction 20 % weaker (restitution×0.8: the stage's
+///   change Δ of (E12c) times 0.8) leaves the normal displacement at
+///   v + 0.8·(−e·v̄ − v) = 0.8·e·|v̄| − 0.2·y₀, where v̄ is the impact
+///   substep's predicted displacement and v = −y₀ what the plane's
+///   projection left of it (y₀: the height of the lowest point at the
+///   substep's start, 0 ≤ y₀ < |v̄|). So it rebounds at
+///   (0.8·e·|v̄| − 0.2·y₀)/h, between (0.8·e − 0.2)·v and 0.8·e·v: apex
+///   between (0.8e − 0.2)²·h = 0.04 m and (0.8·e)²·h = 0.16 m, at least
+///   0.09 m off, six times the bound. Here the discrete fall (Verlet from
+///   rest, h = 1/240 s) reaches the plane in substep 108 with
+///   |v̄|/h = 4.4145 m/s and y₀ = 0.866·|v̄|, so the rebound is
+///   1.0010 m/s and the apex 0.0490 m — what is measured (0.049 m); the
+///   correct stage gives 2.2072 m/s (e·|v̄|/h), apex 0.2437 m.
 /// * Head-on pair (masses 1 and 3, ±2 m/s, no force along x): the relative
 ///   normal speed after is e times the approach, split by inverse mass, so
 ///   v₁ = v_cm − e·u·m₂/(m₁+m₂) = −2.5 m/s and v₂ = −0.5 m/s, with
