@@ -19,14 +19,6 @@ fn select(name: &str, kernel: particula_core::contact::Kernel) {
     assert_eq!(particula_core::contact::Kernel::from_env(), kernel);
 }
 
-fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
-}
-
 /// A random cloud of spheres of several radii and masses, with gravity,
 /// overlapping at the start (per-particle radii).
 fn mixed_pile(n: u32) -> Scene {

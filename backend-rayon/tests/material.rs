@@ -110,14 +110,68 @@ fn all_zero_material_is_the_frictionless_model_bit_for_bit() {
     }
 }
 
+/// The cluster ([`cluster`]) with material `m`, 30 steps on the serial
+/// backend: asserts its momentum is kept, |ΔP| ≤ 1e-5·Σ m|v| (f32 rounding
+/// of x, d and w, as in the conformance `momentum_jacobi`), and returns
+/// its kinetic energy at the end, and that of the same run with no material.
+fn cluster_keeps_momentum(m: Material) -> (f64, f64) {
+    let s = cluster(m);
+    let p = plan(&s);
+    let (x0, d0, _) = run::<CpuBackend>(&p, 0);
+    let (x1, d1, _) = run::<CpuBackend>(&p, 30);
+    let m0 = measure(&p, &x0, &d0).unwrap();
+    let m1 = measure(&p, &x1, &d1).unwrap();
+    let scale: f64 = (0..s.len())
+        .map(|i| s.particles.velocities[i].length() / s.particles.inv_mass.get(i))
+        .sum();
+    let dp = (m1.momentum - m0.momentum).length();
+    assert!(
+        dp <= 1e-5 * scale,
+        "{m:?}: |ΔP| = {dp:e}, bound {:e}",
+        1e-5 * scale
+    );
+    let mut plain = s.clone();
+    plain.material = Material::default();
+    let pp = plan(&plain);
+    let (xs, ds, _) = run::<CpuBackend>(&pp, 30);
+    (m1.kinetic, measure(&pp, &xs, &ds).unwrap().kinetic)
+}
+
 /// Jacobi friction with averaging splits every pair's correction by
 /// inverse mass and scales both sides by the shared divisor (E15), so a
 /// dense cluster of unequal masses with no gravity and no colliders keeps
-/// its momentum: |ΔP| ≤ 1e-5·Σ m|v| (f32 rounding of x, d and w, as in the
-/// conformance `momentum_jacobi`); and it ends with less kinetic energy
-/// than the same run without friction.
+/// its momentum; and it ends with less kinetic energy than the same run
+/// without friction.
 #[test]
 fn jacobi_friction_keeps_momentum() {
+    let (rough, smooth) = cluster_keeps_momentum(Material::default().with_friction(0.5));
+    assert!(
+        rough < smooth,
+        "kinetic energy with friction {rough} J, without {smooth} J"
+    );
+}
+
+/// Jacobi restitution (the gather, docs/MODEL.md §3.3 (E12d)): each pair's
+/// two sides cancel bit for bit, so the cluster — many contacts a particle
+/// at once, no gravity (threshold 0: every approach bounces) — keeps its
+/// momentum within the same rounding; and e = 0.8 does bounce: more
+/// kinetic energy at the end than the inelastic run.
+#[test]
+fn jacobi_restitution_keeps_momentum() {
+    let (bouncy, dull) = cluster_keeps_momentum(Material {
+        restitution: 0.8,
+        ..Material::default()
+    });
+    assert!(
+        bouncy > dull,
+        "kinetic energy with e = 0.8 {bouncy} J, inelastic {dull} J"
+    );
+}
+
+/// A dense cluster of 6³ particles of inverse masses 1, 2, 3, spaced 1.05
+/// (radius 0.5) with velocities of a few m/s in every direction, no
+/// gravity, sorted cells, Jacobi with averaging, material `m`.
+fn cluster(m: Material) -> Scene {
     let mut b = SceneBuilder::new();
     let mut k = 0u32;
     for i in 0..6 {
@@ -137,36 +191,10 @@ fn jacobi_friction_keeps_momentum() {
     }
     b.gravity(DVec3::ZERO);
     b.collisions(GridStrategy::SortedCells);
-    b.material(Material::default().with_friction(0.5));
+    b.material(m);
     b.solver().order = Order::Jacobi;
     b.solver().averaging = true;
-    let s = b.build();
-    let p = plan(&s);
-    let (x0, d0, _) = run::<CpuBackend>(&p, 0);
-    let (x1, d1, _) = run::<CpuBackend>(&p, 30);
-    let m0 = measure(&p, &x0, &d0).unwrap();
-    let m1 = measure(&p, &x1, &d1).unwrap();
-    let scale: f64 = (0..s.len())
-        .map(|i| s.particles.velocities[i].length() / s.particles.inv_mass.get(i))
-        .sum();
-    let dp = (m1.momentum - m0.momentum).length();
-    assert!(
-        dp <= 1e-5 * scale,
-        "|ΔP| = {dp:e}, bound {:e}",
-        1e-5 * scale
-    );
-    // Friction removes energy that the frictionless (inelastic) run keeps.
-    let mut smooth = s.clone();
-    smooth.material = Material::default();
-    let ps = plan(&smooth);
-    let (xs, ds, _) = run::<CpuBackend>(&ps, 30);
-    let ms = measure(&ps, &xs, &ds).unwrap();
-    assert!(
-        m1.kinetic < ms.kinetic,
-        "kinetic energy with friction {} J, without {} J",
-        m1.kinetic,
-        ms.kinetic
-    );
+    b.build()
 }
 
 /// Every order of the serial backend gives the Coulomb answer of the

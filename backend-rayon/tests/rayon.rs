@@ -153,14 +153,6 @@ fn coloured_bars_converge_between_jacobi_and_gauss_seidel() {
     }
 }
 
-fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
-}
-
 #[test]
 fn bit_identical_for_1_2_and_8_threads_and_run_to_run() {
     for strategy in GridStrategy::ALL {

@@ -189,32 +189,12 @@ impl<R: Real> Restitution<R> {
         range: Range<usize>,
         out: &mut [R::V],
     ) {
-        let State {
-            x,
-            disp: d,
-            radius,
-            inv_mass,
-            ..
-        } = state;
-        let p = &self.predicted;
-        let id = |k: usize| user_of.map_or(k as u32, |u| u[k]);
         for (o, i) in out.iter_mut().zip(range) {
-            let wi = inv_mass.get(i);
+            let wi = state.inv_mass.get(i);
             let mut sum = R::V::ZERO;
             if wi > R::ZERO {
-                let (xi, ri) = (self.predicted_x(x, d, i), radius.get(i));
                 grid.for_each_candidate(i, |j| {
-                    let ws = wi + inv_mass.get(j);
-                    let rest = ri + radius.get(j);
-                    let delta = self.predicted_x(x, d, j) - xi;
-                    if ws <= R::ZERO || delta.length_squared() >= rest * rest {
-                        return;
-                    }
-                    let (n, _) = normal_or_fallback(x[j] - x[i], id(i), id(j));
-                    let before = (p[j] - p[i]).dot(n);
-                    let after = (d[j] - d[i]).dot(n);
-                    let c = restitution_change(before, after, self.e, self.threshold) / ws;
-                    if c != R::ZERO {
+                    if let Some((n, c)) = self.pair_change(state, user_of, i, j) {
                         sum -= n * (wi * c);
                     }
                 });
@@ -223,13 +203,19 @@ impl<R: Real> Restitution<R> {
         }
     }
 
-    /// Contacts in the Gauss–Seidel order: pairs overlapping at their
-    /// predicted positions, in the grid's pair order, the relative normal
-    /// displacement `(d_b − d_a)·n` set to `−e·(p_b − p_a)·n` (p the
-    /// predicted displacements), the change split by inverse mass as in
-    /// (E10), so momentum is kept; each change is read by the next pair.
-    fn sweep(&self, grid: &Grid<R>, state: &mut State<R>, user_of: Option<&[u32]>) {
-        let id = |k: usize| user_of.map_or(k as u32, |u| u[k]);
+    /// The change of pair (a, b) if the prediction violated it and it
+    /// bounces: the unit normal n from a to b at the current centres and
+    /// `c = Δ/(w_a + w_b)` of (E12c) (not zero), from the displacements in
+    /// `state` and the predicted ones. (b, a) gives −n and the same c, bit
+    /// for bit: every operand is mirrored exactly.
+    #[inline]
+    fn pair_change(
+        &self,
+        state: &State<R>,
+        user_of: Option<&[u32]>,
+        a: usize,
+        b: usize,
+    ) -> Option<(R::V, R)> {
         let State {
             x,
             disp: d,
@@ -238,21 +224,31 @@ impl<R: Real> Restitution<R> {
             ..
         } = state;
         let p = &self.predicted;
+        let ws = inv_mass.get(a) + inv_mass.get(b);
+        let rest = radius.get(a) + radius.get(b);
+        let delta = self.predicted_x(x, d, b) - self.predicted_x(x, d, a);
+        if ws <= R::ZERO || delta.length_squared() >= rest * rest {
+            return None;
+        }
+        let id = |k: usize| user_of.map_or(k as u32, |u| u[k]);
+        let (n, _) = normal_or_fallback(x[b] - x[a], id(a), id(b));
+        let before = (p[b] - p[a]).dot(n);
+        let after = (d[b] - d[a]).dot(n);
+        let c = restitution_change(before, after, self.e, self.threshold) / ws;
+        (c != R::ZERO).then_some((n, c))
+    }
+
+    /// Contacts in the Gauss–Seidel order: pairs overlapping at their
+    /// predicted positions, in the grid's pair order, the relative normal
+    /// displacement `(d_b − d_a)·n` set to `−e·(p_b − p_a)·n` (p the
+    /// predicted displacements), the change split by inverse mass as in
+    /// (E10), so momentum is kept; each change is read by the next pair.
+    fn sweep(&self, grid: &Grid<R>, state: &mut State<R>, user_of: Option<&[u32]>) {
         grid.for_each_pair(|a, b| {
-            let (wa, wb) = (inv_mass.get(a), inv_mass.get(b));
-            let ws = wa + wb;
-            let rest = radius.get(a) + radius.get(b);
-            let delta = self.predicted_x(x, d, b) - self.predicted_x(x, d, a);
-            if ws <= R::ZERO || delta.length_squared() >= rest * rest {
-                return;
-            }
-            let (n, _) = normal_or_fallback(x[b] - x[a], id(a), id(b));
-            let before = (p[b] - p[a]).dot(n);
-            let after = (d[b] - d[a]).dot(n);
-            let c = restitution_change(before, after, self.e, self.threshold) / ws;
-            if c != R::ZERO {
-                d[a] -= n * (wa * c);
-                d[b] += n * (wb * c);
+            if let Some((n, c)) = self.pair_change(state, user_of, a, b) {
+                let (wa, wb) = (state.inv_mass.get(a), state.inv_mass.get(b));
+                state.disp[a] -= n * (wa * c);
+                state.disp[b] += n * (wb * c);
             }
         });
     }

@@ -202,6 +202,12 @@ fn collisions(st: GridStrategy, m: Material) -> Scene {
         point: DVec3::ZERO,
         normal: n,
     });
+    isolated(b, st, m)
+}
+
+/// The collision scenes' settings: grid `st`, material `m`, Jacobi,
+/// 4 substeps × 2 iterations.
+fn isolated(mut b: SceneBuilder, st: GridStrategy, m: Material) -> Scene {
     b.collisions(st);
     b.material(m);
     let s = b.solver();
@@ -258,17 +264,17 @@ fn restitution_gather_agrees_with_cpu_on_simultaneous_contacts() {
             b.velocity(a, DVec3::new(2.0, 0.0, 0.0));
             b.velocity(c, DVec3::new(-2.0, 0.0, 0.0));
         }
-        b.collisions(st);
-        b.material(m);
-        let s = b.solver();
-        s.order = particula_core::Order::Jacobi;
-        s.substeps = Some(4);
-        s.iterations = Some(2);
-        b.build()
+        isolated(b, st, m)
     };
     for st in GridStrategy::ALL {
         let (s, twin) = (rows(st, bounce), rows(st, Material::default()));
-        agree_and_twin(&format!("rows of three, {st:?}, restitution"), &s, &twin, 30, TOL_CHAIN);
+        agree_and_twin(
+            &format!("rows of three, {st:?}, restitution"),
+            &s,
+            &twin,
+            30,
+            TOL_CHAIN,
+        );
         let mut s = with(scenes::granular_box(500, st), bounce);
         s.solver.order = particula_core::Order::Jacobi;
         let twin = with(s.clone(), Material::default());

@@ -3,3 +3,13 @@
 
 #[allow(unused_imports)]
 pub use particula_testkit::{max_diff, plan, read, run, same_bits};
+
+/// Runs `f` on a rayon pool of `threads` threads.
+#[allow(dead_code)]
+pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
