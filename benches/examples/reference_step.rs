@@ -1,0 +1,771 @@
+//! A hand-written reference of particula's granular-box step, timed side by
+//! side with particula's rayon and cpu backends: the measuring stick of
+//! the contact work (docs/MODEL.md §5.4).
+//!
+//! The scene is [`particula_core::scenes::granular_box`] (the contacts
+//! bench's builder: radius 0.5, unit inverse mass, 60 Hz, 4 substeps,
+//! Jacobi with shared-divisor averaging, ω = 1, f32) with damping
+//! 0.999 per substep (δ = 0.999⁴ per step, docs/MODEL.md (E5)). The
+//! reference computes the same model — (E4) integration, the Jacobi
+//! contact gather (E13)–(E15) with c_i recounted every pass, then the box
+//! clamp of §6.3, k times per substep — but written for this machine:
+//!
+//! - structure of arrays (x, y, z and the displacement apart), counting-
+//!   sorted by cell each substep (cell edge 2r, x fastest), an empty
+//!   padding layer round the grid so no neighbour index needs a test;
+//! - merged rows: every particle is also stored (as entries) in the three
+//!   merged rows (y − 1, z), (y, z), (y + 1, z), each interleaving, x by x,
+//!   the cells (x, y − 1), (x, y), (x, y + 1); a particle's 27 neighbour
+//!   cells are then 3 contiguous entry ranges;
+//! - 8 lanes at a time with a mask for a range's tail (entries padded by
+//!   8), one partial sum per lane reduced once per particle;
+//! - 1/L from an inverse square root refined by Newton steps to f32
+//!   rounding (AVX2 `rsqrtps`, 12 bits, plus one step; the portable code
+//!   starts from the bit-level estimate and takes three), one per pair;
+//! - two passes per iteration: the counts, written straight into the
+//!   entries of the particle; the gather with the box clamp fused,
+//!   writing the new positions into a second set of entries (a double
+//!   buffer), so no fill pass and no candidate list;
+//! - the rayon pool's threads (`RAYON_NUM_THREADS=2` on the 2-core
+//!   machine), one piece per thread per pass.
+//!
+//! It skips what the granular box does not need: per-particle radii and
+//! masses, pinned particles, coincident centres (a pair closer than
+//! 10⁻¹⁵ m contributes nothing), friction, restitution, the depenetration
+//! limit. Its results agree with particula's in distribution, not bits
+//! (other rounding: rsqrt, a different visit order; at k = 1 the pile sits
+//! on plain Jacobi's stability edge, docs/MODEL.md §4.3, so compare k ≥ 2).
+//!
+//! Prints one Markdown table: ms/step of a settled window (the last
+//! `REF_TIMED` of `REF_STEPS` steps, default 100 of 300), max penetration
+//! (overlap / r, [`particula_core::measure`] on each end state) and mean
+//! speed |d|/h.
+//!
+//! ```text
+//! RAYON_NUM_THREADS=2 cargo run --release -p particula-benches --example reference_step
+//! ```
+//!
+//! Knobs: `REF_N` (sizes, default `10000,50000`), `REF_K` (default
+//! `1,2,4`), `REF_STEPS`, `REF_TIMED`, `REF_RUN` (which columns, default
+//! `rayon,cpu,reference`), `REF_ISA=portable` (the portable lanes on an
+//! AVX2 machine).
+
+use particula_core::glam::DVec3;
+use particula_core::{measure, scenes, Attribute, Backend, Collider, GridStrategy, Plan, Side};
+use particula_cpu::CpuBackend;
+use particula_rayon::RayonBackend;
+use rayon::prelude::*;
+use std::ops::Range;
+use std::time::Instant;
+
+/// Lanes per chunk (one AVX2 register of f32).
+const L: usize = 8;
+/// No entry (a particle in the first or last interior cell row has no
+/// entry in the merged row beyond it).
+const NONE: u32 = u32::MAX;
+
+/// A raw pointer a pass shares between threads: every element it writes
+/// through belongs to exactly one particle of exactly one piece.
+#[derive(Clone, Copy)]
+struct Shared<T>(*mut T);
+unsafe impl<T> Send for Shared<T> {}
+unsafe impl<T> Sync for Shared<T> {}
+impl<T> Shared<T> {
+    fn of(v: &mut [T]) -> Self {
+        Shared(v.as_mut_ptr())
+    }
+    /// # Safety
+    /// `i` in bounds, and no other thread touches element `i` in this pass.
+    #[inline(always)]
+    unsafe fn write(self, i: usize, v: T) {
+        unsafe { self.0.add(i).write(v) }
+    }
+    /// # Safety
+    /// As [`Shared::write`].
+    #[inline(always)]
+    unsafe fn read(self, i: usize) -> T {
+        unsafe { self.0.add(i).read() }
+    }
+}
+
+/// One set of entries: SoA positions (padded by [`L`]).
+#[derive(Default)]
+struct Entries {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+}
+
+/// The reference's state, in cell order.
+struct Reference {
+    r: f32,
+    damp: f32,
+    g_h2: [f32; 3],
+    /// The box clamp: min + r and max − r per axis.
+    lo: [f32; 3],
+    hi: [f32; 3],
+    portable: bool,
+    x: [Vec<f32>; 3],
+    d: [Vec<f32>; 3],
+    id: Vec<u32>,
+    // sort scratch
+    key: Vec<u32>,
+    xs: [Vec<f32>; 3],
+    ds: [Vec<f32>; 3],
+    ids: Vec<u32>,
+    cstart: Vec<u32>,
+    mstart: Vec<u32>,
+    /// Per slot: its 3 entry indices ([`NONE`]: none) and its 3 ranges.
+    ent: Vec<[u32; 3]>,
+    rng: Vec<[(u32, u32); 3]>,
+    /// Entry → slot (padding: [`NONE`]).
+    eslot: Vec<u32>,
+    /// Per entry: 0.5 / max(c, 1) of its particle (the shared divisor's
+    /// half, (E14) with w = 1, ω = 1).
+    ec: Vec<f32>,
+    hslot: Vec<f32>,
+    cur: Entries,
+    next: Entries,
+}
+
+impl Reference {
+    fn new(plan: &Plan, portable: bool) -> Result<Self, String> {
+        let s = plan.scene();
+        let (Attribute::Uniform(r), Attribute::Uniform(w)) =
+            (&s.particles.radius, &s.particles.inv_mass)
+        else {
+            return Err("reference: particles.radius and inv_mass must be uniform".into());
+        };
+        if *w != 1.0 || !s.solver.averaging || s.solver.omega != 1.0 {
+            return Err(format!(
+                "reference: needs inv_mass 1, averaging, omega 1 (got {w}, {}, {})",
+                s.solver.averaging, s.solver.omega
+            ));
+        }
+        let [Collider::Box {
+            min,
+            max,
+            side: Side::Inside,
+        }] = s.colliders.as_slice()
+        else {
+            return Err("reference: colliders must be one box, inside".into());
+        };
+        let h = plan.h();
+        let g = s.forces.gravity * h * h;
+        let n = plan.len();
+        let p = &s.particles.positions;
+        let r = *r as f32;
+        let v = |f: fn(DVec3) -> f64| p.iter().map(|q| f(*q) as f32).collect::<Vec<_>>();
+        let lo = [min.x as f32 + r, min.y as f32 + r, min.z as f32 + r];
+        let hi = [max.x as f32 - r, max.y as f32 - r, max.z as f32 - r];
+        Ok(Reference {
+            r,
+            damp: s.forces.damping_per_substep(plan.substeps()) as f32,
+            g_h2: [g.x as f32, g.y as f32, g.z as f32],
+            lo,
+            hi,
+            portable,
+            x: [v(|q| q.x), v(|q| q.y), v(|q| q.z)],
+            d: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            id: (0..n as u32).collect(),
+            key: vec![0; n],
+            xs: Default::default(),
+            ds: Default::default(),
+            ids: vec![0; n],
+            cstart: Vec::new(),
+            mstart: Vec::new(),
+            ent: vec![[NONE; 3]; n],
+            rng: vec![[(0, 0); 3]; n],
+            eslot: Vec::new(),
+            ec: Vec::new(),
+            hslot: vec![0.0; n],
+            cur: Entries::default(),
+            next: Entries::default(),
+        })
+    }
+
+    fn n(&self) -> usize {
+        self.id.len()
+    }
+
+    fn step(&mut self, substeps: u32, k: u32) {
+        for _ in 0..substeps {
+            self.integrate();
+            self.sort_and_rows();
+            for _ in 0..k {
+                self.count();
+                self.gather();
+                std::mem::swap(&mut self.cur, &mut self.next);
+            }
+        }
+    }
+
+    /// (E4): d ← δ_h·d + g·h², x ← x + d, in parallel pieces.
+    fn integrate(&mut self) {
+        let (damp, g) = (self.damp, self.g_h2);
+        for a in 0..3 {
+            let ga = g[a];
+            let piece = pieces(self.n());
+            self.x[a]
+                .par_chunks_mut(piece)
+                .zip(self.d[a].par_chunks_mut(piece))
+                .for_each(|(x, d)| {
+                    for (x, d) in x.iter_mut().zip(d) {
+                        *d = *d * damp + ga;
+                        *x += *d;
+                    }
+                });
+        }
+    }
+
+    /// Counting sort by cell (edge 2r over the particles' bounding box, a
+    /// padding layer round it), the merged-row offsets, every particle's
+    /// entries and ranges.
+    fn sort_and_rows(&mut self) {
+        let n = self.n();
+        let cell = 2.0 * self.r;
+        let bb = |v: &[f32]| v.iter().fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        let (bx, by, bz) = (bb(&self.x[0]), bb(&self.x[1]), bb(&self.x[2]));
+        let org = [bx.0, by.0, bz.0];
+        let inv = 1.0 / cell;
+        // The same rounding as `cell_of` below, so the largest coordinate
+        // lands in the last interior cell.
+        let dim = |b: (f32, f32)| ((b.1 - b.0) * inv) as usize + 3;
+        let (nx, ny, nz) = (dim(bx), dim(by), dim(bz));
+        let cells = nx * ny * nz;
+        let (sx, sxy) = (nx, nx * ny);
+        let cell_of = |x: f32, y: f32, z: f32| {
+            let c = |v: f32, o: f32| ((v - o) * inv) as usize + 1;
+            c(x, org[0]) + sx * c(y, org[1]) + sxy * c(z, org[2])
+        };
+        self.cstart.clear();
+        self.cstart.resize(cells + 2, 0);
+        for i in 0..n {
+            let c = cell_of(self.x[0][i], self.x[1][i], self.x[2][i]);
+            self.key[i] = c as u32;
+            self.cstart[c + 2] += 1;
+        }
+        for c in 1..cells + 2 {
+            self.cstart[c] += self.cstart[c - 1];
+        }
+        // cstart[c + 1] is the write cursor of cell c; after the scatter,
+        // cstart[c] is its start and cstart[c + 1] its end.
+        for a in 0..3 {
+            self.xs[a].resize(n, 0.0);
+            self.ds[a].resize(n, 0.0);
+        }
+        for i in 0..n {
+            let c = self.key[i] as usize;
+            let t = self.cstart[c + 1] as usize;
+            self.cstart[c + 1] += 1;
+            for a in 0..3 {
+                self.xs[a][t] = self.x[a][i];
+                self.ds[a][t] = self.d[a][i];
+            }
+            self.ids[t] = self.id[i];
+        }
+        std::mem::swap(&mut self.x, &mut self.xs);
+        std::mem::swap(&mut self.d, &mut self.ds);
+        std::mem::swap(&mut self.id, &mut self.ids);
+        let cs = &self.cstart;
+        let count = |c: usize| (cs[c + 1] - cs[c]) as usize;
+        // Block (x, y, z) of merged row (y, z): cells (x, y − 1), (x, y),
+        // (x, y + 1); only interior (y, z) rows are read.
+        self.mstart.clear();
+        self.mstart.resize(cells + 1, 0);
+        let mut m = 0usize;
+        for z in 0..nz {
+            for y in 0..ny {
+                for x in 0..nx {
+                    let c = x + sx * y + sxy * z;
+                    self.mstart[c] = m as u32;
+                    let interior = (1..ny - 1).contains(&y) && (1..nz - 1).contains(&z);
+                    if interior {
+                        m += count(c - sx) + count(c) + count(c + sx);
+                    }
+                }
+            }
+        }
+        self.mstart[cells] = m as u32;
+        let len = m + L;
+        for e in [&mut self.cur, &mut self.next] {
+            for v in [&mut e.x, &mut e.y, &mut e.z] {
+                v.clear();
+                v.resize(len, 0.0);
+            }
+        }
+        self.eslot.clear();
+        self.eslot.resize(len, NONE);
+        self.ec.clear();
+        self.ec.resize(len, 0.0);
+        let ms = &self.mstart;
+        for c in 0..cells {
+            let (c0, c1) = (cs[c] as usize, cs[c + 1] as usize);
+            if c0 == c1 {
+                continue;
+            }
+            let y = (c / sx) % ny;
+            // The three blocks holding cell c, and c's offset in each.
+            let block = [
+                (y > 1).then(|| ms[c - sx] as usize + count(c - 2 * sx) + count(c - sx)),
+                Some(ms[c] as usize + count(c - sx)),
+                (y + 2 < ny).then(|| ms[c + sx] as usize),
+            ];
+            for (k, i) in (c0..c1).enumerate() {
+                let mut ent = [NONE; 3];
+                for (e, b) in ent.iter_mut().zip(block) {
+                    if let Some(b) = b {
+                        let e0 = b + k;
+                        *e = e0 as u32;
+                        self.cur.x[e0] = self.x[0][i];
+                        self.cur.y[e0] = self.x[1][i];
+                        self.cur.z[e0] = self.x[2][i];
+                        self.eslot[e0] = i as u32;
+                    }
+                }
+                self.ent[i] = ent;
+                let r = |dz: isize| {
+                    let c = (c as isize + dz * sxy as isize) as usize;
+                    (ms[c - 1], ms[c + 2])
+                };
+                self.rng[i] = [r(-1), r(0), r(1)];
+            }
+        }
+    }
+
+    /// c_i per slot (E14), written as 0.5 / max(c_i, 1) into the slot's
+    /// entries.
+    fn count(&mut self) {
+        let n = self.n();
+        let (ec, hs) = (Shared::of(&mut self.ec), Shared::of(&mut self.hslot));
+        let this = &*self;
+        let run = |r: Range<usize>| {
+            #[cfg(target_arch = "x86_64")]
+            if !this.portable && is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked above); `count_body`'s
+                // writes are the own slots' entries.
+                return unsafe { count_avx2(this, r, ec, hs) };
+            }
+            count_body(this, r, ec, hs)
+        };
+        (0..threads()).into_par_iter().for_each(|t| run(piece(n, t)));
+    }
+
+    /// The Jacobi gather (E13)/(E15) with the box clamp (§6.3) fused:
+    /// reads `cur`, writes the own slots and their `next` entries.
+    fn gather(&mut self) {
+        let n = self.n();
+        let out = Out {
+            x: [0, 1, 2].map(|a| Shared::of(&mut self.x[a])),
+            d: [0, 1, 2].map(|a| Shared::of(&mut self.d[a])),
+            e: [
+                Shared::of(&mut self.next.x),
+                Shared::of(&mut self.next.y),
+                Shared::of(&mut self.next.z),
+            ],
+        };
+        let this = &*self;
+        let run = |r: Range<usize>| {
+            #[cfg(target_arch = "x86_64")]
+            if !this.portable && is_x86_feature_detected!("avx2") {
+                // SAFETY: AVX2 checked; writes are the own slots and entries.
+                return unsafe { gather_avx2(this, r, out) };
+            }
+            gather_body(this, r, out, Newton3)
+        };
+        (0..threads()).into_par_iter().for_each(|t| run(piece(n, t)));
+    }
+
+    /// The state in user order (for [`measure`]).
+    fn read(&self) -> (Vec<DVec3>, Vec<DVec3>) {
+        let n = self.n();
+        let (mut x, mut d) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+        for i in 0..n {
+            let u = self.id[i] as usize;
+            let v = |a: &[Vec<f32>; 3]| DVec3::new(a[0][i] as f64, a[1][i] as f64, a[2][i] as f64);
+            x[u] = v(&self.x);
+            d[u] = v(&self.d);
+        }
+        (x, d)
+    }
+}
+
+fn threads() -> usize {
+    rayon::current_num_threads()
+}
+
+/// Slots per piece: one piece per thread.
+fn pieces(n: usize) -> usize {
+    n.div_ceil(threads()).max(1)
+}
+
+fn piece(n: usize, t: usize) -> Range<usize> {
+    let p = pieces(n);
+    (t * p).min(n)..((t + 1) * p).min(n)
+}
+
+#[derive(Clone, Copy)]
+struct Out {
+    x: [Shared<f32>; 3],
+    d: [Shared<f32>; 3],
+    e: [Shared<f32>; 3],
+}
+
+/// 8 lanes from entry `s` (entries are padded by [`L`]).
+#[inline(always)]
+fn at(v: &[f32], s: usize) -> &[f32; L] {
+    v[s..s + L].try_into().expect("padded entries")
+}
+
+#[inline(always)]
+fn at_u(v: &[u32], s: usize) -> &[u32; L] {
+    v[s..s + L].try_into().expect("padded entries")
+}
+
+#[inline(always)]
+fn count_body(p: &Reference, range: Range<usize>, ec: Shared<f32>, hs: Shared<f32>) {
+    let (ex, ey, ez, es) = (&p.cur.x[..], &p.cur.y[..], &p.cur.z[..], &p.eslot[..]);
+    let d2 = 4.0 * p.r * p.r;
+    for i in range {
+        let (xi, yi, zi, me) = (p.x[0][i], p.x[1][i], p.x[2][i], i as u32);
+        let mut c = [0u32; L];
+        for &(s0, s1) in &p.rng[i] {
+            let (mut s, s1) = (s0 as usize, s1 as usize);
+            while s < s1 {
+                let end = (s1 - s) as u32;
+                let (xj, yj, zj, sl) = (at(ex, s), at(ey, s), at(ez, s), at_u(es, s));
+                for l in 0..L {
+                    let (dx, dy, dz) = (xj[l] - xi, yj[l] - yi, zj[l] - zi);
+                    let l2 = dx * dx + dy * dy + dz * dz;
+                    c[l] += ((l as u32) < end) as u32 & (sl[l] != me) as u32 & (l2 < d2) as u32;
+                }
+                s += L;
+            }
+        }
+        let h = 0.5 / (c.iter().sum::<u32>().max(1) as f32);
+        // SAFETY: slot i and its entries belong to this piece only.
+        unsafe { write_own(p, i, hs, ec, h) };
+    }
+}
+
+/// An inverse square root of 8 lanes to f32 rounding.
+trait Rsqrt: Copy {
+    fn rsqrt(self, v: [f32; L]) -> [f32; L];
+}
+
+/// The bit-level estimate (relative error ≤ 3.5 %) and three Newton steps
+/// (e → 1.5e²: 1.8·10⁻³, 4.7·10⁻⁶, 3·10⁻¹¹, below f32's 6·10⁻⁸).
+#[derive(Clone, Copy)]
+struct Newton3;
+
+impl Rsqrt for Newton3 {
+    #[inline(always)]
+    fn rsqrt(self, v: [f32; L]) -> [f32; L] {
+        let mut y = v.map(|a| f32::from_bits(0x5f37_59df - (a.to_bits() >> 1)));
+        for _ in 0..3 {
+            for l in 0..L {
+                y[l] *= 1.5 - 0.5 * v[l] * y[l] * y[l];
+            }
+        }
+        y
+    }
+}
+
+#[inline(always)]
+fn gather_body<Q: Rsqrt>(p: &Reference, range: Range<usize>, out: Out, q: Q) {
+    let (ex, ey, ez, es, ec) = (&p.cur.x[..], &p.cur.y[..], &p.cur.z[..], &p.eslot[..], &p.ec[..]);
+    let (d2, two_r) = (4.0 * p.r * p.r, 2.0 * p.r);
+    // Closer than this: coincident, skipped (the reference's simplification).
+    const TINY: f32 = 1e-30;
+    for i in range {
+        // SAFETY: slot i belongs to this piece only (read, then written below).
+        let [xi, yi, zi] = out.x.map(|v| unsafe { v.read(i) });
+        let (me, hi) = (i as u32, p.hslot[i]);
+        let (mut sx, mut sy, mut sz) = ([0f32; L], [0f32; L], [0f32; L]);
+        for &(s0, s1) in &p.rng[i] {
+            let (mut s, s1) = (s0 as usize, s1 as usize);
+            while s < s1 {
+                let end = (s1 - s) as u32;
+                let (xj, yj, zj, sl, hj) = (at(ex, s), at(ey, s), at(ez, s), at_u(es, s), at(ec, s));
+                let (mut dx, mut dy, mut dz, mut l2) = ([0f32; L], [0f32; L], [0f32; L], [0f32; L]);
+                for l in 0..L {
+                    (dx[l], dy[l], dz[l]) = (xj[l] - xi, yj[l] - yi, zj[l] - zi);
+                    l2[l] = dx[l] * dx[l] + dy[l] * dy[l] + dz[l] * dz[l];
+                }
+                let inv = q.rsqrt(l2);
+                for l in 0..L {
+                    let touch = ((l as u32) < end) & (sl[l] != me) & (l2[l] < d2) & (l2[l] > TINY);
+                    // (E10) with (E14): (L − 2r)/L · ½/max(c_i, c_j).
+                    let f = (1.0 - two_r * inv[l]) * hi.min(hj[l]);
+                    let f = if touch { f } else { 0.0 };
+                    sx[l] += dx[l] * f;
+                    sy[l] += dy[l] * f;
+                    sz[l] += dz[l] * f;
+                }
+                s += L;
+            }
+        }
+        let red = |v: [f32; L]| ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
+        let c = [red(sx), red(sy), red(sz)];
+        // SAFETY: slot i and its entries are this piece's.
+        unsafe { finish(p, i, [xi, yi, zi], c, out) };
+    }
+}
+
+/// (E12) for slot `i` (old position `xi`, contact correction `c`), then
+/// the box clamp (§6.3), its correction into d too; writes the slot and
+/// its `next` entries.
+///
+/// # Safety
+/// Slot `i` and its entries belong to the calling piece only.
+#[inline(always)]
+unsafe fn finish(p: &Reference, i: usize, xi: [f32; 3], c: [f32; 3], out: Out) {
+    for a in 0..3 {
+        let x1 = xi[a] + c[a];
+        let x2 = x1.clamp(p.lo[a], p.hi[a]);
+        unsafe {
+            let d1 = out.d[a].read(i) + c[a];
+            out.d[a].write(i, d1 + (x2 - x1));
+            write_own(p, i, out.x[a], out.e[a], x2);
+        }
+    }
+}
+
+/// The own slots' entries and slot value of a per-particle result.
+///
+/// # Safety
+/// Slot `i` and its entries belong to the calling piece only.
+#[inline(always)]
+unsafe fn write_own(p: &Reference, i: usize, slot: Shared<f32>, entries: Shared<f32>, v: f32) {
+    unsafe {
+        slot.write(i, v);
+        for &e in &p.ent[i] {
+            if e != NONE {
+                entries.write(e as usize, v);
+            }
+        }
+    }
+}
+
+/// [`count_body`] in AVX2 intrinsics: the tail, self and overlap masks as
+/// integer lanes, counted by subtracting the all-ones masks.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn count_avx2(p: &Reference, range: Range<usize>, ec: Shared<f32>, hs: Shared<f32>) {
+    use std::arch::x86_64::*;
+    let (ex, ey, ez, es) = (&p.cur.x[..], &p.cur.y[..], &p.cur.z[..], &p.eslot[..]);
+    let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let d2 = _mm256_set1_ps(4.0 * p.r * p.r);
+    for i in range {
+        let (xi, yi, zi) = (_mm256_set1_ps(p.x[0][i]), _mm256_set1_ps(p.x[1][i]), _mm256_set1_ps(p.x[2][i]));
+        let me = _mm256_set1_epi32(i as i32);
+        let mut c = _mm256_setzero_si256();
+        for &(s0, s1) in &p.rng[i] {
+            let (mut s, s1) = (s0 as usize, s1 as usize);
+            while s < s1 {
+                // SAFETY: s < s1 <= entries − L (padded), so 8 lanes fit.
+                unsafe {
+                    let inside = _mm256_cmpgt_epi32(_mm256_set1_epi32((s1 - s) as i32), iota);
+                    let sl = _mm256_loadu_si256(es.as_ptr().add(s) as *const __m256i);
+                    let cand = _mm256_andnot_si256(_mm256_cmpeq_epi32(sl, me), inside);
+                    let dx = _mm256_sub_ps(_mm256_loadu_ps(ex.as_ptr().add(s)), xi);
+                    let dy = _mm256_sub_ps(_mm256_loadu_ps(ey.as_ptr().add(s)), yi);
+                    let dz = _mm256_sub_ps(_mm256_loadu_ps(ez.as_ptr().add(s)), zi);
+                    let l2 = _mm256_add_ps(
+                        _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                        _mm256_mul_ps(dz, dz),
+                    );
+                    let hit = _mm256_and_si256(cand, _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LT_OQ>(l2, d2)));
+                    c = _mm256_sub_epi32(c, hit);
+                }
+                s += L;
+            }
+        }
+        let mut v = [0i32; L];
+        // SAFETY: 8 i32.
+        unsafe { _mm256_storeu_si256(v.as_mut_ptr() as *mut __m256i, c) };
+        let h = 0.5 / (v.iter().sum::<i32>().max(1) as f32);
+        // SAFETY: slot i and its entries are this piece's.
+        unsafe { write_own(p, i, hs, ec, h) };
+    }
+}
+
+/// [`gather_body`] in AVX2 intrinsics, 1/L from `rsqrtps` (relative
+/// error ≤ 1.5·2⁻¹²) and one Newton step (→ 3.4·10⁻⁸, f32 rounding).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn gather_avx2(p: &Reference, range: Range<usize>, out: Out) {
+    use std::arch::x86_64::*;
+    let (ex, ey, ez, es, ec) = (&p.cur.x[..], &p.cur.y[..], &p.cur.z[..], &p.eslot[..], &p.ec[..]);
+    let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let d2 = _mm256_set1_ps(4.0 * p.r * p.r);
+    let two_r = _mm256_set1_ps(2.0 * p.r);
+    let tiny = _mm256_set1_ps(1e-30);
+    let (one, half, three_halves) = (_mm256_set1_ps(1.0), _mm256_set1_ps(0.5), _mm256_set1_ps(1.5));
+    for i in range {
+        // SAFETY: slot i belongs to this piece only (read, then written).
+        let xs = out.x.map(|v| unsafe { v.read(i) });
+        let (xi, yi, zi) = (_mm256_set1_ps(xs[0]), _mm256_set1_ps(xs[1]), _mm256_set1_ps(xs[2]));
+        let me = _mm256_set1_epi32(i as i32);
+        let hi = _mm256_set1_ps(p.hslot[i]);
+        let (mut sx, mut sy, mut sz) = (_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps());
+        for &(s0, s1) in &p.rng[i] {
+            let (mut s, s1) = (s0 as usize, s1 as usize);
+            while s < s1 {
+                // SAFETY: s < s1 <= entries − L (padded), so 8 lanes fit.
+                unsafe {
+                    let inside = _mm256_cmpgt_epi32(_mm256_set1_epi32((s1 - s) as i32), iota);
+                    let sl = _mm256_loadu_si256(es.as_ptr().add(s) as *const __m256i);
+                    let cand = _mm256_castsi256_ps(_mm256_andnot_si256(_mm256_cmpeq_epi32(sl, me), inside));
+                    let dx = _mm256_sub_ps(_mm256_loadu_ps(ex.as_ptr().add(s)), xi);
+                    let dy = _mm256_sub_ps(_mm256_loadu_ps(ey.as_ptr().add(s)), yi);
+                    let dz = _mm256_sub_ps(_mm256_loadu_ps(ez.as_ptr().add(s)), zi);
+                    let l2 = _mm256_add_ps(
+                        _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                        _mm256_mul_ps(dz, dz),
+                    );
+                    let touch = _mm256_and_ps(
+                        cand,
+                        _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(l2, d2), _mm256_cmp_ps::<_CMP_GT_OQ>(l2, tiny)),
+                    );
+                    if _mm256_movemask_ps(touch) == 0 {
+                        s += L;
+                        continue;
+                    }
+                    let y = _mm256_rsqrt_ps(l2);
+                    let yy = _mm256_mul_ps(_mm256_mul_ps(half, l2), _mm256_mul_ps(y, y));
+                    let y = _mm256_mul_ps(y, _mm256_sub_ps(three_halves, yy));
+                    // (E10) with (E14): (1 − 2r/L) · ½/max(c_i, c_j).
+                    let h = _mm256_min_ps(hi, _mm256_loadu_ps(ec.as_ptr().add(s)));
+                    let f = _mm256_mul_ps(_mm256_sub_ps(one, _mm256_mul_ps(two_r, y)), h);
+                    let f = _mm256_and_ps(f, touch);
+                    sx = _mm256_add_ps(sx, _mm256_mul_ps(dx, f));
+                    sy = _mm256_add_ps(sy, _mm256_mul_ps(dy, f));
+                    sz = _mm256_add_ps(sz, _mm256_mul_ps(dz, f));
+                }
+                s += L;
+            }
+        }
+        let lanes = |v: __m256| {
+            let mut a = [0f32; L];
+            // SAFETY: 8 f32.
+            unsafe { _mm256_storeu_ps(a.as_mut_ptr(), v) };
+            a
+        };
+        let red = |v: [f32; L]| ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
+        let c = [red(lanes(sx)), red(lanes(sy)), red(lanes(sz))];
+        // SAFETY: slot i and its entries are this piece's.
+        unsafe { finish(p, i, xs, c, out) };
+    }
+}
+
+/// Penetration (of r) and mean speed |d|/h of an end state.
+fn outcome(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> (f64, f64) {
+    let m = measure(plan, x, d).expect("buffers of the plan's length");
+    let speed = d.iter().map(|v| v.length()).sum::<f64>() / d.len() as f64 / plan.h();
+    (m.penetration_max, speed)
+}
+
+struct Col {
+    ms: f64,
+    pen: f64,
+    speed: f64,
+}
+
+fn particula<B: Backend>(plan: &Plan, steps: u32, timed: u32) -> Col {
+    let mut b = B::new(plan).expect("backend");
+    b.step(steps - timed).expect("step");
+    let t = Instant::now();
+    b.step(timed).expect("step");
+    let ms = t.elapsed().as_secs_f64() * 1e3 / timed as f64;
+    let n = plan.len();
+    let (mut x, mut d) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+    b.read_positions(&mut x).expect("read");
+    b.read_displacements(&mut d).expect("read");
+    let (pen, speed) = outcome(plan, &x, &d);
+    Col { ms, pen, speed }
+}
+
+fn reference(plan: &Plan, steps: u32, timed: u32, portable: bool) -> Col {
+    let mut r = match Reference::new(plan, portable) {
+        Ok(r) => r,
+        Err(e) => panic!("{e}"),
+    };
+    let (s, k) = (plan.substeps(), plan.iterations());
+    for _ in 0..steps - timed {
+        r.step(s, k);
+    }
+    let t = Instant::now();
+    for _ in 0..timed {
+        r.step(s, k);
+    }
+    let ms = t.elapsed().as_secs_f64() * 1e3 / timed as f64;
+    let (x, d) = r.read();
+    let (pen, speed) = outcome(plan, &x, &d);
+    Col { ms, pen, speed }
+}
+
+fn list<T: std::str::FromStr>(name: &str, default: &str) -> Vec<T> {
+    std::env::var(name)
+        .unwrap_or_else(|_| default.into())
+        .split(',')
+        .filter_map(|v| v.trim().replace('_', "").parse().ok())
+        .collect()
+}
+
+fn main() {
+    let sizes: Vec<u32> = list("REF_N", "10000,50000");
+    let ks: Vec<u32> = list("REF_K", "1,2,4");
+    let steps = list::<u32>("REF_STEPS", "300")[0];
+    let timed = list::<u32>("REF_TIMED", "100")[0].min(steps - 1).max(1);
+    let cols: Vec<String> = list("REF_RUN", "rayon,cpu,reference");
+    let portable = std::env::var("REF_ISA").is_ok_and(|v| v == "portable");
+    let has = |c: &str| cols.iter().any(|x| x == c);
+    println!(
+        "granular box, SortedCells, 60 Hz, 4 substeps, Jacobi + averaging, f32, damping 0.999 per substep; \
+         {threads} rayon threads; ms/step over the last {timed} of {steps} steps; reference lanes: {isa}\n",
+        threads = threads(),
+        isa = if portable || !cfg!(target_arch = "x86_64") {
+            "portable"
+        } else {
+            "AVX2 where present"
+        }
+    );
+    println!(
+        "| N | k | particula rayon | particula cpu | reference | rayon / ref | cpu / ref | \
+         max penetration of r (rayon / cpu / ref) | mean speed m/s (rayon / cpu / ref) |"
+    );
+    println!("|---:|---:|---:|---:|---:|---:|---:|---|---|");
+    for &n in &sizes {
+        for &k in &ks {
+            let mut s = scenes::granular_box(n, GridStrategy::SortedCells);
+            s.solver.iterations = Some(k);
+            s.forces.damping = 0.999f64.powi(s.solver.substeps.unwrap_or(1) as i32);
+            let plan = s.validate().expect("standard scene");
+            let ray = has("rayon").then(|| particula::<RayonBackend>(&plan, steps, timed));
+            let cpu = has("cpu").then(|| particula::<CpuBackend>(&plan, steps, timed));
+            let re = has("reference").then(|| reference(&plan, steps, timed, portable));
+            let f = |c: &Option<Col>, g: fn(&Col) -> f64, p: usize| {
+                c.as_ref().map_or("—".to_string(), |c| format!("{:.p$}", g(c)))
+            };
+            let ratio = |a: &Option<Col>| match (a, &re) {
+                (Some(a), Some(r)) => format!("{:.2}", a.ms / r.ms),
+                _ => "—".into(),
+            };
+            println!(
+                "| {n} | {k} | {} | {} | {} | {} | {} | {} / {} / {} | {} / {} / {} |",
+                f(&ray, |c| c.ms, 2),
+                f(&cpu, |c| c.ms, 2),
+                f(&re, |c| c.ms, 2),
+                ratio(&ray),
+                ratio(&cpu),
+                f(&ray, |c| c.pen, 4),
+                f(&cpu, |c| c.pen, 4),
+                f(&re, |c| c.pen, 4),
+                f(&ray, |c| c.speed, 3),
+                f(&cpu, |c| c.speed, 3),
+                f(&re, |c| c.speed, 3),
+            );
+        }
+    }
+}
