@@ -124,6 +124,54 @@
 //! each; the kernels differ by rounding). Bytes per particle 185–186
 //! (list) against 230–257 (lanes, with the copy of the cell starts the
 //! merged rows were built from).
+//!
+//! ## Rerun beside the hand-written reference (lanes4)
+//!
+//! `PARTICULA_BENCH_MAX_N=100000 PARTICULA_BENCH_BACKENDS=cpu,rayon
+//! RAYON_NUM_THREADS=2`, best of 1, the library as on main (a96d3df: this
+//! session's one library change, below, measured worse and was dropped, so
+//! before = after); one shared 2-core AMD EPYC (AVX-512 variant ran) at
+//! load average 7.8–8.8 (other engineers' builds): rayon's second thread
+//! rarely had a core, so read rayon's columns as an upper bound. The
+//! reference column is benches/examples/reference_step.rs on the same
+//! machine, another run (its one-thread table, ms/step of the last 100 of
+//! 300 steps, damping 0.999 per substep).
+//!
+//! | N | k | cpu ms/step | rayon ms/step | ns/particle-step cpu / rayon | pair tests/s/core cpu / rayon | reference, 1 thread | max penetration (of r) |
+//! |---:|---:|---:|---:|---:|---:|---:|---:|
+//! | 10³ | 1 | 0.98 | 1.33 | 983 / 1 332 | 3.53·10⁷ / 1.30·10⁷ | | 0.0284 |
+//! | 10³ | 2 | 1.13 | 1.95 | 1 134 / 1 947 | 6.09·10⁷ / 1.77·10⁷ | | 0.0177 |
+//! | 10³ | 4 | 1.85 | 5.62 | 1 846 / 5 616 | 7.47·10⁷ / 1.23·10⁷ | | 0.0095 |
+//! | 10⁴ | 1 | 8.63 | 11.8 | 863 / 1 180 | 6.12·10⁷ / 2.24·10⁷ | 13.1 | 0.0659 |
+//! | 10⁴ | 2 | 13.2 | 20.6 | 1 316 / 2 059 | 7.97·10⁷ / 2.55·10⁷ | 13.7 | 0.0340 |
+//! | 10⁴ | 4 | 24.5 | 41.9 | 2 450 / 4 194 | 8.58·10⁷ / 2.51·10⁷ | 22.7 | 0.0200 |
+//! | 5·10⁴ | 1 | 43.4 | 46.0 | 867 / 920 | 5.64·10⁷ / 2.66·10⁷ | 49.8 | 0.1528 |
+//! | 5·10⁴ | 2 | 69.7 | 74.4 | 1 393 / 1 488 | 7.06·10⁷ / 3.31·10⁷ | 74.7 | 0.1178 |
+//! | 5·10⁴ | 4 | 124 | 134 | 2 471 / 2 672 | 8.02·10⁷ / 3.71·10⁷ | 67.0 | 0.0716 |
+//! | 10⁵ | 1 | 83.2 | 91.6 | 832 / 916 | 5.90·10⁷ / 2.68·10⁷ | | 0.1271 |
+//! | 10⁵ | 2 | 152 | 270 | 1 515 / 2 696 | 6.39·10⁷ / 1.80·10⁷ | | 0.0719 |
+//! | 10⁵ | 4 | 258 | 386 | 2 585 / 3 861 | 7.48·10⁷ / 2.51·10⁷ | | 0.0581 |
+//!
+//! (cpu and rayon bit for bit: the same penetrations.) The cpu cost per
+//! particle-step is flat within 1.18× (k = 1), 1.34× (k = 2) and 1.40×
+//! (k = 4) from 10³ to 10⁵ (10⁶ not run: the shared disk filled up). callgrind, 10³, k = 2, 180 steps, whole step (both AVX2
+//! under valgrind): particula cpu 1.691·10⁹ instructions, the reference
+//! 1.148·10⁹ (1.47×): particula's gather 775·10⁶ against 435·10⁶ (a
+//! correctly rounded sqrt and division, the pair-test and contact
+//! counters and the friction and coincident checks per chunk), its
+//! counts 270·10⁶ against 236·10⁶, its collider stage 249·10⁶ (the
+//! reference clamps in its gather), grid build 142·10⁶ and merged rows
+//! with ranges 139·10⁶.
+//!
+//! Tried and dropped: the colliders fused into the lane gather (a
+//! per-particle closure after each particle's apply, the same bits, one
+//! sweep and one rayon join fewer per iteration). callgrind, 10³, k = 2,
+//! whole run: 1.726·10⁹ against 1.703·10⁹ instructions (+1.3 %: the dyn
+//! call per particle and a costlier gather loop outweigh the sweep); wall,
+//! cpu, 5·10⁴, k = 2, alternating three times: 112 / 82 / 138 ms against
+//! 78 / 71 / 126 unfused. The collider stage's cost is the general
+//! collider code (173 instructions per particle-pass for a box clamp),
+//! not its sweep.
 
 use particula::BackendInfo;
 use particula_core::{measure, scenes, GridStrategy, Plan};

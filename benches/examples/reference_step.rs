@@ -20,8 +20,9 @@
 //! - 8 lanes at a time with a mask for a range's tail (entries padded by
 //!   8), one partial sum per lane reduced once per particle;
 //! - 1/L from an inverse square root refined by Newton steps to f32
-//!   rounding (AVX2 `rsqrtps`, 12 bits, plus one step; the portable code
-//!   starts from the bit-level estimate and takes three), one per pair;
+//!   rounding, one per pair: AVX2 intrinsics where the CPU has them
+//!   (`rsqrtps`, 12 bits, plus one step), else portable 8-lane loops (the
+//!   bit-level estimate and three steps);
 //! - two passes per iteration: the counts, written straight into the
 //!   entries of the particle; the gather with the box clamp fused,
 //!   writing the new positions into a second set of entries (a double
@@ -45,10 +46,79 @@
 //! RAYON_NUM_THREADS=2 cargo run --release -p particula-benches --example reference_step
 //! ```
 //!
+//! ## Measured (2026-12-25, lanes4)
+//!
+//! One shared 2-core AMD EPYC (AVX-512; the reference ran its AVX2 lanes,
+//! particula its dispatched AVX-512 variant), load average 7–9 from four
+//! other engineers' builds the whole time: wall times are inflated and
+//! noisy (the same binary varied 13–25 ms/step at 10⁴, k = 2, minutes
+//! apart), the two-thread columns most, since the second core was
+//! rarely free. Read the ratios of one row. Full settings: 300 steps, the
+//! last 100 timed. ms/step, the library as on main (a96d3df):
+//!
+//! | N | k | particula rayon (2 threads) | particula cpu | reference (2 threads) | rayon / ref | cpu / ref | max penetration of r (rayon / cpu / ref) | mean speed m/s |
+//! |---:|---:|---:|---:|---:|---:|---:|---|---|
+//! | 10⁴ | 1 | 8.15 | 6.41 | 6.74 | 1.21 | 0.95 | 0.0697 / 0.0697 / 0.0699 | 0.189 / 0.189 / 0.195 |
+//! | 10⁴ | 2 | 25.5 | 12.9 | 21.8 | 1.17 | 0.59 | 0.0531 / 0.0531 / 0.0413 | 0.176 / 0.176 / 0.179 |
+//! | 10⁴ | 4 | 27.3 | 22.1 | 26.8 | 1.02 | 0.82 | 0.0198 / 0.0198 / 0.0196 | 0.156 / 0.156 / 0.171 |
+//! | 5·10⁴ | 1 | 60.9 | 45.9 | 57.7 | 1.06 | 0.80 | 0.1402 / 0.1402 / 0.1393 | 0.223 / 0.223 / 0.227 |
+//! | 5·10⁴ | 2 | 81.6 | 52.3 | 52.0 | 1.57 | 1.01 | 0.0789 / 0.0789 / 0.0904 | 0.189 / 0.189 / 0.188 |
+//! | 5·10⁴ | 4 | 142 | 127 | 144 | 0.98 | 0.88 | 0.0459 / 0.0459 / 0.0429 | 0.175 / 0.175 / 0.163 |
+//!
+//! The same with one thread (`RAYON_NUM_THREADS=1`, particula cpu against
+//! the reference on one core), another run:
+//!
+//! | N | k | particula cpu | reference (1 thread) | cpu / ref |
+//! |---:|---:|---:|---:|---:|
+//! | 10⁴ | 1 | 13.6 | 13.1 | 1.04 |
+//! | 10⁴ | 2 | 13.6 | 13.7 | 0.99 |
+//! | 10⁴ | 4 | 24.8 | 22.7 | 1.09 |
+//! | 5·10⁴ | 1 | 44.7 | 49.8 | 0.90 |
+//! | 5·10⁴ | 2 | 75.4 | 74.7 | 1.01 |
+//! | 5·10⁴ | 4 | 130 | 67.0 | 1.94 |
+//!
+//! The physics agree: at k = 2 and 4 the max penetrations are 2–5 % of
+//! 2r for all three and within 0.6 % of 2r of each other (particula's two
+//! backends bit for bit, the reference by its own rounding); mean speeds
+//! within 10 %. On this machine particula's serial lane pass is as fast
+//! per core as the hand-written step (cpu / ref 0.9–1.1, one outlier),
+//! so the 2.9–4.2× gap measured before the lanes is closed per
+//! core; the two-thread columns say nothing reliable about rayon's
+//! scaling here (both parallel codes mostly ran on one free core).
+//!
+//! Where the serial time goes (perf, particula cpu, 10⁴, k = 2, 200
+//! steps): the lane gather 47 %, the counts 14 %, the merged rows 7.4 %
+//! and their ranges 4.9 %, the collider stage 9.5 % (a box clamp through
+//! the general collider code, 173 instructions per particle-pass under
+//! callgrind at 10³, which the reference pays inside its gather), the grid
+//! build 7.3 %, the entry fills 3.3 %. The reference: gather 54 %, counts
+//! 18 %, its sort, rows and integration 23 %.
+//!
+//! `REF_STRATEGIES=1 REF_STEPS=150 REF_TIMED=50`, rayon on 2 threads, same
+//! machine and load (docs/MODEL.md §4.7: `Auto` resolves to SortedCells on
+//! the CPU backends):
+//!
+//! | scene | SortedCells | LinkedCells | MultiCell | Linked / Sorted | Multi / Sorted |
+//! |---|---:|---:|---:|---:|---:|
+//! | demo | 17.5 | 64.7 | 151 | 3.70 | 8.65 |
+//! | granular box 10⁴ | 15.5 | 236 | 478 | 15.3 | 31.0 |
+//!
+//! and the cpu contact stage from its own timer (the demo's default order
+//! is Gauss–Seidel; a pair test is one unordered candidate pair, counted
+//! once on every path, which the Jacobi lanes evaluate three times: twice
+//! in the gather, once in the counts):
+//!
+//! | scene | order | µs/pass | ns/particle-pass | ns/pair test |
+//! |---|---|---:|---:|---:|
+//! | demo | auto (Gauss–Seidel) | 506 | 319 | 18.8 |
+//! | demo | Jacobi (lanes) | 504 | 317 | 18.3 |
+//! | granular box 10⁴ | Jacobi (lanes) | 1 311 | 131 | 10.0 |
+//!
 //! Knobs: `REF_N` (sizes, default `10000,50000`), `REF_K` (default
 //! `1,2,4`), `REF_STEPS`, `REF_TIMED`, `REF_RUN` (which columns, default
 //! `rayon,cpu,reference`), `REF_ISA=portable` (the portable lanes on an
-//! AVX2 machine).
+//! AVX2 machine); `REF_STRATEGIES=1` instead times particula rayon on the
+//! demo and the granular box with each grid strategy.
 
 use particula_core::glam::DVec3;
 use particula_core::{measure, scenes, Attribute, Backend, Collider, GridStrategy, Plan, Side};
@@ -224,7 +294,10 @@ impl Reference {
     fn sort_and_rows(&mut self) {
         let n = self.n();
         let cell = 2.0 * self.r;
-        let bb = |v: &[f32]| v.iter().fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        let bb = |v: &[f32]| {
+            v.iter()
+                .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)))
+        };
         let (bx, by, bz) = (bb(&self.x[0]), bb(&self.x[1]), bb(&self.x[2]));
         let org = [bx.0, by.0, bz.0];
         let inv = 1.0 / cell;
@@ -348,7 +421,9 @@ impl Reference {
             }
             count_body(this, r, ec, hs)
         };
-        (0..threads()).into_par_iter().for_each(|t| run(piece(n, t)));
+        (0..threads())
+            .into_par_iter()
+            .for_each(|t| run(piece(n, t)));
     }
 
     /// The Jacobi gather (E13)/(E15) with the box clamp (§6.3) fused:
@@ -373,7 +448,9 @@ impl Reference {
             }
             gather_body(this, r, out, Newton3)
         };
-        (0..threads()).into_par_iter().for_each(|t| run(piece(n, t)));
+        (0..threads())
+            .into_par_iter()
+            .for_each(|t| run(piece(n, t)));
     }
 
     /// The state in user order (for [`measure`]).
@@ -473,7 +550,13 @@ impl Rsqrt for Newton3 {
 
 #[inline(always)]
 fn gather_body<Q: Rsqrt>(p: &Reference, range: Range<usize>, out: Out, q: Q) {
-    let (ex, ey, ez, es, ec) = (&p.cur.x[..], &p.cur.y[..], &p.cur.z[..], &p.eslot[..], &p.ec[..]);
+    let (ex, ey, ez, es, ec) = (
+        &p.cur.x[..],
+        &p.cur.y[..],
+        &p.cur.z[..],
+        &p.eslot[..],
+        &p.ec[..],
+    );
     let (d2, two_r) = (4.0 * p.r * p.r, 2.0 * p.r);
     // Closer than this: coincident, skipped (the reference's simplification).
     const TINY: f32 = 1e-30;
@@ -486,7 +569,8 @@ fn gather_body<Q: Rsqrt>(p: &Reference, range: Range<usize>, out: Out, q: Q) {
             let (mut s, s1) = (s0 as usize, s1 as usize);
             while s < s1 {
                 let end = (s1 - s) as u32;
-                let (xj, yj, zj, sl, hj) = (at(ex, s), at(ey, s), at(ez, s), at_u(es, s), at(ec, s));
+                let (xj, yj, zj, sl, hj) =
+                    (at(ex, s), at(ey, s), at(ez, s), at_u(es, s), at(ec, s));
                 let (mut dx, mut dy, mut dz, mut l2) = ([0f32; L], [0f32; L], [0f32; L], [0f32; L]);
                 for l in 0..L {
                     (dx[l], dy[l], dz[l]) = (xj[l] - xi, yj[l] - yi, zj[l] - zi);
@@ -547,37 +631,71 @@ unsafe fn write_own(p: &Reference, i: usize, slot: Shared<f32>, entries: Shared<
     }
 }
 
+/// The 8 entries from `s` of a range ending at `s1`, against particle
+/// `me` at `xi`: the mask of the candidates (inside the range, not `me`),
+/// δ = x_j − x_i and |δ|² = (δx² + δy²) + δz².
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn chunk_avx2(
+    p: &Reference,
+    (s, s1): (usize, usize),
+    xi: [std::arch::x86_64::__m256; 3],
+    me: std::arch::x86_64::__m256i,
+) -> (
+    std::arch::x86_64::__m256i,
+    [std::arch::x86_64::__m256; 3],
+    std::arch::x86_64::__m256,
+) {
+    use std::arch::x86_64::*;
+    let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let inside = _mm256_cmpgt_epi32(_mm256_set1_epi32((s1 - s) as i32), iota);
+    assert!(s + L <= p.eslot.len(), "entries are padded by L");
+    // SAFETY: s + 8 <= the padded length of every entry array (asserted).
+    let (sl, dx, dy, dz) = unsafe {
+        (
+            _mm256_loadu_si256(p.eslot.as_ptr().add(s) as *const __m256i),
+            _mm256_sub_ps(_mm256_loadu_ps(p.cur.x.as_ptr().add(s)), xi[0]),
+            _mm256_sub_ps(_mm256_loadu_ps(p.cur.y.as_ptr().add(s)), xi[1]),
+            _mm256_sub_ps(_mm256_loadu_ps(p.cur.z.as_ptr().add(s)), xi[2]),
+        )
+    };
+    let cand = _mm256_andnot_si256(_mm256_cmpeq_epi32(sl, me), inside);
+    let l2 = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+        _mm256_mul_ps(dz, dz),
+    );
+    (cand, [dx, dy, dz], l2)
+}
+
+/// Particle `i`'s position as 3 broadcast registers and its slot.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn splat_avx2(
+    xs: [f32; 3],
+    i: usize,
+) -> ([std::arch::x86_64::__m256; 3], std::arch::x86_64::__m256i) {
+    use std::arch::x86_64::*;
+    (xs.map(|v| _mm256_set1_ps(v)), _mm256_set1_epi32(i as i32))
+}
+
 /// [`count_body`] in AVX2 intrinsics: the tail, self and overlap masks as
 /// integer lanes, counted by subtracting the all-ones masks.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn count_avx2(p: &Reference, range: Range<usize>, ec: Shared<f32>, hs: Shared<f32>) {
     use std::arch::x86_64::*;
-    let (ex, ey, ez, es) = (&p.cur.x[..], &p.cur.y[..], &p.cur.z[..], &p.eslot[..]);
-    let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     let d2 = _mm256_set1_ps(4.0 * p.r * p.r);
     for i in range {
-        let (xi, yi, zi) = (_mm256_set1_ps(p.x[0][i]), _mm256_set1_ps(p.x[1][i]), _mm256_set1_ps(p.x[2][i]));
-        let me = _mm256_set1_epi32(i as i32);
+        let (xi, me) = splat_avx2([p.x[0][i], p.x[1][i], p.x[2][i]], i);
         let mut c = _mm256_setzero_si256();
         for &(s0, s1) in &p.rng[i] {
             let (mut s, s1) = (s0 as usize, s1 as usize);
             while s < s1 {
-                // SAFETY: s < s1 <= entries − L (padded), so 8 lanes fit.
-                unsafe {
-                    let inside = _mm256_cmpgt_epi32(_mm256_set1_epi32((s1 - s) as i32), iota);
-                    let sl = _mm256_loadu_si256(es.as_ptr().add(s) as *const __m256i);
-                    let cand = _mm256_andnot_si256(_mm256_cmpeq_epi32(sl, me), inside);
-                    let dx = _mm256_sub_ps(_mm256_loadu_ps(ex.as_ptr().add(s)), xi);
-                    let dy = _mm256_sub_ps(_mm256_loadu_ps(ey.as_ptr().add(s)), yi);
-                    let dz = _mm256_sub_ps(_mm256_loadu_ps(ez.as_ptr().add(s)), zi);
-                    let l2 = _mm256_add_ps(
-                        _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
-                        _mm256_mul_ps(dz, dz),
-                    );
-                    let hit = _mm256_and_si256(cand, _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LT_OQ>(l2, d2)));
-                    c = _mm256_sub_epi32(c, hit);
-                }
+                let (cand, _, l2) = chunk_avx2(p, (s, s1), xi, me);
+                let near = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LT_OQ>(l2, d2));
+                c = _mm256_sub_epi32(c, _mm256_and_si256(cand, near));
                 s += L;
             }
         }
@@ -596,66 +714,58 @@ unsafe fn count_avx2(p: &Reference, range: Range<usize>, ec: Shared<f32>, hs: Sh
 #[target_feature(enable = "avx2,fma")]
 unsafe fn gather_avx2(p: &Reference, range: Range<usize>, out: Out) {
     use std::arch::x86_64::*;
-    let (ex, ey, ez, es, ec) = (&p.cur.x[..], &p.cur.y[..], &p.cur.z[..], &p.eslot[..], &p.ec[..]);
-    let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     let d2 = _mm256_set1_ps(4.0 * p.r * p.r);
     let two_r = _mm256_set1_ps(2.0 * p.r);
     let tiny = _mm256_set1_ps(1e-30);
-    let (one, half, three_halves) = (_mm256_set1_ps(1.0), _mm256_set1_ps(0.5), _mm256_set1_ps(1.5));
+    let (one, half, three_halves) = (
+        _mm256_set1_ps(1.0),
+        _mm256_set1_ps(0.5),
+        _mm256_set1_ps(1.5),
+    );
     for i in range {
         // SAFETY: slot i belongs to this piece only (read, then written).
         let xs = out.x.map(|v| unsafe { v.read(i) });
-        let (xi, yi, zi) = (_mm256_set1_ps(xs[0]), _mm256_set1_ps(xs[1]), _mm256_set1_ps(xs[2]));
-        let me = _mm256_set1_epi32(i as i32);
+        let (xi, me) = splat_avx2(xs, i);
         let hi = _mm256_set1_ps(p.hslot[i]);
-        let (mut sx, mut sy, mut sz) = (_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps());
+        let mut sum = [_mm256_setzero_ps(); 3];
         for &(s0, s1) in &p.rng[i] {
             let (mut s, s1) = (s0 as usize, s1 as usize);
             while s < s1 {
-                // SAFETY: s < s1 <= entries − L (padded), so 8 lanes fit.
-                unsafe {
-                    let inside = _mm256_cmpgt_epi32(_mm256_set1_epi32((s1 - s) as i32), iota);
-                    let sl = _mm256_loadu_si256(es.as_ptr().add(s) as *const __m256i);
-                    let cand = _mm256_castsi256_ps(_mm256_andnot_si256(_mm256_cmpeq_epi32(sl, me), inside));
-                    let dx = _mm256_sub_ps(_mm256_loadu_ps(ex.as_ptr().add(s)), xi);
-                    let dy = _mm256_sub_ps(_mm256_loadu_ps(ey.as_ptr().add(s)), yi);
-                    let dz = _mm256_sub_ps(_mm256_loadu_ps(ez.as_ptr().add(s)), zi);
-                    let l2 = _mm256_add_ps(
-                        _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
-                        _mm256_mul_ps(dz, dz),
-                    );
-                    let touch = _mm256_and_ps(
-                        cand,
-                        _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(l2, d2), _mm256_cmp_ps::<_CMP_GT_OQ>(l2, tiny)),
-                    );
-                    if _mm256_movemask_ps(touch) == 0 {
-                        s += L;
-                        continue;
-                    }
+                let (cand, dl, l2) = chunk_avx2(p, (s, s1), xi, me);
+                let touch = _mm256_and_ps(
+                    _mm256_castsi256_ps(cand),
+                    _mm256_and_ps(
+                        _mm256_cmp_ps::<_CMP_LT_OQ>(l2, d2),
+                        _mm256_cmp_ps::<_CMP_GT_OQ>(l2, tiny),
+                    ),
+                );
+                if _mm256_movemask_ps(touch) != 0 {
                     let y = _mm256_rsqrt_ps(l2);
                     let yy = _mm256_mul_ps(_mm256_mul_ps(half, l2), _mm256_mul_ps(y, y));
                     let y = _mm256_mul_ps(y, _mm256_sub_ps(three_halves, yy));
+                    // SAFETY: s + 8 <= the padded entries (chunk_avx2).
+                    let hj = unsafe { _mm256_loadu_ps(p.ec.as_ptr().add(s)) };
                     // (E10) with (E14): (1 − 2r/L) · ½/max(c_i, c_j).
-                    let h = _mm256_min_ps(hi, _mm256_loadu_ps(ec.as_ptr().add(s)));
-                    let f = _mm256_mul_ps(_mm256_sub_ps(one, _mm256_mul_ps(two_r, y)), h);
+                    let f = _mm256_mul_ps(
+                        _mm256_sub_ps(one, _mm256_mul_ps(two_r, y)),
+                        _mm256_min_ps(hi, hj),
+                    );
                     let f = _mm256_and_ps(f, touch);
-                    sx = _mm256_add_ps(sx, _mm256_mul_ps(dx, f));
-                    sy = _mm256_add_ps(sy, _mm256_mul_ps(dy, f));
-                    sz = _mm256_add_ps(sz, _mm256_mul_ps(dz, f));
+                    for a in 0..3 {
+                        sum[a] = _mm256_add_ps(sum[a], _mm256_mul_ps(dl[a], f));
+                    }
                 }
                 s += L;
             }
         }
-        let lanes = |v: __m256| {
+        let red = |v: __m256| {
             let mut a = [0f32; L];
             // SAFETY: 8 f32.
             unsafe { _mm256_storeu_ps(a.as_mut_ptr(), v) };
-            a
+            ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
         };
-        let red = |v: [f32; L]| ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
-        let c = [red(lanes(sx)), red(lanes(sy)), red(lanes(sz))];
         // SAFETY: slot i and its entries are this piece's.
-        unsafe { finish(p, i, xs, c, out) };
+        unsafe { finish(p, i, xs, sum.map(red), out) };
     }
 }
 
@@ -713,6 +823,94 @@ fn list<T: std::str::FromStr>(name: &str, default: &str) -> Vec<T> {
         .collect()
 }
 
+/// `REF_STRATEGIES=1`: particula rayon on the demo and the granular box
+/// (10⁴, the scene's k = 2) with each grid strategy, ms/step after
+/// `REF_STEPS − REF_TIMED` warm-up steps, against SortedCells (what `Auto`
+/// resolves to on the CPU backends, `particula_core::advice::auto_grid`).
+fn strategies(steps: u32, timed: u32) {
+    println!(
+        "particula rayon, {} threads, ms/step over the last {timed} of {steps} steps\n",
+        threads()
+    );
+    println!(
+        "| scene | SortedCells | LinkedCells | MultiCell | Linked / Sorted | Multi / Sorted |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|");
+    let scenes: [(&str, fn() -> particula_core::Scene); 2] = [
+        ("demo", scenes::demo),
+        ("granular box 10⁴", || {
+            scenes::granular_box(10_000, GridStrategy::SortedCells)
+        }),
+    ];
+    for (name, make) in scenes {
+        let ms: Vec<f64> = [
+            GridStrategy::SortedCells,
+            GridStrategy::LinkedCells,
+            GridStrategy::MultiCell,
+        ]
+        .into_iter()
+        .map(|g| {
+            let mut s = make();
+            s.collisions.strategy = g;
+            particula::<RayonBackend>(&s.validate().expect("standard scene"), steps, timed).ms
+        })
+        .collect();
+        println!(
+            "| {name} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
+            ms[0],
+            ms[1],
+            ms[2],
+            ms[1] / ms[0],
+            ms[2] / ms[0]
+        );
+    }
+    println!("\nparticula cpu, the contact stage alone (its stage timer)\n");
+    println!("| scene | order | µs/pass | ns/particle-pass | ns/pair test |");
+    println!("|---|---|---:|---:|---:|");
+    let box_plan = || {
+        scenes::granular_box(10_000, GridStrategy::SortedCells)
+            .validate()
+            .expect("standard scene")
+    };
+    let mut jacobi_demo = scenes::demo();
+    jacobi_demo.solver.order = particula_core::Order::Jacobi;
+    for (name, order, plan) in [
+        (
+            "demo",
+            "auto (Gauss–Seidel)",
+            scenes::demo().validate().expect("demo"),
+        ),
+        (
+            "demo",
+            "Jacobi (lanes)",
+            jacobi_demo.validate().expect("demo"),
+        ),
+        ("granular box 10⁴", "Jacobi (lanes)", box_plan()),
+    ] {
+        let [us, pp, pt] = contact_cost::<CpuBackend>(&plan, steps, timed);
+        println!("| {name} | {order} | {us:.1} | {pp:.1} | {pt:.2} |");
+    }
+}
+
+/// The contact stage's cost in the timed steps of `B` on `plan`: µs per
+/// pass, ns per particle-pass and ns per pair test (each unordered
+/// candidate pair counted once, on every backend), from the backend's own
+/// stage timers.
+fn contact_cost<B: Backend>(plan: &Plan, steps: u32, timed: u32) -> [f64; 3] {
+    let mut b = B::new(plan).expect("backend");
+    b.step(steps - timed).expect("step");
+    b.step(timed).expect("step");
+    let st = b.read_stats().expect("stats");
+    let c = particula_core::Stage::Contacts.index();
+    let ns = st.stage_time[c].as_secs_f64() * 1e9;
+    let passes = st.stage_runs[c].max(1) as f64;
+    [
+        ns / passes / 1e3,
+        ns / passes / plan.len() as f64,
+        ns / st.pair_tests.max(1) as f64,
+    ]
+}
+
 fn main() {
     let sizes: Vec<u32> = list("REF_N", "10000,50000");
     let ks: Vec<u32> = list("REF_K", "1,2,4");
@@ -721,6 +919,10 @@ fn main() {
     let cols: Vec<String> = list("REF_RUN", "rayon,cpu,reference");
     let portable = std::env::var("REF_ISA").is_ok_and(|v| v == "portable");
     let has = |c: &str| cols.iter().any(|x| x == c);
+    if std::env::var("REF_STRATEGIES").is_ok_and(|v| v == "1") {
+        strategies(steps, timed);
+        return;
+    }
     println!(
         "granular box, SortedCells, 60 Hz, 4 substeps, Jacobi + averaging, f32, damping 0.999 per substep; \
          {threads} rayon threads; ms/step over the last {timed} of {steps} steps; reference lanes: {isa}\n",
@@ -746,7 +948,8 @@ fn main() {
             let cpu = has("cpu").then(|| particula::<CpuBackend>(&plan, steps, timed));
             let re = has("reference").then(|| reference(&plan, steps, timed, portable));
             let f = |c: &Option<Col>, g: fn(&Col) -> f64, p: usize| {
-                c.as_ref().map_or("—".to_string(), |c| format!("{:.p$}", g(c)))
+                c.as_ref()
+                    .map_or("—".to_string(), |c| format!("{:.p$}", g(c)))
             };
             let ratio = |a: &Option<Col>| match (a, &re) {
                 (Some(a), Some(r)) => format!("{:.2}", a.ms / r.ms),
