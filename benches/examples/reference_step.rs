@@ -631,71 +631,44 @@ unsafe fn write_own(p: &Reference, i: usize, slot: Shared<f32>, entries: Shared<
     }
 }
 
-/// The 8 entries from `s` of a range ending at `s1`, against particle
-/// `me` at `xi`: the mask of the candidates (inside the range, not `me`),
-/// δ = x_j − x_i and |δ|² = (δx² + δy²) + δz².
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[inline]
-fn chunk_avx2(
-    p: &Reference,
-    (s, s1): (usize, usize),
-    xi: [std::arch::x86_64::__m256; 3],
-    me: std::arch::x86_64::__m256i,
-) -> (
-    std::arch::x86_64::__m256i,
-    [std::arch::x86_64::__m256; 3],
-    std::arch::x86_64::__m256,
-) {
-    use std::arch::x86_64::*;
-    let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    let inside = _mm256_cmpgt_epi32(_mm256_set1_epi32((s1 - s) as i32), iota);
-    assert!(s + L <= p.eslot.len(), "entries are padded by L");
-    // SAFETY: s + 8 <= the padded length of every entry array (asserted).
-    let (sl, dx, dy, dz) = unsafe {
-        (
-            _mm256_loadu_si256(p.eslot.as_ptr().add(s) as *const __m256i),
-            _mm256_sub_ps(_mm256_loadu_ps(p.cur.x.as_ptr().add(s)), xi[0]),
-            _mm256_sub_ps(_mm256_loadu_ps(p.cur.y.as_ptr().add(s)), xi[1]),
-            _mm256_sub_ps(_mm256_loadu_ps(p.cur.z.as_ptr().add(s)), xi[2]),
-        )
-    };
-    let cand = _mm256_andnot_si256(_mm256_cmpeq_epi32(sl, me), inside);
-    let l2 = _mm256_add_ps(
-        _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
-        _mm256_mul_ps(dz, dz),
-    );
-    (cand, [dx, dy, dz], l2)
-}
-
-/// Particle `i`'s position as 3 broadcast registers and its slot.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[inline]
-fn splat_avx2(
-    xs: [f32; 3],
-    i: usize,
-) -> ([std::arch::x86_64::__m256; 3], std::arch::x86_64::__m256i) {
-    use std::arch::x86_64::*;
-    (xs.map(|v| _mm256_set1_ps(v)), _mm256_set1_epi32(i as i32))
-}
-
 /// [`count_body`] in AVX2 intrinsics: the tail, self and overlap masks as
 /// integer lanes, counted by subtracting the all-ones masks.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn count_avx2(p: &Reference, range: Range<usize>, ec: Shared<f32>, hs: Shared<f32>) {
     use std::arch::x86_64::*;
+    let (ex, ey, ez, es) = (&p.cur.x[..], &p.cur.y[..], &p.cur.z[..], &p.eslot[..]);
+    let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     let d2 = _mm256_set1_ps(4.0 * p.r * p.r);
     for i in range {
-        let (xi, me) = splat_avx2([p.x[0][i], p.x[1][i], p.x[2][i]], i);
+        let (xi, yi, zi) = (
+            _mm256_set1_ps(p.x[0][i]),
+            _mm256_set1_ps(p.x[1][i]),
+            _mm256_set1_ps(p.x[2][i]),
+        );
+        let me = _mm256_set1_epi32(i as i32);
         let mut c = _mm256_setzero_si256();
         for &(s0, s1) in &p.rng[i] {
             let (mut s, s1) = (s0 as usize, s1 as usize);
             while s < s1 {
-                let (cand, _, l2) = chunk_avx2(p, (s, s1), xi, me);
-                let near = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LT_OQ>(l2, d2));
-                c = _mm256_sub_epi32(c, _mm256_and_si256(cand, near));
+                // SAFETY: s < s1 <= entries − L (padded), so 8 lanes fit.
+                unsafe {
+                    let inside = _mm256_cmpgt_epi32(_mm256_set1_epi32((s1 - s) as i32), iota);
+                    let sl = _mm256_loadu_si256(es.as_ptr().add(s) as *const __m256i);
+                    let cand = _mm256_andnot_si256(_mm256_cmpeq_epi32(sl, me), inside);
+                    let dx = _mm256_sub_ps(_mm256_loadu_ps(ex.as_ptr().add(s)), xi);
+                    let dy = _mm256_sub_ps(_mm256_loadu_ps(ey.as_ptr().add(s)), yi);
+                    let dz = _mm256_sub_ps(_mm256_loadu_ps(ez.as_ptr().add(s)), zi);
+                    let l2 = _mm256_add_ps(
+                        _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                        _mm256_mul_ps(dz, dz),
+                    );
+                    let hit = _mm256_and_si256(
+                        cand,
+                        _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LT_OQ>(l2, d2)),
+                    );
+                    c = _mm256_sub_epi32(c, hit);
+                }
                 s += L;
             }
         }
@@ -714,6 +687,14 @@ unsafe fn count_avx2(p: &Reference, range: Range<usize>, ec: Shared<f32>, hs: Sh
 #[target_feature(enable = "avx2,fma")]
 unsafe fn gather_avx2(p: &Reference, range: Range<usize>, out: Out) {
     use std::arch::x86_64::*;
+    let (ex, ey, ez, es, ec) = (
+        &p.cur.x[..],
+        &p.cur.y[..],
+        &p.cur.z[..],
+        &p.eslot[..],
+        &p.ec[..],
+    );
+    let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     let d2 = _mm256_set1_ps(4.0 * p.r * p.r);
     let two_r = _mm256_set1_ps(2.0 * p.r);
     let tiny = _mm256_set1_ps(1e-30);
@@ -725,47 +706,71 @@ unsafe fn gather_avx2(p: &Reference, range: Range<usize>, out: Out) {
     for i in range {
         // SAFETY: slot i belongs to this piece only (read, then written).
         let xs = out.x.map(|v| unsafe { v.read(i) });
-        let (xi, me) = splat_avx2(xs, i);
+        let (xi, yi, zi) = (
+            _mm256_set1_ps(xs[0]),
+            _mm256_set1_ps(xs[1]),
+            _mm256_set1_ps(xs[2]),
+        );
+        let me = _mm256_set1_epi32(i as i32);
         let hi = _mm256_set1_ps(p.hslot[i]);
-        let mut sum = [_mm256_setzero_ps(); 3];
+        let (mut sx, mut sy, mut sz) = (
+            _mm256_setzero_ps(),
+            _mm256_setzero_ps(),
+            _mm256_setzero_ps(),
+        );
         for &(s0, s1) in &p.rng[i] {
             let (mut s, s1) = (s0 as usize, s1 as usize);
             while s < s1 {
-                let (cand, dl, l2) = chunk_avx2(p, (s, s1), xi, me);
-                let touch = _mm256_and_ps(
-                    _mm256_castsi256_ps(cand),
-                    _mm256_and_ps(
-                        _mm256_cmp_ps::<_CMP_LT_OQ>(l2, d2),
-                        _mm256_cmp_ps::<_CMP_GT_OQ>(l2, tiny),
-                    ),
-                );
-                if _mm256_movemask_ps(touch) != 0 {
+                // SAFETY: s < s1 <= entries − L (padded), so 8 lanes fit.
+                unsafe {
+                    let inside = _mm256_cmpgt_epi32(_mm256_set1_epi32((s1 - s) as i32), iota);
+                    let sl = _mm256_loadu_si256(es.as_ptr().add(s) as *const __m256i);
+                    let cand = _mm256_castsi256_ps(_mm256_andnot_si256(
+                        _mm256_cmpeq_epi32(sl, me),
+                        inside,
+                    ));
+                    let dx = _mm256_sub_ps(_mm256_loadu_ps(ex.as_ptr().add(s)), xi);
+                    let dy = _mm256_sub_ps(_mm256_loadu_ps(ey.as_ptr().add(s)), yi);
+                    let dz = _mm256_sub_ps(_mm256_loadu_ps(ez.as_ptr().add(s)), zi);
+                    let l2 = _mm256_add_ps(
+                        _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                        _mm256_mul_ps(dz, dz),
+                    );
+                    let touch = _mm256_and_ps(
+                        cand,
+                        _mm256_and_ps(
+                            _mm256_cmp_ps::<_CMP_LT_OQ>(l2, d2),
+                            _mm256_cmp_ps::<_CMP_GT_OQ>(l2, tiny),
+                        ),
+                    );
+                    if _mm256_movemask_ps(touch) == 0 {
+                        s += L;
+                        continue;
+                    }
                     let y = _mm256_rsqrt_ps(l2);
                     let yy = _mm256_mul_ps(_mm256_mul_ps(half, l2), _mm256_mul_ps(y, y));
                     let y = _mm256_mul_ps(y, _mm256_sub_ps(three_halves, yy));
-                    // SAFETY: s + 8 <= the padded entries (chunk_avx2).
-                    let hj = unsafe { _mm256_loadu_ps(p.ec.as_ptr().add(s)) };
                     // (E10) with (E14): (1 − 2r/L) · ½/max(c_i, c_j).
-                    let f = _mm256_mul_ps(
-                        _mm256_sub_ps(one, _mm256_mul_ps(two_r, y)),
-                        _mm256_min_ps(hi, hj),
-                    );
+                    let h = _mm256_min_ps(hi, _mm256_loadu_ps(ec.as_ptr().add(s)));
+                    let f = _mm256_mul_ps(_mm256_sub_ps(one, _mm256_mul_ps(two_r, y)), h);
                     let f = _mm256_and_ps(f, touch);
-                    for a in 0..3 {
-                        sum[a] = _mm256_add_ps(sum[a], _mm256_mul_ps(dl[a], f));
-                    }
+                    sx = _mm256_add_ps(sx, _mm256_mul_ps(dx, f));
+                    sy = _mm256_add_ps(sy, _mm256_mul_ps(dy, f));
+                    sz = _mm256_add_ps(sz, _mm256_mul_ps(dz, f));
                 }
                 s += L;
             }
         }
-        let red = |v: __m256| {
+        let lanes = |v: __m256| {
             let mut a = [0f32; L];
             // SAFETY: 8 f32.
             unsafe { _mm256_storeu_ps(a.as_mut_ptr(), v) };
-            ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
+            a
         };
+        let red = |v: [f32; L]| ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
+        let c = [red(lanes(sx)), red(lanes(sy)), red(lanes(sz))];
         // SAFETY: slot i and its entries are this piece's.
-        unsafe { finish(p, i, xs, sum.map(red), out) };
+        unsafe { finish(p, i, xs, c, out) };
     }
 }
 
