@@ -8,7 +8,7 @@
 
 use particula::glam::{DVec3, UVec3};
 use particula::{
-    scenes, Collider, Collisions, GridStrategy, GuideShape, Scene, SceneBuilder, Side,
+    scenes, Collider, Collisions, GridStrategy, GuideShape, Material, Scene, SceneBuilder, Side,
 };
 use pulldown_cmark::{CodeBlockKind, Event, Parser, Tag, TagEnd};
 use std::path::Path;
@@ -56,6 +56,20 @@ fn reference(name: &str) -> Scene {
         "ball" => {
             b.particle(DVec3::Y, 0.1, 1.0);
             b.collider(floor());
+            b.collisions(on);
+        }
+        "rubber_floor" => {
+            b.block(DVec3::splat(0.5), UVec3::splat(3), 1.0, 0.5, 1.0);
+            let rubber = Material {
+                static_friction: 0.8,
+                kinetic_friction: 0.6,
+                restitution: 0.3,
+            };
+            b.collider_with_material(floor(), rubber);
+            b.collider(Collider::Plane {
+                point: DVec3::new(-1.0, 0.0, 0.0),
+                normal: DVec3::X,
+            });
             b.collisions(on);
         }
         "granular_box_20000" => return scenes::granular_box(20_000, GridStrategy::SortedCells),
@@ -182,6 +196,7 @@ fn every_example_in_scenes_md_is_the_scene_it_describes() {
         "chain_from_anchor",
         "bead_on_guide",
         "kinematic_paddle",
+        "rubber_floor",
     ] {
         assert!(
             names.contains(&want),

@@ -450,14 +450,15 @@ pub(crate) fn contacts<R: Real>(
 }
 
 /// Every collider on every free particle, in place, with (E12b)'s friction
-/// correction × `kf` (docs/MODEL.md §3.2), under
+/// correction × `kf` (docs/MODEL.md §3.2; each collider's coefficients,
+/// [`Model::collider_friction`], non-empty), under
 /// [`Degradation::FrictionWeak`]: [`particula_core::state::collide_all`]
 /// with the factor.
 pub(crate) fn colliders<R: Real>(
     state: &mut State<R>,
     model: &Model<R>,
     user: impl Fn(usize) -> u32,
-    (f, kf): (Friction<R>, R),
+    kf: R,
 ) {
     let State {
         x,
@@ -470,13 +471,15 @@ pub(crate) fn colliders<R: Real>(
         if inv_mass.get(i) <= R::ZERO {
             continue;
         }
-        for c in &model.colliders {
+        for (c, f) in model.colliders.iter().zip(&model.collider_friction) {
             let dx = collider_correction(x[i], radius.get(i), c, user(i));
             x[i] += dx;
             disp[i] += dx;
-            let fx = collider_friction(disp[i], dx, f) * kf;
-            x[i] += fx;
-            disp[i] += fx;
+            if let Some(f) = *f {
+                let fx = collider_friction(disp[i], dx, f) * kf;
+                x[i] += fx;
+                disp[i] += fx;
+            }
         }
     }
 }

@@ -159,8 +159,10 @@ impl<R: Real> SerialState<R> {
     /// Every collider on every free particle, in place.
     fn colliders(&mut self) {
         let sl = slots(self.grid.as_ref());
-        if let (Some(kf), Some(f)) = (self.dg.friction_weak(), self.model.friction) {
-            return degrade::colliders(&mut self.state, &self.model, |i| sl.user(i), (f, kf));
+        if let Some(kf) = self.dg.friction_weak() {
+            if !self.model.collider_friction.is_empty() {
+                return degrade::colliders(&mut self.state, &self.model, |i| sl.user(i), kf);
+            }
         }
         collide_all(&mut self.state, &self.model, |i| sl.user(i), |_| true);
     }

@@ -688,7 +688,7 @@ impl<R: Wire> Dom<R> {
     /// threads (per particle: what the serial backend runs).
     fn colliders(&mut self) {
         let (gid, own, colliders) = (&self.user, &self.is_own, &self.model.colliders);
-        let friction = self.model.friction;
+        let friction = &self.model.collider_friction;
         let State {
             x,
             disp,

@@ -349,7 +349,7 @@ impl<R: Real> ParallelState<R> {
         } = &mut self.state;
         let (radius, inv_mass) = (&*radius, &*inv_mass);
         let colliders = &self.model.colliders;
-        let friction = self.model.friction;
+        let friction = &self.model.collider_friction;
         let sl = slots(self.grid.as_ref());
         x.par_chunks_mut(CHUNK)
             .zip(d.par_chunks_mut(CHUNK))

@@ -40,6 +40,8 @@ pub mod bead_circle;
 pub mod bead_plane;
 pub mod catenary;
 pub mod cloth;
+pub mod collider_friction;
+pub mod collider_restitution;
 pub mod common;
 pub mod damping;
 pub mod damping_extremes;
@@ -99,7 +101,7 @@ pub fn names() -> Vec<&'static str> {
 }
 
 /// Each scenario's metadata, declared in its own file (`scenarios/NAME.rs`).
-static SCENARIOS: [Scenario; 39] = [
+static SCENARIOS: [Scenario; 41] = [
     free_fall::SCENARIO,
     far_from_origin::SCENARIO,
     projectile::SCENARIO,
@@ -139,6 +141,8 @@ static SCENARIOS: [Scenario; 39] = [
     friction_pair::SCENARIO,
     incline_pair::SCENARIO,
     incline_cloth::SCENARIO,
+    collider_friction::SCENARIO,
+    collider_restitution::SCENARIO,
 ];
 
 #[cfg(test)]

@@ -139,16 +139,25 @@ impl Capabilities {
             )));
         }
         let m = &s.material;
-        if m.has_friction() && !self.friction {
+        if s.uses_friction() && !self.friction {
+            // The scene's material, else the first collider's own with friction.
+            let (what, f) = match s.collider_materials.iter().position(|c| c.is_some_and(|c| c.has_friction())) {
+                Some(k) if !m.has_friction() => (format!("colliders[{k}].material"), *s.collider_material(k)),
+                _ => ("material".to_string(), *m),
+            };
             return Err(unsupported(format!(
-                "friction (material.static_friction = {}, kinetic_friction = {}; backend `{}` runs frictionless contacts only: set both to 0, or use backend `cpu`, `rayon`, `gpu` or `mpi`)",
-                m.static_friction, m.kinetic_friction, self.backend
+                "friction ({what}.static_friction = {}, kinetic_friction = {}; backend `{}` runs frictionless contacts only: set both to 0, or use backend `cpu`, `rayon`, `gpu` or `mpi`)",
+                f.static_friction, f.kinetic_friction, self.backend
             )));
         }
         if plan.stages().has(Stage::Restitution) && !self.restitution {
             return Err(unsupported(format!(
-                "restitution (material.restitution = {}; backend `{}` runs inelastic contacts only: set it to 0, or use backend `cpu`, `rayon` or `gpu`)",
-                m.restitution, self.backend
+                "restitution ({}; backend `{}` runs inelastic contacts only: set it to 0, or use backend `cpu`, `rayon` or `gpu`)",
+                match s.collider_materials.iter().position(|c| c.is_some_and(|c| c.has_restitution())) {
+                    Some(k) if !m.has_restitution() => format!("colliders[{k}].material.restitution = {}", s.collider_material(k).restitution),
+                    _ => format!("material.restitution = {}", m.restitution),
+                },
+                self.backend
             )));
         }
         let grid = plan.grid();

@@ -219,9 +219,21 @@ impl SceneBuilder {
         self
     }
 
-    /// Adds a collider.
+    /// Adds a collider (its particle contacts take the scene's material).
     pub fn collider(&mut self, c: Collider) -> &mut Self {
         self.scene.colliders.push(c);
+        self
+    }
+
+    /// Adds a collider with its own friction and restitution, which replace
+    /// the scene's [`SceneBuilder::material`] for the contacts of particles
+    /// with it (docs/MODEL.md §3.2, §3.3; [`Scene::collider_materials`]);
+    /// validation checks the values.
+    pub fn collider_with_material(&mut self, c: Collider, m: Material) -> &mut Self {
+        let k = self.scene.colliders.len();
+        self.scene.colliders.push(c);
+        self.scene.collider_materials.resize(k, None);
+        self.scene.collider_materials.push(Some(m));
         self
     }
 

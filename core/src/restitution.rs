@@ -64,11 +64,14 @@ impl<R: Real> Restitution<R> {
 
     /// The stage (docs/MODEL.md §3.3, (E12c)): particle–particle contacts
     /// (with a grid), in the grid's pair order, then every collider on
-    /// every free slot in scene order. Serial: each correction changes the
+    /// every free slot in scene order, each with its own coefficient
+    /// ([`Model::collider_restitution`]). Serial: each correction changes the
     /// displacement the next one reads, so the order is part of the
     /// result, and every CPU backend runs this one function.
     pub fn run(&self, grid: Option<&Grid<R>>, state: &mut State<R>, model: &Model<R>) {
-        if let Some(g) = grid {
+        // The contacts bounce with the scene's e; the stage may be there for
+        // a collider's own material only (e = 0 here: nothing to do).
+        if let Some(g) = grid.filter(|_| self.e != R::ZERO) {
             self.contacts(g, state);
         }
         self.colliders(grid, state, model);
@@ -109,7 +112,8 @@ impl<R: Real> Restitution<R> {
 
     /// Each collider the predicted position violated: the normal part of
     /// `d` along the collider's normal there set to `−e` times the
-    /// predicted one (the collider is at rest and of infinite mass).
+    /// predicted one, e the collider's ([`Model::collider_restitution`];
+    /// the collider is at rest and of infinite mass).
     fn colliders(&self, grid: Option<&Grid<R>>, state: &mut State<R>, model: &Model<R>) {
         let sl = crate::cells::slots(grid);
         let State {
@@ -124,7 +128,12 @@ impl<R: Real> Restitution<R> {
                 continue;
             }
             let xp = self.predicted_x(x, d, i);
-            for c in &model.colliders {
+            for (c, &e) in model.colliders.iter().zip(&model.collider_restitution) {
+                // A collider of e = 0 is skipped: inelastic, as without the
+                // stage (its own material may set 0 under a scene's e > 0).
+                if e == R::ZERO {
+                    continue;
+                }
                 let cp = collider_correction(xp, radius.get(i), c, sl.user(i));
                 let l2 = cp.length_squared();
                 if !(l2 > R::ZERO && l2.is_finite()) {
@@ -133,7 +142,7 @@ impl<R: Real> Restitution<R> {
                 let n = cp / l2.sqrt();
                 let before = self.predicted[i].dot(n);
                 let after = d[i].dot(n);
-                d[i] += n * restitution_change(before, after, self.e, self.threshold);
+                d[i] += n * restitution_change(before, after, e, self.threshold);
             }
         }
     }

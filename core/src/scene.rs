@@ -423,42 +423,62 @@ impl Solver {
 /// also hold generators, pins and per-particle settings by selector, and
 /// leave out any field that has a default; docs/SCENES.md): its
 /// `Deserialize` lives there, beside the format it reads.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Scene {
     /// The particles.
     pub particles: Particles,
     /// Particle–particle rigid bars.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub bars: Vec<Bar>,
     /// Particle–point rigid bars.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub anchors: Vec<Anchor>,
     /// Particle–shape rigid bars.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub guides: Vec<Guide>,
     /// Environment colliders.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub colliders: Vec<Collider>,
+    /// Each collider's own material, by collider index: entry `k`, when
+    /// `Some`, replaces [`Scene::material`] for the contacts of particles
+    /// with collider `k` (a rubber floor under a frictionless pile, an ice
+    /// ramp). Shorter than `colliders` (empty: none has its own), the
+    /// colliders past its end use the scene's; written in a file as the
+    /// collider's `material` field (docs/SCENES.md). See
+    /// [`Scene::collider_material`].
+    pub collider_materials: Vec<Option<Material>>,
     /// Gravity and damping.
-    #[serde(default)]
     pub forces: Forces,
     /// Particle–particle collisions (on when a file leaves them out).
-    #[serde(default = "Collisions::in_file")]
     pub collisions: Collisions,
     /// Solver settings.
-    #[serde(default)]
     pub solver: Solver,
-    /// Friction and restitution of contacts and colliders (none by default:
-    /// the dissertation's frictionless, fully damped model).
-    #[serde(default, skip_serializing_if = "Material::is_none")]
+    /// Friction and restitution of contacts, and of every collider without
+    /// its own (none by default: the dissertation's frictionless, fully
+    /// damped model).
     pub material: Material,
     /// The first mistake a [`crate::SceneBuilder`] recorded; validation
     /// and writing report it. Never part of a scene file.
-    #[serde(skip)]
     builder_error: Option<Box<crate::error::SceneError>>,
 }
 
 impl Scene {
+    /// The material of particle contacts with collider `k`: its own
+    /// ([`Scene::collider_materials`]) or else the scene's.
+    pub fn collider_material(&self, k: usize) -> &Material {
+        match self.collider_materials.get(k) {
+            Some(Some(m)) => m,
+            _ => &self.material,
+        }
+    }
+
+    /// Whether any contact or collider has friction: the scene's material,
+    /// or a collider's own (docs/MODEL.md §3.2).
+    pub fn uses_friction(&self) -> bool {
+        self.material.has_friction() || self.own_materials().any(|m| m.has_friction())
+    }
+
+    /// The colliders' own materials that are set.
+    pub fn own_materials(&self) -> impl Iterator<Item = &Material> {
+        self.collider_materials.iter().flatten()
+    }
+
     /// The first builder mistake recorded in this scene, if any.
     pub fn builder_error(&self) -> Option<&crate::error::SceneError> {
         self.builder_error.as_deref()

@@ -11,6 +11,7 @@
 use crate::builder::{Lattice, SceneBuilder};
 pub use crate::json_style::{compact_json, file_style};
 use crate::plan::{Item, SceneError};
+pub use crate::scene_json::FileCollider;
 use crate::scene::*;
 use glam::{DVec3, UVec3};
 use serde::{Deserialize, Serialize};
@@ -41,9 +42,9 @@ pub struct SceneFile {
     /// Particle–shape bars.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub guides: Vec<Guide>,
-    /// Environment colliders.
+    /// Environment colliders, each with an optional own material.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub colliders: Vec<Collider>,
+    pub colliders: Vec<FileCollider>,
     /// Gravity and damping.
     #[serde(default)]
     pub forces: Forces,
@@ -444,7 +445,17 @@ impl SceneFile {
         rest.bars.extend(self.bars);
         rest.anchors = self.anchors;
         rest.guides = self.guides;
-        rest.colliders = self.colliders;
+        let (shapes, mut own): (Vec<_>, Vec<_>) = self
+            .colliders
+            .into_iter()
+            .map(|c| (c.shape, c.material))
+            .unzip();
+        // The canonical form: no trailing `None` (`Scene::collider_materials`).
+        while own.last() == Some(&None) {
+            own.pop();
+        }
+        rest.colliders = shapes;
+        rest.collider_materials = own;
         rest.forces = self.forces;
         rest.collisions = self.collisions;
         rest.solver = self.solver;
@@ -483,12 +494,13 @@ impl From<SceneFile> for Scene {
 impl From<Scene> for SceneFile {
     /// The explicit scene as a file with no generators.
     fn from(s: Scene) -> SceneFile {
+        let colliders = crate::scene_json::file_colliders(&s);
         SceneFile {
             particles: Some(s.particles),
             bars: s.bars,
             anchors: s.anchors,
             guides: s.guides,
-            colliders: s.colliders,
+            colliders,
             forces: s.forces,
             collisions: s.collisions,
             solver: s.solver,

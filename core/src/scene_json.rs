@@ -6,9 +6,83 @@
 //! compact forms of [`Attribute`] (a number or a list) and [`CellSize`]
 //! (`"auto"` or a number) are their serde implementations here.
 
-use crate::scene::{Attribute, CellSize, Collider, GuideShape, Scene};
+use crate::scene::{
+    Anchor, Attribute, Bar, CellSize, Collider, Collisions, Forces, Guide, GuideShape, Material,
+    Particles, Scene, Solver,
+};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
+
+/// A collider as a scene file writes it: the shape's fields (`kind` and
+/// its own) and, optionally, a `material` of its own that replaces the
+/// scene's for the contacts of particles with it ([`Scene::collider_materials`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FileCollider {
+    /// The shape.
+    #[serde(flatten)]
+    pub shape: Collider,
+    /// Its own friction and restitution (`None`: the scene's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<Material>,
+}
+
+impl From<Collider> for FileCollider {
+    fn from(shape: Collider) -> Self {
+        FileCollider {
+            shape,
+            material: None,
+        }
+    }
+}
+
+/// The colliders of `s` with their own materials, as a file holds them.
+pub(crate) fn file_colliders(s: &Scene) -> Vec<FileCollider> {
+    s.colliders
+        .iter()
+        .enumerate()
+        .map(|(k, c)| FileCollider {
+            shape: c.clone(),
+            material: s.collider_materials.get(k).copied().flatten(),
+        })
+        .collect()
+}
+
+/// The explicit form (docs/SCENES.md): every list and section of the
+/// scene, the colliders with their own materials; empty lists and a
+/// material of all zeros left out.
+impl Serialize for Scene {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Out<'a> {
+            particles: &'a Particles,
+            #[serde(skip_serializing_if = "<[_]>::is_empty")]
+            bars: &'a [Bar],
+            #[serde(skip_serializing_if = "<[_]>::is_empty")]
+            anchors: &'a [Anchor],
+            #[serde(skip_serializing_if = "<[_]>::is_empty")]
+            guides: &'a [Guide],
+            #[serde(skip_serializing_if = "Vec::is_empty")]
+            colliders: Vec<FileCollider>,
+            forces: &'a Forces,
+            collisions: &'a Collisions,
+            solver: &'a Solver,
+            #[serde(skip_serializing_if = "Material::is_none")]
+            material: &'a Material,
+        }
+        Out {
+            particles: &self.particles,
+            bars: &self.bars,
+            anchors: &self.anchors,
+            guides: &self.guides,
+            colliders: file_colliders(self),
+            forces: &self.forces,
+            collisions: &self.collisions,
+            solver: &self.solver,
+            material: &self.material,
+        }
+        .serialize(s)
+    }
+}
 
 impl<T: Serialize> Serialize for Attribute<T> {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
@@ -401,6 +475,18 @@ impl Scene {
                     num(Item::Collider, at, "radius", *radius)?;
                 }
             }
+            if let Some(Some(m)) = self.collider_materials.get(i) {
+                num(Item::Collider, at, "material.static_friction", m.static_friction)?;
+                num(Item::Collider, at, "material.kinetic_friction", m.kinetic_friction)?;
+                num(Item::Collider, at, "material.restitution", m.restitution)?;
+            }
+        }
+        for (field, v) in [
+            ("static_friction", self.material.static_friction),
+            ("kinetic_friction", self.material.kinetic_friction),
+            ("restitution", self.material.restitution),
+        ] {
+            num(Item::Material, None, field, v)?;
         }
         vec(Item::Forces, None, "gravity", self.forces.gravity)?;
         num(Item::Forces, None, "damping", self.forces.damping)?;

@@ -40,6 +40,11 @@ fn particles(name: &str, positions: Vec<DVec3>, radius: f64, inv_mass: f64) -> G
     }
 }
 
+/// Colliders without materials of their own, as a file lists them.
+fn shapes(c: Vec<Collider>) -> Vec<crate::scene_file::FileCollider> {
+    c.into_iter().map(Into::into).collect()
+}
+
 fn floor() -> Collider {
     Collider::Plane {
         point: DVec3::ZERO,
@@ -78,11 +83,11 @@ pub fn granular_box_file(n: u32, strategy: GridStrategy) -> SceneFile {
             seed: 0x5eed,
             count: (n < side * side * layers).then_some(n),
         }],
-        colliders: vec![Collider::Box {
+        colliders: shapes(vec![Collider::Box {
             min: DVec3::ZERO,
             max: DVec3::new(width, layers as f64 * spacing * 4.0 + 10.0, width),
             side: Side::Inside,
-        }],
+        }]),
         collisions: contacts(strategy),
         solver: Solver {
             order: Order::Jacobi,
@@ -215,7 +220,7 @@ fn demo_file() -> SceneFile {
             },
             distance: 0.0,
         }],
-        colliders: vec![
+        colliders: shapes(vec![
             Collider::Box {
                 min: DVec3::ZERO,
                 max: DVec3::new(7.0, 12.0, 7.0),
@@ -231,7 +236,7 @@ fn demo_file() -> SceneFile {
                 b: DVec3::new(7.0, 1.0, 5.8),
                 radius: 0.3,
             },
-        ],
+        ]),
         forces: Forces {
             damping: 0.999,
             ..Forces::default()
@@ -297,14 +302,14 @@ fn cloth_sphere_file(n: u32) -> SceneFile {
             inv_mass: 1.0,
             shear: true,
         }],
-        colliders: vec![
+        colliders: shapes(vec![
             Collider::Sphere {
                 center: DVec3::new(0.0, 0.6, 0.0),
                 radius: 0.6,
                 side: Side::Outside,
             },
             floor(),
-        ],
+        ]),
         forces: Forces {
             damping: 0.995,
             ..Forces::default()
@@ -371,7 +376,7 @@ fn rope_bridge_file(links: u32) -> SceneFile {
             ..Default::default()
         })],
         bars,
-        colliders: vec![floor()],
+        colliders: shapes(vec![floor()]),
         forces: Forces {
             damping: 0.995,
             ..Forces::default()
@@ -437,7 +442,7 @@ fn hourglass_file(grains: u32) -> SceneFile {
             particles("walls", walls, 0.07, 0.0),
             particles("grains", fill, 0.06, 1.0),
         ],
-        colliders: vec![floor()],
+        colliders: shapes(vec![floor()]),
         collisions: contacts(GridStrategy::SortedCells),
         solver: solver(4, 4),
         ..SceneFile::default()
@@ -508,7 +513,7 @@ fn pendulum_chain_file(chains: u32, links: u32) -> SceneFile {
         .collect();
     SceneFile {
         generators,
-        colliders: vec![floor()],
+        colliders: shapes(vec![floor()]),
         collisions: contacts(GridStrategy::LinkedCells),
         solver: solver(2, 16),
         ..SceneFile::default()

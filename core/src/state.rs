@@ -224,9 +224,18 @@ pub struct Model<R: Real> {
     /// substep: the scene's maximum depenetration speed × h, +∞ without one
     /// (docs/MODEL.md §4.5).
     pub max_separation: R,
-    /// Friction of contacts and colliders (docs/MODEL.md §3.2); `None`
-    /// without: the frictionless code runs, bit for bit as before.
+    /// Friction of particle–particle contacts (docs/MODEL.md §3.2), the
+    /// scene's material; `None` without: the frictionless code runs, bit
+    /// for bit as before.
     pub friction: Option<crate::math::Friction<R>>,
+    /// Friction of each collider's contacts, by collider index: its own
+    /// material's or the scene's ([`crate::Scene::collider_material`]).
+    /// Empty when no collider has friction, so frictionless colliders run
+    /// their frictionless code ([`collide_particle_with`]).
+    pub collider_friction: Vec<Option<crate::math::Friction<R>>>,
+    /// Restitution coefficient e of each collider's contacts, by collider
+    /// index (its own material's or the scene's; docs/MODEL.md §3.3).
+    pub collider_restitution: Vec<R>,
 }
 
 impl<R: Real> Model<R> {
@@ -280,6 +289,10 @@ impl<R: Real> Model<R> {
                     .map_or(f64::INFINITY, |v| v * h),
             ),
             friction: crate::math::Friction::of(&s.material),
+            collider_friction: collider_friction(s),
+            collider_restitution: (0..s.colliders.len())
+                .map(|k| R::from_f64(s.collider_material(k).restitution))
+                .collect(),
         }
     }
 
@@ -318,6 +331,19 @@ pub fn integrate_all<R: Real>(state: &mut State<R>, model: &Model<R>) {
     }
 }
 
+/// The friction of each collider of `s` ([`Model::collider_friction`]):
+/// empty when none has any.
+fn collider_friction<R: Real>(s: &crate::Scene) -> Vec<Option<crate::math::Friction<R>>> {
+    let f: Vec<_> = (0..s.colliders.len())
+        .map(|k| crate::math::Friction::of(s.collider_material(k)))
+        .collect();
+    if f.iter().all(Option::is_none) {
+        Vec::new()
+    } else {
+        f
+    }
+}
+
 /// Applies every collider (docs/MODEL.md §6.3) to every free slot `i`
 /// with `active(i)`, in place, serially; `user(i)` is the slot's user
 /// index (it seeds the coincident fallback normal).
@@ -342,7 +368,7 @@ pub fn collide_all<R: Real>(
                 radius.get(i),
                 &model.colliders,
                 user(i),
-                model.friction,
+                &model.collider_friction,
             );
         }
     }
@@ -359,13 +385,15 @@ pub fn collide_particle<R: Real>(
     colliders: &[Collider<R::V>],
     i: u32,
 ) {
-    collide_particle_with(x, d, r, colliders, i, None)
+    collide_particle_with(x, d, r, colliders, i, &[])
 }
 
 /// [`collide_particle`] with friction (docs/MODEL.md §3.2, (E12b)): after
-/// each collider's correction, the friction correction of the particle's
-/// slip against it ([`crate::math::collider_friction`]). With `None` the
-/// arithmetic is [`collide_particle`]'s, the frictionless model.
+/// collider `k`'s correction, the friction correction of the particle's
+/// slip against it ([`crate::math::collider_friction`]) with coefficients
+/// `friction[k]` ([`Model::collider_friction`]). Where that is `None` or
+/// past the end (`&[]`: no collider has friction) the arithmetic is
+/// [`collide_particle`]'s, the frictionless model.
 #[inline]
 pub fn collide_particle_with<R: Real>(
     x: &mut R::V,
@@ -373,14 +401,14 @@ pub fn collide_particle_with<R: Real>(
     r: R,
     colliders: &[Collider<R::V>],
     i: u32,
-    friction: Option<crate::math::Friction<R>>,
+    friction: &[Option<crate::math::Friction<R>>],
 ) {
-    for c in colliders {
+    for (k, c) in colliders.iter().enumerate() {
         let dx = crate::math::collider_correction(*x, r, c, i);
         *x += dx;
         *d += dx;
-        if let Some(f) = friction {
-            let fx = crate::math::collider_friction(*d, dx, f);
+        if let Some(Some(f)) = friction.get(k) {
+            let fx = crate::math::collider_friction(*d, dx, *f);
             *x += fx;
             *d += fx;
         }

@@ -236,22 +236,44 @@ fn check_forces(scene: &Scene) -> Result<(), SceneError> {
 }
 
 /// Friction coefficients finite and ≥ 0, restitution in [0, 1]
-/// (docs/MODEL.md §3.2, §3.3). Any μ ≥ 0 is physical (rubber on rubber
-/// exceeds 1); e > 1 would add energy at every bounce.
+/// (docs/MODEL.md §3.2, §3.3), for the scene's material and each
+/// collider's own (reported as `colliders[k]`, field `material.…`). Any
+/// μ ≥ 0 is physical (rubber on rubber exceeds 1); e > 1 would add energy
+/// at every bounce.
 fn check_material(scene: &Scene) -> Result<(), SceneError> {
-    let m = &scene.material;
-    let c = ItemCheck::at(Item::Material, None, scene.solver.precision);
+    let prec = scene.solver.precision;
+    check_coefficients(&ItemCheck::at(Item::Material, None, prec), "", &scene.material)?;
+    let n = scene.colliders.len();
+    if scene.collider_materials.len() > n {
+        return Err(ItemCheck::at(Item::Collider, Some(n), prec).err(
+            "material",
+            scene.collider_materials[n],
+            &format!("has no collider: the scene has {n} (collider_materials is longer than colliders)"),
+        ));
+    }
+    for (k, m) in scene.collider_materials.iter().enumerate() {
+        if let Some(m) = m {
+            check_coefficients(&ItemCheck::at(Item::Collider, Some(k), prec), "material.", m)?;
+        }
+    }
+    Ok(())
+}
+
+/// One material's rules, its fields named `prefix` + field.
+fn check_coefficients(c: &ItemCheck, prefix: &str, m: &Material) -> Result<(), SceneError> {
     for (field, v) in [
         ("static_friction", m.static_friction),
         ("kinetic_friction", m.kinetic_friction),
     ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(c.err(field, v, "must be finite and >= 0 (docs/MODEL.md §3.2)"));
+            let field = format!("{prefix}{field}");
+            return Err(c.err(&field, v, "must be finite and >= 0 (docs/MODEL.md §3.2)"));
         }
     }
     let e = m.restitution;
     if !(e.is_finite() && (0.0..=1.0).contains(&e)) {
-        return Err(c.err("restitution", e, "must be in [0, 1] (docs/MODEL.md §3.3)"));
+        let field = format!("{prefix}restitution");
+        return Err(c.err(&field, e, "must be in [0, 1] (docs/MODEL.md §3.3)"));
     }
     Ok(())
 }
@@ -475,8 +497,13 @@ impl Scene {
         }
         // Restitution is a velocity correction after the relaxation, only
         // where there is something to bounce off (docs/MODEL.md §3.3).
-        let touches = stages.has(Stage::Contacts) || stages.has(Stage::Colliders);
-        if self.material.has_restitution() && touches && stages.has(Stage::Integrate) {
+        // A collider's own material replaces the scene's for its contacts,
+        // so the stage is needed where contacts or some collider bounce.
+        let colliders = stages.has(Stage::Colliders);
+        let bounces = (stages.has(Stage::Contacts) && self.material.has_restitution())
+            || (colliders
+                && (0..self.colliders.len()).any(|k| self.collider_material(k).has_restitution()));
+        if bounces && stages.has(Stage::Integrate) {
             stages.insert(Stage::Restitution);
         }
         if stages.relaxes() && self.solver.iterations == Some(0) {

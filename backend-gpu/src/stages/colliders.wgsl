@@ -2,7 +2,7 @@
 // particula_core::math::collider_correction, state::collide_particle): per
 // free particle, each collider in scene order, applied in place, the
 // correction added to d too, then `after_collider` (colliders_plain.wgsl:
-// nothing; colliders_material.wgsl: the collider's friction, docs/MODEL.md
+// nothing; colliders_material.wgsl: collider k's friction, docs/MODEL.md
 // §3.2), composed after this file.
 
 struct Collider {
@@ -119,7 +119,7 @@ fn collide(id: Invocation) {
         let dx = collider_correction(x, at.x, colliders[k], i);
         x += dx;
         disp_i += dx;
-        after_collider(&x, &disp_i, dx);
+        after_collider(&x, &disp_i, dx, k);
     }
     x_out[i] = vec4<f32>(x, 0.0);
     disp[i] = vec4<f32>(disp_i, 0.0);

@@ -39,33 +39,40 @@ fn tangential(v: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return v - n * dot3(v, n);
 }
 
+// particula_core::math::friction_correction (E12a) with the material's
+// coefficients (contacts: the scene's).
+fn friction_correction(slip: vec3<f32>, depth: f32) -> vec3<f32> {
+    return friction_correction_mu(slip, depth, M.mu_s, M.mu_k);
+}
+
 // particula_core::math::friction_correction (E12a): −slip when |slip| <
 // μ_s·depth (static), else −slip·min(μ_k·depth/|slip|, 1); zero without
 // slip or depth.
-fn friction_correction(slip: vec3<f32>, depth: f32) -> vec3<f32> {
+fn friction_correction_mu(slip: vec3<f32>, depth: f32, mu_s: f32, mu_k: f32) -> vec3<f32> {
     let s2 = dot3(slip, slip);
     if (!(s2 > 0.0 && s2 <= F32_MAX && depth > 0.0)) {
         return vec3<f32>(0.0);
     }
     let l = sqrt(s2);
-    if (l < M.mu_s * depth) {
+    if (l < mu_s * depth) {
         return -slip;
     }
-    let k = min(M.mu_k * depth / l, 1.0);
+    let k = min(mu_k * depth / l, 1.0);
     return slip * (-k);
 }
 
-// particula_core::math::collider_friction (E12b): the collider is the
-// partner of infinite mass at rest, normal dx/|dx|, depth |dx|, slip the
-// tangential part of the particle's displacement d.
-fn collider_friction(d: vec3<f32>, dx: vec3<f32>) -> vec3<f32> {
+// particula_core::math::collider_friction (E12b) with a collider's
+// coefficients μ_s, μ_k: the collider is the partner of infinite mass at
+// rest, normal dx/|dx|, depth |dx|, slip the tangential part of the
+// particle's displacement d.
+fn collider_friction(d: vec3<f32>, dx: vec3<f32>, mu_s: f32, mu_k: f32) -> vec3<f32> {
     let l2 = dot3(dx, dx);
     if (!(l2 > 0.0 && l2 <= F32_MAX)) {
         return vec3<f32>(0.0);
     }
     let depth = sqrt(l2);
     let n = dx / depth;
-    return friction_correction(tangential(d, n), depth);
+    return friction_correction_mu(tangential(d, n), depth, mu_s, mu_k);
 }
 
 // particula_core::math::pair_corrections_friction (contacts only): the
@@ -95,12 +102,20 @@ fn pair_corrections_friction(xa_: vec3<f32>, xb_: vec3<f32>, wa: f32, wb: f32,
     return out;
 }
 
+// particula_core::math::restitution_change (E12c) with the material's e
+// (contacts: the scene's).
+fn restitution_change(before: f32, after: f32) -> f32 {
+    return restitution_change_e(before, after, M.e);
+}
+
 // particula_core::math::restitution_change (E12c): what to add to the
 // normal relative displacement `after` so that it becomes −e·before, when
 // the predicted approach −before exceeds the threshold; else 0.
-fn restitution_change(before: f32, after: f32) -> f32 {
+fn restitution_change_e(before: f32, after: f32, e: f32) -> f32 {
     if (-before > M.threshold) {
-        return -(M.e * before) - after;
+        return -(e * before) - after;
     }
+    return 0.0;
+}
     return 0.0;
 }

@@ -61,11 +61,12 @@ pub(crate) struct Setup<'a> {
     pub anchor_rows: (u32, Vec<u32>),
     /// Guide rows (particle → its guides).
     pub guide_rows: (u32, Vec<u32>),
-    /// Friction (docs/MODEL.md §3.2): `model.friction` is set.
+    /// Friction of contacts (docs/MODEL.md §3.2): `model.friction` is set.
     pub friction: bool,
     /// Restitution (§3.3): the plan has [`Stage::Restitution`].
     pub restitution: bool,
-    /// Either: the stages use the `+material` modules and buffers
+    /// Any of these or a collider with friction: the stages use the
+    /// `+material` modules and buffers
     /// ([`material`]).
     pub material: bool,
 }
@@ -83,6 +84,7 @@ impl<'a> Setup<'a> {
         let anchor_rows = point::sparse_rows(model.anchors.iter().map(|a| a.particle));
         let guide_rows = point::sparse_rows(model.guides.iter().map(|g| g.particle));
         let friction = model.friction.is_some();
+        let collider_friction = !model.collider_friction.is_empty();
         let restitution = stages.has(Stage::Restitution);
         Setup {
             plan,
@@ -99,7 +101,7 @@ impl<'a> Setup<'a> {
             guide_rows,
             friction,
             restitution,
-            material: friction || restitution,
+            material: friction || collider_friction || restitution,
         }
     }
 }

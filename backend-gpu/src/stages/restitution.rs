@@ -20,6 +20,9 @@ pub(crate) struct Restitution {
     predict: Kernel,
     bind: wgpu::BindGroup,
     colliders: Option<InPlace>,
+    /// Whether contacts bounce (the scene's e > 0; the stage may be there
+    /// for a collider's own material only).
+    contacts: bool,
     n: u32,
 }
 
@@ -51,6 +54,7 @@ impl Restitution {
                 predict: p.kernel("restitution.predict", "predict"),
                 bind,
                 colliders,
+                contacts: setup.plan.scene().material.has_restitution(),
                 n: setup.n,
             }
         })
@@ -69,7 +73,7 @@ impl Restitution {
         cursor: &mut Cursor<'_>,
         grid: Option<&super::grid::Grid>,
     ) {
-        if let Some(g) = grid {
+        if let Some(g) = grid.filter(|_| self.contacts) {
             cursor.read(pass, &self.predict, Some(&self.bind), self.n);
             cursor.swap();
             g.encode_restitution(pass, cursor);
