@@ -157,13 +157,14 @@ pub(crate) struct Settings {
     /// Precision of the solver state.
     #[arg(long, value_enum)]
     pub(crate) precision: Option<PrecisionArg>,
-    /// Friction coefficient of every contact and collider: sets the
-    /// scene's `material.static_friction` and `kinetic_friction` to MU
-    /// (docs/MODEL.md §3.2; 0: frictionless).
+    /// Friction coefficient of every contact and of every collider without
+    /// its own material: sets the scene's `material.static_friction` and
+    /// `kinetic_friction` to MU (docs/MODEL.md §3.2; 0: frictionless).
     #[arg(long, value_name = "MU", allow_negative_numbers = true)]
     pub(crate) friction: Option<f64>,
-    /// Coefficient of restitution e in [0, 1] of every contact and collider
-    /// (`material.restitution`, docs/MODEL.md §3.3; 0: inelastic).
+    /// Coefficient of restitution e in [0, 1] of every contact and of every
+    /// collider without its own material (`material.restitution`,
+    /// docs/MODEL.md §3.3; 0: inelastic).
     #[arg(long, value_name = "E", allow_negative_numbers = true)]
     pub(crate) restitution: Option<f64>,
 }

@@ -117,5 +117,3 @@ fn restitution_change_e(before: f32, after: f32, e: f32) -> f32 {
     }
     return 0.0;
 }
-    return 0.0;
-}

@@ -69,7 +69,12 @@ fn frictionless_plans_build_no_material_stage() {
                     "{name}: frictionless plan builds `{n}`"
                 );
             }
-            for b in ["material", "disp.prev", "restitution.predicted"] {
+            for b in [
+                "material",
+                "disp.prev",
+                "restitution.predicted",
+                "colliders.material",
+            ] {
                 assert!(
                     !b0.contains(b),
                     "{name}: frictionless plan has buffer `{b}`"
@@ -83,7 +88,11 @@ fn frictionless_plans_build_no_material_stage() {
                 .collect();
             assert_eq!(e1, friction_pipes(s), "{name}: friction pipelines");
             let eb1: BTreeSet<_> = b1.difference(&b0).copied().collect();
-            assert_eq!(eb1, BTreeSet::from(["material", "disp.prev"]), "{name}");
+            assert_eq!(
+                eb1,
+                BTreeSet::from(["material", "disp.prev", "colliders.material"]),
+                "{name}"
+            );
             let bounce = Material {
                 restitution: 0.5,
                 ..Material::default()
@@ -105,7 +114,12 @@ fn frictionless_plans_build_no_material_stage() {
             let eb2: BTreeSet<_> = b2.difference(&b0).copied().collect();
             assert_eq!(
                 eb2,
-                BTreeSet::from(["material", "disp.prev", "restitution.predicted"]),
+                BTreeSet::from([
+                    "material",
+                    "disp.prev",
+                    "restitution.predicted",
+                    "colliders.material"
+                ]),
                 "{name}"
             );
         }
@@ -236,6 +250,57 @@ fn friction_and_restitution_agree_with_cpu_on_collisions() {
     }
 }
 
+/// `s` with collider `k` given material `ms[k % ms.len()]` (its own,
+/// replacing the scene's for that collider, docs/MODEL.md §3.2–§3.3).
+fn own_materials(mut s: Scene, ms: &[Material]) -> Scene {
+    s.collider_materials = (0..s.colliders.len()).map(|k| Some(ms[k % ms.len()])).collect();
+    s
+}
+
+fn collider_materials_agree_with_cpu() {
+    // Every collider its own coefficients (frictionless, sticky, sliding,
+    // bouncy) under the scene's friction, so each collider's slot of the
+    // coefficient buffer is read: the twin, the scene's material for every
+    // collider, must leave the bound.
+    let own = [
+        Material::default(),
+        Material::default().with_friction(1.2),
+        Material {
+            static_friction: 0.1,
+            kinetic_friction: 0.05,
+            restitution: 0.0,
+        },
+    ];
+    for st in GridStrategy::ALL {
+        let mut base = with(every_shape_scene(), FRICTION);
+        base.collisions.strategy = st;
+        let s = own_materials(base.clone(), &own);
+        agree_and_twin(
+            &format!("every shape, {st:?}, own collider friction"),
+            &s,
+            &base,
+            20,
+            TOL_GRANULAR,
+        );
+        // The tilted plane of `collisions` bouncing with its own e (the
+        // scene's 0: the stage is there for the collider only, the contacts
+        // stay inelastic) against the scene-wide e = 0 twin.
+        let bounce = Material {
+            restitution: 0.7,
+            ..Material::default()
+        };
+        let base = collisions(st, Material::default());
+        let s = own_materials(base.clone(), &[bounce]);
+        agree_and_twin(
+            &format!("collisions, {st:?}, own plane restitution"),
+            &s,
+            &base,
+            30,
+            TOL_CHAIN,
+        );
+    }
+}
+
 fn friction_keeps_the_momentum_of_a_jacobi_pass() {
     // A dense cluster (volume fraction ≈ 0.9) with random velocities up to
     // 1 m/s, no gravity, one Jacobi substep per step: every pass's friction
@@ -351,5 +416,9 @@ pub(crate) const TESTS: &[(&str, fn())] = &[
     (
         "friction_keeps_the_momentum_of_a_jacobi_pass",
         friction_keeps_the_momentum_of_a_jacobi_pass,
+    ),
+    (
+        "collider_materials_agree_with_cpu",
+        collider_materials_agree_with_cpu,
     ),
 ];
