@@ -47,7 +47,11 @@ fn an_own_material_equal_to_the_scenes_runs_the_scenes_bits() {
         // no particle contacts here, so the runs agree too.
         let only_colliders = cloth(order, Material::default(), &[Some(ROUGH), Some(ROUGH)]);
         assert!(plan(&only_colliders).stages().has(Stage::Restitution));
-        bits(&scene_wide, &only_colliders, &format!("{order}: colliders only"));
+        bits(
+            &scene_wide,
+            &only_colliders,
+            &format!("{order}: colliders only"),
+        );
         // Zero own materials under a rough scene: the frictionless model.
         let none = cloth(order, Material::default(), &[]);
         let zero = cloth(order, ROUGH, &[Some(Material::default()); 2]);

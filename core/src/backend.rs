@@ -141,8 +141,14 @@ impl Capabilities {
         let m = &s.material;
         if s.uses_friction() && !self.friction {
             // The scene's material, else the first collider's own with friction.
-            let (what, f) = match s.collider_materials.iter().position(|c| c.is_some_and(|c| c.has_friction())) {
-                Some(k) if !m.has_friction() => (format!("colliders[{k}].material"), *s.collider_material(k)),
+            let (what, f) = match s
+                .collider_materials
+                .iter()
+                .position(|c| c.is_some_and(|c| c.has_friction()))
+            {
+                Some(k) if !m.has_friction() => {
+                    (format!("colliders[{k}].material"), *s.collider_material(k))
+                }
                 _ => ("material".to_string(), *m),
             };
             return Err(unsupported(format!(

@@ -11,8 +11,8 @@
 use crate::builder::{Lattice, SceneBuilder};
 pub use crate::json_style::{compact_json, file_style};
 use crate::plan::{Item, SceneError};
-pub use crate::scene_json::FileCollider;
 use crate::scene::*;
+pub use crate::scene_json::FileCollider;
 use glam::{DVec3, UVec3};
 use serde::{Deserialize, Serialize};
 

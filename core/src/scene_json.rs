@@ -476,8 +476,18 @@ impl Scene {
                 }
             }
             if let Some(Some(m)) = self.collider_materials.get(i) {
-                num(Item::Collider, at, "material.static_friction", m.static_friction)?;
-                num(Item::Collider, at, "material.kinetic_friction", m.kinetic_friction)?;
+                num(
+                    Item::Collider,
+                    at,
+                    "material.static_friction",
+                    m.static_friction,
+                )?;
+                num(
+                    Item::Collider,
+                    at,
+                    "material.kinetic_friction",
+                    m.kinetic_friction,
+                )?;
                 num(Item::Collider, at, "material.restitution", m.restitution)?;
             }
         }

@@ -242,18 +242,28 @@ fn check_forces(scene: &Scene) -> Result<(), SceneError> {
 /// at every bounce.
 fn check_material(scene: &Scene) -> Result<(), SceneError> {
     let prec = scene.solver.precision;
-    check_coefficients(&ItemCheck::at(Item::Material, None, prec), "", &scene.material)?;
+    check_coefficients(
+        &ItemCheck::at(Item::Material, None, prec),
+        "",
+        &scene.material,
+    )?;
     let n = scene.colliders.len();
     if scene.collider_materials.len() > n {
         return Err(ItemCheck::at(Item::Collider, Some(n), prec).err(
             "material",
             scene.collider_materials[n],
-            &format!("has no collider: the scene has {n} (collider_materials is longer than colliders)"),
+            &format!(
+                "has no collider: the scene has {n} (collider_materials is longer than colliders)"
+            ),
         ));
     }
     for (k, m) in scene.collider_materials.iter().enumerate() {
         if let Some(m) = m {
-            check_coefficients(&ItemCheck::at(Item::Collider, Some(k), prec), "material.", m)?;
+            check_coefficients(
+                &ItemCheck::at(Item::Collider, Some(k), prec),
+                "material.",
+                m,
+            )?;
         }
     }
     Ok(())

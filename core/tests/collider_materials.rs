@@ -85,19 +85,53 @@ fn a_file_collider_material_takes_defaults_and_refuses_unknown_fields() {
 #[test]
 fn bad_collider_coefficients_name_the_collider_field_and_value() {
     let cases = [
-        ("material.static_friction", Material { static_friction: f64::NAN, ..RUBBER }, "NaN"),
-        ("material.kinetic_friction", Material { kinetic_friction: -0.5, ..RUBBER }, "-0.5"),
-        ("material.restitution", Material { restitution: 1.5, ..RUBBER }, "1.5"),
-        ("material.restitution", Material { restitution: -0.1, ..RUBBER }, "-0.1"),
+        (
+            "material.static_friction",
+            Material {
+                static_friction: f64::NAN,
+                ..RUBBER
+            },
+            "NaN",
+        ),
+        (
+            "material.kinetic_friction",
+            Material {
+                kinetic_friction: -0.5,
+                ..RUBBER
+            },
+            "-0.5",
+        ),
+        (
+            "material.restitution",
+            Material {
+                restitution: 1.5,
+                ..RUBBER
+            },
+            "1.5",
+        ),
+        (
+            "material.restitution",
+            Material {
+                restitution: -0.1,
+                ..RUBBER
+            },
+            "-0.1",
+        ),
     ];
     for (field, m, value) in cases {
         let mut s = scene(None, Material::default());
         s.collider_materials = vec![None, Some(m)];
         let e = s.validate().unwrap_err();
-        assert_eq!((e.item, e.index, e.field.as_str()), (Item::Collider, Some(1), field));
+        assert_eq!(
+            (e.item, e.index, e.field.as_str()),
+            (Item::Collider, Some(1), field)
+        );
         assert_eq!(e.value, value, "{e}");
         let shown = e.to_string();
-        assert!(shown.contains("collider 1") && shown.contains(field), "{shown}");
+        assert!(
+            shown.contains("collider 1") && shown.contains(field),
+            "{shown}"
+        );
     }
     // More entries than colliders.
     let mut s = scene(None, Material::default());

@@ -90,7 +90,12 @@ pub(crate) fn buffers(setup: &Setup) -> Vec<BufferPlan> {
     if setup.material {
         let mats: Vec<GpuColliderMaterial> = (0..m.colliders.len())
             .map(|k| {
-                let f = m.collider_friction.get(k).copied().flatten().unwrap_or_default();
+                let f = m
+                    .collider_friction
+                    .get(k)
+                    .copied()
+                    .flatten()
+                    .unwrap_or_default();
                 GpuColliderMaterial {
                     mu_s: f.stat,
                     mu_k: f.kinetic,

@@ -253,7 +253,9 @@ fn friction_and_restitution_agree_with_cpu_on_collisions() {
 /// `s` with collider `k` given material `ms[k % ms.len()]` (its own,
 /// replacing the scene's for that collider, docs/MODEL.md §3.2–§3.3).
 fn own_materials(mut s: Scene, ms: &[Material]) -> Scene {
-    s.collider_materials = (0..s.colliders.len()).map(|k| Some(ms[k % ms.len()])).collect();
+    s.collider_materials = (0..s.colliders.len())
+        .map(|k| Some(ms[k % ms.len()]))
+        .collect();
     s
 }
 

@@ -34,8 +34,16 @@ pub(super) fn collider_friction_with(own: bool) -> Scene {
         restitution: 0.0,
     });
     let boxes = [
-        (DVec3::new(-1.0, -1.0, -1.0), DVec3::new(4.0, 0.0, 1.0), MU_RUBBER),
-        (DVec3::new(-1.0, -3.0, -1.0), DVec3::new(4.0, -2.0, 1.0), MU_ICE),
+        (
+            DVec3::new(-1.0, -1.0, -1.0),
+            DVec3::new(4.0, 0.0, 1.0),
+            MU_RUBBER,
+        ),
+        (
+            DVec3::new(-1.0, -3.0, -1.0),
+            DVec3::new(4.0, -2.0, 1.0),
+            MU_ICE,
+        ),
     ];
     for (min, max, mu) in boxes {
         let c = Collider::Box {
