@@ -39,22 +39,24 @@ fn bits(a: &Scene, b: &Scene, what: &str) {
 
 #[test]
 fn an_own_material_equal_to_the_scenes_runs_the_scenes_bits() {
+    // Particle contacts off where the scenes' contact materials differ,
+    // so that only the colliders' coefficients are compared.
+    let no_contacts = |mut s: Scene| {
+        s.collisions.enabled = false;
+        s
+    };
     for order in [Order::GaussSeidel, Order::Jacobi, Order::Coloured] {
         let scene_wide = cloth(order, ROUGH, &[]);
         let own = cloth(order, ROUGH, &[Some(ROUGH), Some(ROUGH)]);
         bits(&scene_wide, &own, &format!("{order}: own = scene's"));
-        // The same coefficients given only to the colliders: the cloth has
-        // no particle contacts here, so the runs agree too.
-        let only_colliders = cloth(order, Material::default(), &[Some(ROUGH), Some(ROUGH)]);
+        // The same coefficients given only to the colliders.
+        let only_colliders = no_contacts(cloth(order, Material::default(), &[Some(ROUGH); 2]));
         assert!(plan(&only_colliders).stages().has(Stage::Restitution));
-        bits(
-            &scene_wide,
-            &only_colliders,
-            &format!("{order}: colliders only"),
-        );
+        let what = format!("{order}: colliders only");
+        bits(&no_contacts(scene_wide), &only_colliders, &what);
         // Zero own materials under a rough scene: the frictionless model.
-        let none = cloth(order, Material::default(), &[]);
-        let zero = cloth(order, ROUGH, &[Some(Material::default()); 2]);
+        let none = no_contacts(cloth(order, Material::default(), &[]));
+        let zero = no_contacts(cloth(order, ROUGH, &[Some(Material::default()); 2]));
         assert_eq!(plan(&none).stages(), plan(&zero).stages());
         bits(&none, &zero, &format!("{order}: own zero"));
     }

@@ -45,14 +45,27 @@ pub(super) fn collider_friction_with(own: bool) -> Scene {
             MU_ICE,
         ),
     ];
-    for (min, max, mu) in boxes {
+    let boxes = boxes.map(|(min, max, mu)| (min, max, Material::default().with_friction(mu)));
+    boxes_on_jacobi(b, &boxes, own)
+}
+
+/// Adds each obstacle box `(min, max, material)`, with its own material
+/// when `own` (else the scene's), and builds the scene with Jacobi, 4
+/// substeps × 2 iterations: what `collider_friction` and
+/// `collider_restitution` share.
+pub(super) fn boxes_on_jacobi(
+    mut b: SceneBuilder,
+    boxes: &[(DVec3, DVec3, Material)],
+    own: bool,
+) -> Scene {
+    for &(min, max, m) in boxes {
         let c = Collider::Box {
             min,
             max,
             side: Side::Outside,
         };
         if own {
-            b.collider_with_material(c, Material::default().with_friction(mu));
+            b.collider_with_material(c, m);
         } else {
             b.collider(c);
         }

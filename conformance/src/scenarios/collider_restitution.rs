@@ -3,6 +3,7 @@
 //! rebound to e₁²·h and e₂²·h; a particle resting on the bouncier floor
 //! stays at rest.
 
+use super::collider_friction::boxes_on_jacobi;
 use super::common::*;
 use particula_core::Material;
 
@@ -26,27 +27,20 @@ pub(super) fn collider_restitution_with(own: bool) -> Scene {
         restitution: E_SCENE,
         ..Material::default()
     });
-    for (k, e) in E_FLOORS.into_iter().enumerate() {
-        let x = 3.0 * k as f64;
-        let c = Collider::Box {
-            min: DVec3::new(x - 1.0, -1.0, -1.0),
-            max: DVec3::new(x + 1.0, 0.0, 1.0),
-            side: Side::Outside,
+    let floors = [0.0, 3.0].map(|x| {
+        (
+            DVec3::new(x - 1.0, -1.0, -1.0),
+            DVec3::new(x + 1.0, 0.0, 1.0),
+        )
+    });
+    let floors = [0, 1].map(|k| {
+        let m = Material {
+            restitution: E_FLOORS[k],
+            ..Material::default()
         };
-        if own {
-            let m = Material {
-                restitution: e,
-                ..Material::default()
-            };
-            b.collider_with_material(c, m);
-        } else {
-            b.collider(c);
-        }
-    }
-    jacobi(&mut b);
-    b.solver().substeps = Some(4);
-    b.solver().iterations = Some(2);
-    b.build()
+        (floors[k].0, floors[k].1, m)
+    });
+    boxes_on_jacobi(b, &floors, own)
 }
 
 pub(super) fn collider_restitution_scene() -> Scene {
