@@ -103,7 +103,9 @@ impl<R: Real> Restitution<R> {
     ) {
         let n = state.x.len();
         let mut change = std::mem::take(&mut self.change);
-        let gathered = match grid {
+        // The contacts bounce with the scene's e; the stage may be there for
+        // a collider's own material only (e = 0 here: no contact changes).
+        let gathered = match grid.filter(|_| self.e != R::ZERO) {
             Some(g) if self.gather => {
                 change.resize(n, R::V::ZERO);
                 let st = &*state;
@@ -255,8 +257,9 @@ impl<R: Real> Restitution<R> {
 
     /// Each collider the predicted position of free slot `i` violated:
     /// the normal part of its displacement `d` along the collider's normal
-    /// there set to `−e` times the predicted one `p` (the collider is at
-    /// rest and of infinite mass). `x` is the slot's current position,
+    /// there set to `−e` times the predicted one `p`, e the collider's
+    /// ([`Model::collider_restitution`]; the collider is at rest and of
+    /// infinite mass). `x` is the slot's current position,
     /// `id` its user index.
     #[allow(clippy::too_many_arguments)]
     #[inline]
@@ -275,7 +278,12 @@ impl<R: Real> Restitution<R> {
             return;
         }
         let xp = x - *d + p;
-        for c in &model.colliders {
+        for (c, &e) in model.colliders.iter().zip(&model.collider_restitution) {
+            // A collider of e = 0 is skipped: inelastic, as without the
+            // stage (its own material may set 0 under a scene's e > 0).
+            if e == R::ZERO {
+                continue;
+            }
             let cp = collider_correction(xp, radius.get(i), c, id);
             let l2 = cp.length_squared();
             if !(l2 > R::ZERO && l2.is_finite()) {
@@ -284,7 +292,7 @@ impl<R: Real> Restitution<R> {
             let n = cp / l2.sqrt();
             let before = p.dot(n);
             let after = d.dot(n);
-            *d += n * restitution_change(before, after, self.e, self.threshold);
+            *d += n * restitution_change(before, after, e, self.threshold);
         }
     }
 }
