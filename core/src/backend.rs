@@ -1,7 +1,9 @@
 //! The [`Backend`] trait, capabilities, errors and step statistics.
 
 use crate::error::SceneError;
+use crate::sums::MassSums;
 use crate::plan::{Plan, Stage};
+use crate::settings::Settings;
 use crate::scene::{GridStrategy, Order, Precision};
 use glam::DVec3;
 use std::time::Duration;
@@ -287,8 +289,27 @@ pub trait Backend {
     fn name(&self) -> &'static str;
     /// What it supports.
     fn capabilities(&self) -> Capabilities;
-    /// The plan it runs.
-    fn plan(&self) -> &Plan;
+    /// What it keeps of the plan it runs after set-up: the counts, step,
+    /// resolved options, stages and the facts its argument checks read
+    /// ([`Settings`]), not the scene's per-item arrays — a distributed
+    /// backend holds no array over the whole scene. A caller that needs
+    /// the whole plan keeps its own copy and gets the plan run with
+    /// [`Settings::resolve`].
+    fn settings(&self) -> &Settings;
+    /// The sums over the free particles that need every particle's mass
+    /// (kinetic and potential energy, momentum, largest speed:
+    /// [`MassSums`]) of the current state, computed by the backend from
+    /// the masses it holds, in the user's order, as [`crate::measure`]
+    /// adds them (particula-mpi gathers its ranks' particles in user order
+    /// and every rank adds them alike: the same bits on every rank and as
+    /// the serial sum). `Unsupported` where a backend does not compute
+    /// them (the default).
+    fn mass_sums(&mut self) -> Result<MassSums, BackendError> {
+        Err(BackendError::Unsupported {
+            backend: self.name(),
+            option: "mass sums (read the state and measure it against your plan: particula_core::MassSums::of)".into(),
+        })
+    }
     /// Advances `steps` steps of `dt` each.
     fn step(&mut self, steps: u32) -> Result<(), BackendError>;
     /// Copies positions into `out` (length = particle count), in f64.
@@ -299,7 +320,7 @@ pub trait Backend {
     /// in new vectors ([`Backend::read_positions`] and
     /// [`Backend::read_displacements`] fill the caller's).
     fn read_state(&mut self) -> Result<(Vec<DVec3>, Vec<DVec3>), BackendError> {
-        let n = self.plan().len();
+        let n = self.settings().len();
         let (mut x, mut d) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
         self.read_positions(&mut x)?;
         self.read_displacements(&mut d)?;

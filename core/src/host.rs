@@ -18,6 +18,8 @@
 
 use crate::backend::{check_kinematic, check_time};
 use crate::pipeline::run_steps;
+use crate::settings::Settings;
+use crate::sums::MassSums;
 use crate::validate::{check_len, check_state};
 use crate::{Backend, BackendError, Capabilities, Plan, Precision, StepStats};
 use glam::DVec3;
@@ -77,6 +79,21 @@ pub trait HostState: Sized {
     fn write_state(&mut self, positions: &[DVec3], displacements: &[DVec3]);
     /// The backend's own statistics of the last step.
     fn extra(&self) -> &Self::Extra;
+    /// The inverse mass of particle `i` (user index, in range), as the
+    /// state holds it: asked by a [`Host`] that keeps no plan
+    /// ([`Engine::KEEPS_PLAN`] false) for the error naming a free particle
+    /// given a kinematic target. `None` (the default): the state does not
+    /// answer, and the Host keeps the plan.
+    fn inv_mass(&mut self, _i: u32) -> Option<f64> {
+        None
+    }
+    /// The state's [`MassSums`] with substep `h` and `gravity`, from the
+    /// masses the state holds, added in the user's order: asked by a
+    /// [`Host`] that keeps no plan. `None` (the default): as
+    /// [`HostState::inv_mass`].
+    fn mass_sums(&mut self, _h: f64, _gravity: DVec3) -> Option<MassSums> {
+        None
+    }
 }
 
 /// A CPU-side backend: its name, what it supports, and its stages at each
@@ -90,6 +107,13 @@ pub trait Engine: 'static {
     type F64: HostState<Extra = <Self::F32 as HostState>::Extra>;
     /// What the backend supports.
     fn supported() -> Capabilities;
+    /// Whether its [`Host`] keeps the whole plan after set-up (true, the
+    /// default: the argument checks and [`Backend::mass_sums`] read it).
+    /// False for a distributed engine, whose ranks must hold no array over
+    /// the whole scene: the Host then keeps only the plan's [`Settings`],
+    /// and its states answer [`HostState::inv_mass`] and
+    /// [`HostState::mass_sums`].
+    const KEEPS_PLAN: bool = true;
 }
 
 /// The state at the plan's precision.
@@ -112,7 +136,9 @@ macro_rules! dispatch {
 /// A CPU-side backend: an [`Engine`]'s stages driven by the one pipeline
 /// (see the module documentation).
 pub struct Host<E: Engine> {
-    plan: Plan,
+    settings: Settings,
+    /// The resolved plan, where the engine keeps it ([`Engine::KEEPS_PLAN`]).
+    plan: Option<Plan>,
     sim: Precisions<E::F32, E::F64>,
     stats: StepStats,
     time: f64,
@@ -122,7 +148,7 @@ impl<E: Engine> std::fmt::Debug for Host<E> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Host")
             .field("backend", &E::NAME)
-            .field("particles", &self.plan.len())
+            .field("particles", &self.settings.len())
             .field("time", &self.time)
             .finish()
     }
@@ -147,7 +173,7 @@ impl<E: Engine> Host<E> {
     }
 
     fn read(&mut self, field: Field, out: &mut [DVec3]) -> Result<(), BackendError> {
-        check_len(field.name(), out.len(), self.plan.len())?;
+        check_len(field.name(), out.len(), self.settings.len())?;
         dispatch!(&mut self.sim, s => s.read(field, out));
         Ok(())
     }
@@ -166,7 +192,8 @@ impl<E: Engine> Backend for Host<E> {
             ..StepStats::default()
         };
         Ok(Host {
-            plan,
+            settings: plan.settings(),
+            plan: E::KEEPS_PLAN.then_some(plan),
             sim,
             stats,
             time: 0.0,
@@ -181,21 +208,35 @@ impl<E: Engine> Backend for Host<E> {
         E::supported()
     }
 
-    fn plan(&self) -> &Plan {
-        &self.plan
+    fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    fn mass_sums(&mut self) -> Result<MassSums, BackendError> {
+        if let Some(plan) = self.plan.clone() {
+            let (x, d) = self.read_state()?;
+            return Ok(MassSums::of(&plan, &x, &d)?);
+        }
+        let (h, g) = (self.settings.h(), self.settings.gravity());
+        dispatch!(&mut self.sim, s => s.mass_sums(h, g)).ok_or_else(|| {
+            BackendError::Unsupported {
+                backend: E::NAME,
+                option: "mass sums (this backend's state does not compute them)".into(),
+            }
+        })
     }
 
     fn step(&mut self, steps: u32) -> Result<(), BackendError> {
-        let plan = &self.plan;
+        let substeps = self.settings.substeps();
         self.stats = dispatch!(&mut self.sim, s => {
             s.begin_step();
-            let mut stats = run_steps(plan, steps, |st| s.substep(st));
+            let mut stats = run_steps(substeps, steps, |st| s.substep(st));
             s.end_step(&mut stats);
             stats.grid_bytes = s.grid_bytes();
             stats.state_bytes = s.state_bytes();
             stats
         });
-        self.time += self.plan.scene().solver.dt * steps as f64;
+        self.time += self.settings.dt() * steps as f64;
         Ok(())
     }
 
@@ -208,7 +249,15 @@ impl<E: Engine> Backend for Host<E> {
     }
 
     fn set_kinematic(&mut self, targets: &[(u32, DVec3)]) -> Result<(), BackendError> {
-        check_kinematic(&self.plan, targets)?;
+        match &self.plan {
+            Some(plan) => check_kinematic(plan, targets)?,
+            None => {
+                let sim = &mut self.sim;
+                self.settings.check_kinematic(targets, |i| {
+                    dispatch!(&mut *sim, s => s.inv_mass(i)).unwrap_or(f64::NAN)
+                })?
+            }
+        }
         dispatch!(&mut self.sim, s => s.set_kinematic(targets));
         Ok(())
     }
@@ -226,7 +275,10 @@ impl<E: Engine> Backend for Host<E> {
         positions: &[DVec3],
         displacements: &[DVec3],
     ) -> Result<(), BackendError> {
-        check_state(&self.plan, positions, displacements)?;
+        match &self.plan {
+            Some(plan) => check_state(plan, positions, displacements)?,
+            None => self.settings.check_state(positions, displacements)?,
+        }
         dispatch!(&mut self.sim, s => s.write_state(positions, displacements));
         Ok(())
     }

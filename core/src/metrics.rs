@@ -49,17 +49,7 @@ impl Metrics {
     }
 }
 
-/// The larger of `a` and `b`, NaN when either is NaN: the maximum every
-/// metric here folds with, so a state containing NaN never reads as a
-/// small value (`f64::max` returns the other operand and would drop it).
-#[inline]
-pub fn max_nan(a: f64, b: f64) -> f64 {
-    if a.is_nan() || b.is_nan() {
-        f64::NAN
-    } else {
-        a.max(b)
-    }
-}
+pub use crate::sums::{max_nan, MassSums};
 
 /// Every overlapping pair (i < j, |x_i − x_j| < r_i + r_j), sorted, found
 /// with a hash map of cells of edge 2·max radius. A reference contact set
@@ -180,23 +170,19 @@ pub fn measure(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Result<Metrics, SceneEr
         m.penetration_mean = f64::NAN;
     }
 
+    let mut sums = MassSums::default();
     for i in 0..p.len() {
         let r = p.radius.get(i);
         for c in &s.colliders {
             let v = crate::math::collider_correction(x[i], r, c, i as u32).length();
             m.collider_violation_max = max_nan(m.collider_violation_max, v);
         }
-        let w = p.inv_mass.get(i);
-        if w > 0.0 {
-            let mass = 1.0 / w;
-            let v = d[i] / h;
-            m.kinetic += 0.5 * mass * v.length_squared();
-            // At t − h/2, the time of the velocity d/h (docs/MODEL.md §2.3).
-            m.potential -= mass * s.forces.gravity.dot(x[i] - 0.5 * d[i]);
-            m.momentum += v * mass;
-            m.max_speed = max_nan(m.max_speed, v.length());
-        }
+        sums.add(p.inv_mass.get(i), x[i], d[i], h, s.forces.gravity);
     }
+    m.kinetic = sums.kinetic;
+    m.potential = sums.potential;
+    m.momentum = sums.momentum;
+    m.max_speed = sums.max_speed;
     Ok(m)
 }
 
@@ -650,12 +636,17 @@ pub struct RunResult {
 /// [`RunResult::trajectory`] or an analytic answer), the trajectory error.
 /// A run that becomes non-finite or blows up stops early and is reported
 /// so in [`Summary::stability`]; backend errors are returned.
+///
+/// `plan` is the caller's copy of the plan the backend was created with (a
+/// backend keeps only its [`crate::settings::Settings`]); the run is
+/// measured against the plan the backend runs ([`crate::settings::Settings::resolve`]).
 pub fn run_measured(
     backend: &mut dyn crate::Backend,
+    plan: &Plan,
     options: &RunOptions,
     reference: Option<&[Vec<DVec3>]>,
 ) -> Result<RunResult, crate::BackendError> {
-    let plan = backend.plan().clone();
+    let plan = backend.settings().resolve(plan)?;
     let n = plan.len();
     let mut tracker = Tracker::new(&plan, options.at_rest)?;
     let mut cost = Cost::default();

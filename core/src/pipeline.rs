@@ -16,7 +16,7 @@
 //! [`RELAXATION`] or before it, the rule that puts it in a plan
 //! (`validate.rs`), and its work in every backend.
 
-use crate::{Plan, Stage, Stages, StepStats};
+use crate::{Stage, Stages, StepStats};
 
 /// The relaxation stages, in the order one iteration runs them.
 pub const RELAXATION: [Stage; 5] = [
@@ -31,9 +31,12 @@ pub const RELAXATION: [Stage; 5] = [
 /// `substep` for every one, and returns the statistics of the call (steps,
 /// substeps, total time, plus whatever `substep` recorded). The CPU
 /// backends' `Backend::step` is this loop.
-pub fn run_steps(plan: &Plan, steps: u32, mut substep: impl FnMut(&mut StepStats)) -> StepStats {
+pub fn run_steps(
+    substeps: u32,
+    steps: u32,
+    mut substep: impl FnMut(&mut StepStats),
+) -> StepStats {
     let start = std::time::Instant::now();
-    let substeps = plan.substeps();
     let mut stats = StepStats::default();
     for _ in 0..steps {
         for _ in 0..substeps {

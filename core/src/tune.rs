@@ -98,6 +98,7 @@ impl Target {
         let mut b = backend(&plan)?;
         run_measured(
             b.as_mut(),
+            &plan,
             &RunOptions {
                 steps,
                 sample_every: 1,

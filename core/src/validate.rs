@@ -530,18 +530,28 @@ impl Plan {
 /// input; nothing is allocated beyond a set of the given indices.
 pub fn check_kinematic_targets(plan: &Plan, targets: &[(u32, DVec3)]) -> Result<(), SceneError> {
     let p = &plan.scene().particles;
-    let prec = plan.scene().solver.precision;
-    let mut seen = std::collections::HashSet::with_capacity(targets.len().min(p.len()));
+    check_targets(p.len(), plan.scene().solver.precision, targets, |i| {
+        p.inv_mass.get(i as usize)
+    })
+}
+
+/// [`check_kinematic_targets`] over `n` particles in precision `prec`,
+/// `inv_mass(i)` the inverse mass of particle i (asked only for indices in
+/// range): what [`crate::settings::Settings::check_kinematic`] shares.
+pub(crate) fn check_targets(
+    n: usize,
+    prec: Precision,
+    targets: &[(u32, DVec3)],
+    mut inv_mass: impl FnMut(u32) -> f64,
+) -> Result<(), SceneError> {
+    let mut seen = std::collections::HashSet::with_capacity(targets.len().min(n));
     for &(i, x) in targets {
         let v = ItemCheck::at(Item::Particle, Some(i as usize), prec);
-        if i as usize >= p.len() {
+        if i as usize >= n {
             return Err(v.err(
                 "index",
                 i,
-                &format!(
-                    "kinematic target out of range (the scene has {} particles)",
-                    p.len()
-                ),
+                &format!("kinematic target out of range (the scene has {n} particles)"),
             ));
         }
         if !seen.insert(i) {
@@ -551,7 +561,7 @@ pub fn check_kinematic_targets(plan: &Plan, targets: &[(u32, DVec3)]) -> Result<
                 "kinematic target given more than once in one call",
             ));
         }
-        let w = p.inv_mass.get(i as usize);
+        let w = inv_mass(i);
         if w != 0.0 {
             return Err(v.err(
                 "inv_mass",
@@ -572,9 +582,19 @@ pub fn check_kinematic_targets(plan: &Plan, targets: &[(u32, DVec3)]) -> Result<
 /// (its displacement is its last move), so a saved state writes back as
 /// it was read.
 pub fn check_state(plan: &Plan, x: &[DVec3], d: &[DVec3]) -> Result<(), SceneError> {
-    let prec = plan.scene().solver.precision;
-    check_len("positions", x.len(), plan.len())?;
-    check_len("displacements", d.len(), plan.len())?;
+    check_state_of(plan.len(), plan.scene().solver.precision, x, d)
+}
+
+/// [`check_state`] for `n` particles in precision `prec` (what
+/// [`crate::settings::Settings::check_state`] shares).
+pub(crate) fn check_state_of(
+    n: usize,
+    prec: Precision,
+    x: &[DVec3],
+    d: &[DVec3],
+) -> Result<(), SceneError> {
+    check_len("positions", x.len(), n)?;
+    check_len("displacements", d.len(), n)?;
     for (i, (&xi, &di)) in x.iter().zip(d).enumerate() {
         let v = ItemCheck::at(Item::Particle, Some(i), prec);
         v.vec("position", xi)?;

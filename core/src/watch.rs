@@ -112,8 +112,10 @@ impl Watch {
 
     /// A watch over a run of `plan` from the state `backend` holds now (a
     /// resumed run's); simulated time counts from the backend's time now.
-    pub fn start(backend: &mut dyn Backend) -> Result<Self, BackendError> {
-        let plan = backend.plan().clone();
+    /// `plan` is the caller's copy of the plan the backend was created
+    /// with (a backend keeps only its settings).
+    pub fn start(backend: &mut dyn Backend, plan: &Plan) -> Result<Self, BackendError> {
+        let plan = backend.settings().resolve(plan)?;
         let (x, d) = backend.read_state()?;
         let tracker = Tracker::from_state(&plan, false, &x, &d)?;
         let mut w = Self::with_tracker(&plan, tracker);
