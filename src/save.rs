@@ -99,7 +99,7 @@ pub fn state_hash(positions: &[DVec3], displacements: &[DVec3]) -> u64 {
 
 /// Reads the positions and displacements of a backend (user order).
 pub fn read_state(sim: &mut dyn Backend) -> Result<(Vec<DVec3>, Vec<DVec3>), BackendError> {
-    let n = sim.plan().len();
+    let n = sim.settings().len();
     let (mut x, mut d) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
     sim.read_positions(&mut x)?;
     sim.read_displacements(&mut d)?;

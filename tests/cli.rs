@@ -788,7 +788,7 @@ fn strain_over(scene: &particula::Scene, steps: u32) -> f64 {
         at_rest: false,
         keep: false,
     };
-    let r = particula::run_measured(sim.as_mut(), &options, None).unwrap();
+    let r = particula::run_measured(sim.as_mut(), &plan, &options, None).unwrap();
     r.summary.strain_max
 }
 

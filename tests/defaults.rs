@@ -50,7 +50,7 @@ fn summary(plan: &Plan, name: &str, steps: u32, every: u32) -> particula::Summar
         at_rest: false,
         keep: false,
     };
-    run_measured(sim.as_mut(), &o, None).unwrap().summary
+    run_measured(sim.as_mut(), plan, &o, None).unwrap().summary
 }
 
 #[test]
@@ -63,10 +63,11 @@ fn the_demo_runs_on_the_grid_and_order_documented_for_each_backend() {
     let plan = scene.validate().unwrap();
     for (name, order) in [("cpu", Order::GaussSeidel), ("rayon", Order::Coloured)] {
         let sim = particula::backend(name, &plan).unwrap();
-        assert_eq!(sim.plan().grid(), GridStrategy::SortedCells, "{name}");
-        assert_eq!(sim.plan().order(), order, "{name}");
+        assert_eq!(sim.settings().grid(), GridStrategy::SortedCells, "{name}");
+        assert_eq!(sim.settings().order(), order, "{name}");
         // The user's scene keeps Auto; only the backend's plan is resolved.
-        assert_eq!(sim.plan().scene().collisions.strategy, GridStrategy::Auto);
+        let ran = sim.settings().resolve(&plan).unwrap();
+        assert_eq!(ran.scene().collisions.strategy, GridStrategy::Auto);
     }
     // The program's default run says the same in its JSON.
     let v = cli_json(&["run", "demo", "--steps", "1"]);
@@ -142,7 +143,7 @@ fn settle(plan: &Plan, name: &str) -> particula::Summary {
         at_rest: true,
         keep: false,
     };
-    run_measured(sim.as_mut(), &o, None).unwrap().summary
+    run_measured(sim.as_mut(), plan, &o, None).unwrap().summary
 }
 
 /// (E18a) of docs/MODEL.md §4.6 for a column of `layers` spheres of
@@ -172,7 +173,7 @@ fn a_deep_column_with_default_settings_stays_at_rest() {
     ));
     for name in ["cpu", "rayon"] {
         let sim = particula::backend(name, &plan).unwrap();
-        let ran = sim.plan().clone();
+        let ran = sim.settings().resolve(&plan).unwrap();
         let (s, k) = (ran.substeps(), ran.iterations());
         if name == "rayon" {
             assert!(meets_stack_rule(
@@ -258,7 +259,7 @@ fn energy_drift_of_exact_free_fall_is_zero_and_does_not_depend_on_the_origin() {
             at_rest: false,
             keep: false,
         };
-        let r = run_measured(sim.as_mut(), &o, None).unwrap();
+        let r = run_measured(sim.as_mut(), plan, &o, None).unwrap();
         let mut x = vec![DVec3::ZERO; plan.len()];
         let mut d = x.clone();
         sim.read_positions(&mut x).unwrap();
@@ -313,7 +314,7 @@ fn energy_drift_of_a_shifted_dissipative_scene_is_the_same_figure() {
             at_rest: true,
             keep: false,
         };
-        run_measured(sim.as_mut(), &o, None).unwrap().summary
+        run_measured(sim.as_mut(), &plan, &o, None).unwrap().summary
     };
     let (a, b) = (shifted(0.0), shifted(1000.0));
     assert!(a.energy_drift < -0.01, "a settling pile dissipates: {a:?}");
@@ -371,7 +372,7 @@ fn the_summary_reports_the_maxima_over_the_run_not_the_final_state() {
     // of the same states, and the final figures are equal.
     let plan = scene.validate().unwrap();
     let mut sim = cpu(&plan);
-    let mut w = particula::Watch::start(&mut *sim).unwrap();
+    let mut w = particula::Watch::start(&mut *sim, &plan).unwrap();
     for step in 1..=100 {
         sim.step(1).unwrap();
         w.observe(&mut *sim, step).unwrap();

@@ -75,7 +75,7 @@ fn plan(strategy: GridStrategy, precision: Precision) -> Plan {
 }
 
 fn state(sim: &mut dyn Backend) -> (Vec<DVec3>, Vec<DVec3>) {
-    let n = sim.plan().len();
+    let n = sim.settings().len();
     let (mut x, mut d) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
     sim.read_positions(&mut x).unwrap();
     sim.read_displacements(&mut d).unwrap();

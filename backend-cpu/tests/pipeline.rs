@@ -242,9 +242,12 @@ fn rope_strain(order: Order, iterations: u32) -> f64 {
     let mut s = scenes::rope(20, iterations);
     s.solver.order = order;
     s.forces.damping = 0.98;
-    let mut b = stepped::<CpuBackend>(&plan(&s), 300);
+    let p = plan(&s);
+    let mut b = stepped::<CpuBackend>(&p, 300);
     let (x, d, _) = read(&mut b);
-    measure(b.plan(), &x, &d).unwrap().bar_strain_max
+    measure(&b.settings().resolve(&p).unwrap(), &x, &d)
+        .unwrap()
+        .bar_strain_max
 }
 
 #[test]
@@ -418,9 +421,10 @@ fn guides_and_anchors_hold() {
     for order in Order::ALL {
         let mut s = b.build();
         s.solver.order = order;
-        let mut be = stepped::<CpuBackend>(&plan(&s), 120);
+        let p = plan(&s);
+        let mut be = stepped::<CpuBackend>(&p, 120);
         let (x, d, _) = read(&mut be);
-        let m = measure(be.plan(), &x, &d).unwrap();
+        let m = measure(&be.settings().resolve(&p).unwrap(), &x, &d).unwrap();
         assert!(
             m.guide_error_max < 1e-9 && m.anchor_error_max < 1e-9,
             "{order:?}: {m:?}"
@@ -442,9 +446,10 @@ fn block_builder_and_spheres_in_a_sphere() {
         side: Side::Inside,
     });
     b.collisions(GridStrategy::MultiCell);
-    let mut be = stepped::<CpuBackend>(&plan(&b.build()), 180);
+    let p = plan(&b.build());
+    let mut be = stepped::<CpuBackend>(&p, 180);
     let (x, d, _) = read(&mut be);
-    let m = measure(be.plan(), &x, &d).unwrap();
+    let m = measure(&be.settings().resolve(&p).unwrap(), &x, &d).unwrap();
     for p in &x {
         assert!(p.length() <= 2.0 - 0.25 + 1e-4, "escaped to {p}");
     }

@@ -120,6 +120,8 @@ use context::{context, Context, NAME};
 use particula_core::backend::{check_kinematic, check_time};
 use particula_core::glam::DVec3;
 use particula_core::host::Field;
+use particula_core::settings::Settings;
+use particula_core::MassSums;
 use particula_core::state::State;
 use particula_core::validate::{check_len, check_state};
 use particula_core::{
@@ -263,6 +265,8 @@ impl Pipeline {
 /// device's execution when `read_stats` is called right after `step`).
 pub struct GpuBackend {
     plan: Plan,
+    /// What [`Backend::settings`] returns (made from `plan`).
+    settings: Settings,
     ctx: Arc<Context>,
     n: u32,
     substeps: u32,
@@ -318,6 +322,7 @@ impl GpuBackend {
         };
         Ok(GpuBackend {
             plan: plan.clone(),
+            settings: plan.settings(),
             ctx,
             n: setup.n,
             substeps: plan.substeps(),
@@ -511,8 +516,13 @@ impl Backend for GpuBackend {
         Self::supported()
     }
 
-    fn plan(&self) -> &Plan {
-        &self.plan
+    fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    fn mass_sums(&mut self) -> Result<MassSums, BackendError> {
+        let (x, d) = self.read_state()?;
+        Ok(MassSums::of(&self.plan, &x, &d)?)
     }
 
     fn step(&mut self, steps: u32) -> Result<(), BackendError> {

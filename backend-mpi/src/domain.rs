@@ -26,8 +26,10 @@ use particula_core::state::{collide_particle_with, Model, SolverAnchor, State};
 use particula_core::{Attribute, GridStrategy, Plan, Stage, Stages, StepStats, Vector};
 
 mod balance;
+mod bytes;
 mod constraints;
 mod exchange;
+mod sums;
 mod wire;
 
 use balance::{choose_dims, Blocks};
@@ -360,67 +362,6 @@ impl<R: Wire> Dom<R> {
     /// Bytes this rank holds in its particle state (own and ghosts).
     pub fn state_bytes(&self) -> usize {
         self.state.bytes()
-    }
-
-    /// Bytes this rank allocated for its block (capacities): the local
-    /// state of its own particles and ghosts, their user indices, flags
-    /// and cells, the grid, the contact buffers, the accumulator, the
-    /// exchange lists and buffers, the local constraint lists and the
-    /// scratch arrays — everything whose size follows the block's count.
-    pub fn block_bytes(&self) -> usize {
-        fn b<T>(v: &Vec<T>) -> usize {
-            v.capacity() * std::mem::size_of::<T>()
-        }
-        let halo: usize = (self.refreshes.iter())
-            .map(|h| {
-                b(&h.peers_out)
-                    + b(&h.peers_in)
-                    + (h.send.iter().chain(&h.recv)).map(b).sum::<usize>()
-                    + (h.sendbuf.iter().chain(&h.recvbuf)).map(b).sum::<usize>()
-            })
-            .sum();
-        let accum = if self.accum_len == usize::MAX {
-            0
-        } else {
-            self.accum_len * (std::mem::size_of::<R::V>() + 4)
-        };
-        self.state.bytes()
-            + self.grid_bytes()
-            + accum
-            + halo
-            + b(&self.user)
-            + b(&self.is_own)
-            + b(&self.grid_user)
-            + b(&self.grid_is_own)
-            + b(&self.own_cells)
-            + b(&self.by_user)
-            + b(&self.kept)
-            + b(&self.kind_runs)
-            + b(&self.scratch_vectors)
-            + b(&self.scratch_u32)
-            + b(&self.scratch_bools)
-            + b(&self.scratch_scalars)
-            + b(&self.bars)
-            + b(&self.anchors)
-            + b(&self.local_bars)
-            + b(&self.local_anchors)
-            + b(&self.local_guides)
-            + b(&self.constraint_labels)
-    }
-
-    /// Bytes this rank holds per item of the whole scene, the same on every
-    /// rank: the guides and the colliders (the bars and anchors are
-    /// distributed, in [`Dom::block_bytes`]). Not counted: the user's
-    /// [`Plan`] that [`particula_core::host::Host`] keeps (the scene every
-    /// rank reads).
-    pub fn scene_bytes(&self) -> usize {
-        fn b<T>(v: &Vec<T>) -> usize {
-            v.capacity() * std::mem::size_of::<T>()
-        }
-        b(&self.model.bars)
-            + b(&self.model.anchors)
-            + b(&self.model.guides)
-            + b(&self.model.colliders)
     }
 
     /// The blocks per axis.

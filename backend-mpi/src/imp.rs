@@ -105,7 +105,7 @@ impl<R: Wire> host::HostState for Dom<R> {
     fn end_step(&mut self, stats: &mut StepStats) {
         let c = &self.comm;
         let k = self.counters;
-        let mut sums = [
+        let sums = [
             stats.pair_tests as i64,
             stats.contacts as i64,
             c.bytes as i64,
@@ -117,6 +117,11 @@ impl<R: Wire> host::HostState for Dom<R> {
             c.wait.as_nanos() as i64,
             self.block_bytes() as i64,
         ];
+        // One reduction: the counts, then the block's bytes by part.
+        let parts = self.block_parts();
+        let mut sums: Vec<i64> = (sums.into_iter())
+            .chain(parts.iter().map(|&b| b as i64))
+            .collect();
         let (collectives, rank_messages) = (c.collectives, c.messages);
         self.comm.sum(&mut sums);
         stats.pair_tests = sums[0] as u64;
@@ -140,6 +145,7 @@ impl<R: Wire> host::HostState for Dom<R> {
             min_owned: k.min_owned,
             comm_nanos: sums[8] as u64,
             block_bytes: sums[9] as u64,
+            block_parts: std::array::from_fn(|k| sums[10 + k] as u64),
             scene_bytes: self.scene_bytes() as u64,
         };
     }
@@ -168,5 +174,16 @@ impl<R: Wire> host::HostState for Dom<R> {
 
     fn extra(&self) -> &MpiStats {
         &self.mpi_stats
+    }
+
+    /// The owner's value, on every rank (a collective call).
+    fn inv_mass(&mut self, i: u32) -> Option<f64> {
+        Some(Dom::inv_mass(self, i))
+    }
+
+    /// Gathered in user order and added alike on every rank (a
+    /// collective call).
+    fn mass_sums(&mut self, h: f64, gravity: DVec3) -> Option<particula_core::MassSums> {
+        Some(Dom::mass_sums(self, h, gravity))
     }
 }

@@ -53,8 +53,15 @@
 //!    distributed plan: they travel with the migrants; a bar whose ends
 //!    are on two ranks is held by both, each adding its own end's side
 //!    from the same two positions and the same averaging scale, computed
-//!    once at set-up); the guides and colliders, and the user's plan that
-//!    [`Host`] keeps, are still the whole scene's on every rank.
+//!    once at set-up); the guides and colliders are still the whole
+//!    scene's on every rank. [`Host`] keeps only the plan's
+//!    [`particula_core::settings::Settings`] (counts, step, options,
+//!    stages, the pinned particles' indices): a free particle's inverse
+//!    mass for an error is asked of its owner, and
+//!    [`particula_core::Backend::mass_sums`] gathers the own particles in
+//!    user order and adds them alike on every rank (the serial sum's
+//!    bits). The plan a program builds to create the backend is its own,
+//!    to drop after [`particula_core::Backend::new`].
 //! 4. *Relaxation*: the Jacobi iterations of core's code ([`ContactPass`],
 //!    the bar, anchor and guide corrections) on the own particles; before
 //!    every stage that reads neighbours (bars, contacts) the ghosts'
@@ -420,12 +427,34 @@ pub struct MpiStats {
     /// attributes, their bars and anchors, grid, contact buffers, exchange lists and scratch — what
     /// divides by the ranks (÷ [`MpiStats::ranks`] for the mean per rank).
     pub block_bytes: u64,
+    /// [`MpiStats::block_bytes`] by part, named by [`BLOCK_PARTS`], summed
+    /// over ranks.
+    pub block_parts: [u64; BLOCK_PARTS.len()],
     /// Bytes every rank holds for the whole scene's constraints (guides
     /// and colliders; the bars and anchors are distributed, in
-    /// [`MpiStats::block_bytes`]) — what does not divide; the user's plan,
-    /// which every rank also holds, not counted.
+    /// [`MpiStats::block_bytes`]) — what does not divide. [`Host`] keeps
+    /// no plan on a rank (only its settings), so there is nothing more of
+    /// the scene's per-item arrays; a program's own copy is its own.
     pub scene_bytes: u64,
 }
+
+/// The parts of [`MpiStats::block_parts`], in its order: the local state
+/// (positions, displacements, radii and inverse masses of the own
+/// particles and ghosts); the grid and the contact buffers; the
+/// bar/anchor/guide accumulator; the halo refresh lists and buffers; the
+/// slots' user indices, own flags, cells and the grid's labels of them;
+/// the scratch arrays of the compactions and permutations; the bars and
+/// anchors held; the substep's local constraint lists.
+pub const BLOCK_PARTS: [&str; 8] = [
+    "state",
+    "grid and contacts",
+    "accumulator",
+    "halo lists and buffers",
+    "slot labels, flags and cells",
+    "scratch",
+    "bars and anchors",
+    "local constraint lists",
+];
 
 impl MpiStats {
     /// Load imbalance at the last substep: largest owned count over the
@@ -459,6 +488,10 @@ pub struct Distributed;
 
 impl Engine for Distributed {
     const NAME: &'static str = NAME;
+    /// The distributed plan: after set-up a rank keeps the plan's
+    /// [`particula_core::settings::Settings`] only, no array over the
+    /// whole scene.
+    const KEEPS_PLAN: bool = false;
     type F32 = imp::Dom<f32>;
     type F64 = imp::Dom<f64>;
 

@@ -48,7 +48,7 @@
 use glam::{DVec3, UVec3};
 use libtest_mimic::{Arguments, Completion, Failed, Trial};
 use particula_conformance::harness::{agreement, run_scenario, verdict, TestVerdict as Verdict};
-use particula_core::{
+use particula_core::{MassSums, 
     scenes, Attribute, Backend, BackendError, CellSize, Collider, GridStrategy, Material, Order,
     Plan, Precision, Scene, SceneBuilder, Side,
 };
@@ -404,6 +404,25 @@ fn run_case(case: &Case) -> Result<String, String> {
     rebalances += sim.backend_stats().rebalances;
     let (x, d) = read(&mut sim, n);
     let ms = sim.backend_stats().clone();
+    // The distributed plan: the backend keeps no plan, so its energy and
+    // momentum are a gather in user order (collective), and the argument
+    // checks' errors come from its settings and the particles' owners
+    // (collective too): a free particle's target, one out of range, a NaN.
+    let sums = sim.mass_sums().map_err(|e| e.to_string())?;
+    let w = |i: &u32| plan.scene().particles.inv_mass.get(*i as usize);
+    let free = (0..n as u32).find(|i| w(i) > 0.0);
+    let pinned = (0..n as u32).find(|i| w(i) == 0.0);
+    let bad_calls: Vec<Vec<(u32, DVec3)>> = [
+        free.map(|i| vec![(i, DVec3::ONE)]),
+        Some(vec![(n as u32, DVec3::ONE)]),
+        pinned.map(|i| vec![(i, DVec3::NAN)]),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let mpi_errors: Vec<String> = (bad_calls.iter())
+        .map(|t| sim.set_kinematic(t).map_or_else(|e| e.to_string(), |_| "ok".into()))
+        .collect();
     if rank != 0 {
         return Ok(String::new());
     }
@@ -419,6 +438,22 @@ fn run_case(case: &Case) -> Result<String, String> {
     .into_iter()
     .flatten()
     .collect();
+    // The serial sums of the serial state with the scene's masses (the
+    // cases' masses 1, 2, 0.5 and the scenes' are exact in f32, so the
+    // state's masses are the scene's): the same bits.
+    let serial = MassSums::of(&cpu.settings().resolve(&plan).expect("same plan"), &cx, &cd)
+        .map_err(|e| e.to_string())?;
+    if sums != serial || sums != cpu.mass_sums().map_err(|e| e.to_string())? {
+        errors.push(format!("mass sums {sums:?}, serial {serial:?}"));
+    }
+    for (t, got) in bad_calls.iter().zip(&mpi_errors) {
+        let want = cpu
+            .set_kinematic(t)
+            .map_or_else(|e| e.to_string(), |_| "ok".into());
+        if *got != want || want == "ok" {
+            errors.push(format!("set_kinematic({t:?}): mpi `{got}`, cpu `{want}`"));
+        }
+    }
     // The run must have been non-trivial: particles moved.
     if x == plan.scene().particles.positions {
         errors.push("nothing moved".into());

@@ -211,7 +211,7 @@ fn gauss_seidel_is_unsupported_when_anything_relaxes() {
     let p = plan(&b.build());
     assert_eq!(p.scene().solver.order, Order::Auto);
     let mut sim = RayonBackend::new(&p).unwrap();
-    assert_eq!(sim.plan().order(), Order::Coloured);
+    assert_eq!(sim.settings().order(), Order::Coloured);
     sim.step(60).unwrap();
     let (x, _, _) = read(&mut sim);
     assert!(

@@ -16,8 +16,10 @@
 //! backend on the same scene in one process, timed in alternating rounds,
 //! each round's s/step and the ratio mpi / cpu printed, then the ratio of
 //! the two sums). Two untimed steps come first. Rank 0 prints one table
-//! row, then one line with the bytes of the user's plan (which every rank
-//! holds: [`plan_bytes`]). The
+//! row, then one line with the bytes of the user's plan ([`plan_bytes`]:
+//! what every rank held while the backend kept the plan; this program
+//! drops its copy once the backend is created, so no rank holds it while
+//! stepping) and of what the backend keeps of it (its settings). The
 //! layout comes from `PARTICULA_MPI_LAYOUT` (`auto`, `slabs`, `2x2x2`, …;
 //! pass it to every rank with `mpirun -x PARTICULA_MPI_LAYOUT`), the
 //! threads per rank from `PARTICULA_MPI_THREADS` (a count, or `auto`).
@@ -56,8 +58,8 @@ fn cloth(n: u32) -> Plan {
 
 /// Bytes of the per-item arrays of the user's scene (positions,
 /// velocities, per-particle radii and inverse masses, bars with their rest
-/// lengths, anchors and their distances, guides): what every rank holds
-/// while `Host` keeps the plan.
+/// lengths, anchors and their distances, guides): what every rank held
+/// while `Host` kept the plan (it keeps only its settings now).
 fn plan_bytes(p: &Plan) -> usize {
     use particula_core::Attribute;
     let s = p.scene();
@@ -131,9 +133,13 @@ fn main() {
     };
     let n = p.len();
     let mut sim = particula_mpi::MpiBackend::new(&p).expect("mpi backend");
+    let (user_plan, bars) = (plan_bytes(&p), p.scene().bars.len());
+    // The program's own copy of the plan is dropped: from here on a rank
+    // holds its block and the backend's settings only.
+    drop(p);
     let s = timed(&mut sim, steps);
     let m = sim.backend_stats();
-    let substeps = (steps * p.substeps()) as f64;
+    let substeps = (steps * sim.settings().substeps()) as f64;
     // Communication time summed over ranks, over the ranks' wall time.
     let comm = m.comm_nanos as f64 * 1e-9 / (s * steps as f64 * ranks as f64);
     if particula_mpi::rank() == 0 {
@@ -155,10 +161,15 @@ fn main() {
             m.scene_bytes,
         );
         println!(
-            "plan: {} B of per-item arrays on every rank ({} bars)",
-            plan_bytes(&p),
-            p.scene().bars.len()
+            "plan: {user_plan} B of per-item arrays in the program's plan ({bars} bars), \
+             dropped after set-up; the backend keeps {} B of it (settings)",
+            sim.settings().bytes()
         );
+        let parts: Vec<String> = (particula_mpi::BLOCK_PARTS.iter())
+            .zip(m.block_parts)
+            .map(|(name, b)| format!("{name} {:.0}", b as f64 / ranks as f64))
+            .collect();
+        println!("block B/rank by part: {}", parts.join(", "));
     }
     // `sim` is dropped before `_mpi` (reverse declaration order): MPI is
     // finalised last.

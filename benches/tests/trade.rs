@@ -124,14 +124,14 @@ fn tiny_sweep_writes_csv_and_charts_and_orders_hold() {
 
 /// The serial backend created with one iteration whatever the plan asks:
 /// a solver that ignores the iteration knob.
-struct OneIteration(particula_cpu::CpuBackend, Plan);
+struct OneIteration(particula_cpu::CpuBackend, particula_core::settings::Settings);
 
 impl Backend for OneIteration {
     fn new(plan: &Plan) -> Result<Self, BackendError> {
         let mut s = plan.scene().clone();
         s.solver.iterations = Some(1);
         let inner = particula_cpu::CpuBackend::new(&s.validate()?)?;
-        Ok(OneIteration(inner, plan.clone()))
+        Ok(OneIteration(inner, plan.settings()))
     }
     fn name(&self) -> &'static str {
         "one-iteration"
@@ -139,7 +139,7 @@ impl Backend for OneIteration {
     fn capabilities(&self) -> particula_core::Capabilities {
         self.0.capabilities()
     }
-    fn plan(&self) -> &Plan {
+    fn settings(&self) -> &particula_core::settings::Settings {
         &self.1
     }
     fn step(&mut self, steps: u32) -> Result<(), BackendError> {

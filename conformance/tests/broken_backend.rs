@@ -18,12 +18,13 @@
 use glam::DVec3;
 use particula_conformance::harness::{agreement, run_suite, ScenarioOutcome};
 use particula_conformance::report::Report;
+use particula_core::settings::Settings;
 use particula_core::{Attribute, Backend, BackendError, Capabilities, Plan, Scene, StepStats};
 use particula_cpu::CpuBackend;
 
 /// A cpu backend run on a sabotaged copy of the scene.
 struct Sabotaged<const BUG: u8> {
-    plan: Plan,
+    settings: Settings,
     inner: CpuBackend,
 }
 
@@ -64,7 +65,7 @@ impl<const BUG: u8> Backend for Sabotaged<BUG> {
         }
         let broken = sabotage(BUG, plan.scene()).validate()?;
         Ok(Sabotaged {
-            plan: plan.clone(),
+            settings: plan.settings(),
             inner: CpuBackend::new(&broken)?,
         })
     }
@@ -77,8 +78,8 @@ impl<const BUG: u8> Backend for Sabotaged<BUG> {
     fn capabilities(&self) -> Capabilities {
         self.inner.capabilities()
     }
-    fn plan(&self) -> &Plan {
-        &self.plan
+    fn settings(&self) -> &Settings {
+        &self.settings
     }
     fn step(&mut self, steps: u32) -> Result<(), BackendError> {
         self.inner.step(steps)

@@ -77,8 +77,9 @@ impl Capabilities {
     /// The plan this backend runs: `plan` with [`Order::Auto`] replaced by
     /// [`Capabilities::auto_order`] and [`GridStrategy::Auto`] by
     /// [`Capabilities::auto_grid`] (any other value unchanged), after
-    /// [`Capabilities::check`]. A backend's [`Backend::plan`] returns this
-    /// plan, so what is run is visible ([`Plan::order`], [`Plan::grid`]).
+    /// [`Capabilities::check`]. A backend's [`Backend::settings`] are made
+    /// from this plan, so what is run is visible ([`Settings::order`],
+    /// [`Settings::grid`]).
     pub fn resolve(&self, plan: &Plan) -> Result<Plan, BackendError> {
         let mut plan = plan.clone();
         if plan.order() == Order::Auto {

@@ -43,7 +43,7 @@ pub enum GridStrategy {
     /// The default: each backend resolves it when it is created to the
     /// strategy measured fastest there ([`crate::Capabilities::auto_grid`]:
     /// `SortedCells` on the CPU backends, `LinkedCells` on the GPU). The
-    /// backend's [`crate::Backend::plan`] holds the resolved strategy
+    /// backend's [`crate::Backend::settings`] holds the resolved strategy
     /// ([`crate::Plan::grid`]); a scene that names a strategy gets exactly
     /// that one or an `Unsupported` error.
     Auto,
@@ -103,7 +103,7 @@ pub enum Order {
     /// The default: each backend resolves it when it is created to the best
     /// order it runs ([`crate::Capabilities::auto_order`]: Gauss–Seidel on
     /// the serial backend, `Coloured` on the parallel ones). The backend's
-    /// [`crate::Backend::plan`] holds the resolved order, so what ran is
+    /// [`crate::Backend::settings`] holds the resolved order, so what ran is
     /// visible; a scene that names an order gets exactly that order or an
     /// `Unsupported` error.
     Auto,

@@ -125,6 +125,22 @@ impl Settings {
     pub fn gravity(&self) -> DVec3 {
         self.gravity
     }
+    /// Bytes these settings hold (the struct, the pinned indices and the
+    /// choice's texts): what a backend that keeps no plan holds of it.
+    pub fn bytes(&self) -> usize {
+        let pinned = match &self.pinned {
+            Pinned::Uniform(_) => 0,
+            Pinned::Indices(p) => p.capacity() * 4,
+        };
+        let c = &self.chosen;
+        let why = |x: &Option<crate::chosen::Choice>| x.as_ref().map_or(0, |c| c.why.capacity());
+        std::mem::size_of::<Self>()
+            + pinned
+            + std::mem::size_of::<crate::chosen::Chosen>()
+            + why(&c.substeps)
+            + why(&c.iterations)
+            + c.needs.as_ref().map_or(0, |n| n.speed.1.capacity())
+    }
     /// Which particles are pinned.
     pub fn pinned(&self) -> &Pinned {
         &self.pinned

@@ -119,7 +119,14 @@ fn cmd_validate(file: &str, strict: bool) -> Result<ExitCode, Error> {
     warn_start(&plan, file, strict)?;
     println!(
         "{file}: valid — {}",
-        report::account(&plan, resolved.as_deref().map(|b| (name, b.plan())))
+        report::account(
+            &plan,
+            resolved
+                .as_deref()
+                .and_then(|b| b.settings().resolve(&plan).ok())
+                .as_ref()
+                .map(|p| (name, p))
+        )
     );
     Ok(ExitCode::SUCCESS)
 }
@@ -328,7 +335,7 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
     // the states it samples (after the first step, every `sample` steps and
     // the last: a fixed grid, so the figures do not depend on the machine's
     // speed) and final values.
-    let mut watch = particula::Watch::start(sim)?;
+    let mut watch = particula::Watch::start(sim, &job.plan)?;
     // Time spent reading the state back and checking it (not in ms/step).
     let mut watch_time = Duration::ZERO;
     if !out.json {
@@ -420,8 +427,8 @@ fn execute(mut job: Job) -> Result<ExitCode, Error> {
         // The counts the backend ran, chosen or not: a resume on another
         // backend keeps the step h the saved displacements were made with.
         let mut scene = job.scene.clone();
-        scene.solver.substeps = Some(sim.plan().substeps());
-        scene.solver.iterations = Some(sim.plan().iterations());
+        scene.solver.substeps = Some(sim.settings().substeps());
+        scene.solver.iterations = Some(sim.settings().iterations());
         let snap = Snapshot::capture(sim, &scene, job.first_step + steps)?;
         snap.write(path)?;
     }
@@ -606,7 +613,7 @@ fn cmd_compare(a: CompareArgs) -> Result<ExitCode, Error> {
             .fold(0.0, f64::max);
         rows.push(report::CompareRow {
             backend: name.clone(),
-            order: Some(sim.plan().order()),
+            order: Some(sim.settings().order()),
             ms_per_step: time.as_secs_f64() * 1e3,
             diff: Some((ref_name.clone(), diff)),
             strain: m.bar_strain_max,

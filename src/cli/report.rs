@@ -108,7 +108,7 @@ pub fn account(plan: &Plan, resolved: Option<(&str, &Plan)>) -> String {
 /// The order a scene asked for and the one the backend runs.
 fn order_text(plan: &Plan, sim: &dyn Backend) -> String {
     let asked = plan.scene().solver.order;
-    let ran = sim.plan().order();
+    let ran = sim.settings().order();
     if asked == ran {
         ran.to_string()
     } else {
@@ -120,7 +120,7 @@ fn order_text(plan: &Plan, sim: &dyn Backend) -> String {
 /// (`auto → sorted`), or `contacts off`.
 fn grid_text(plan: &Plan, sim: &dyn Backend) -> String {
     let asked = plan.scene().collisions.strategy;
-    let ran = sim.plan().grid();
+    let ran = sim.settings().grid();
     if !plan.stages().has(Stage::Grid) {
         "contacts off".to_string()
     } else if asked == ran {
@@ -157,7 +157,7 @@ pub fn header(label: &str, plan: &Plan, sim: &dyn Backend) {
     );
     // What the backend runs: its plan has the resolved order and grid, and
     // the counts chosen for that order.
-    let ran = sim.plan();
+    let ran = sim.settings();
     let c = ran.chosen();
     println!(
         "  dt {} s, {}, {}, order {}, {}, {}",
@@ -197,7 +197,7 @@ impl Summary {
         };
         let m = r.summary;
         let s = r.plan.scene();
-        let ran_plan = r.sim.plan().clone();
+        let ran_plan = r.sim.settings().clone();
         let chosen = ran_plan.chosen();
         let mut rows = vec![
             ("scene".to_string(), r.label.to_string()),
@@ -285,9 +285,9 @@ impl Summary {
             "iterations": ran_plan.iterations(),
             "iterations_auto": choice(chosen.iterations.as_ref()),
             "order": s.solver.order.name(),
-            "order_run": r.sim.plan().order().name(),
+            "order_run": r.sim.settings().order().name(),
             "grid": s.collisions.strategy.name(),
-            "grid_run": r.sim.plan().grid().name(),
+            "grid_run": r.sim.settings().grid().name(),
             "precision": s.solver.precision.name(),
             "ms_per_step": secs * 1e3 / steps,
             "ms_per_step_by_stage": stage_ms.iter().map(|(s, ms)| (s.name().to_string(), json!(ms))).collect::<serde_json::Map<_, _>>(),

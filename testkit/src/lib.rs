@@ -159,7 +159,7 @@ pub fn agreement(
     steps: u32,
     tol: Tolerance,
 ) -> Result<Agreement, BackendError> {
-    let n = reference.plan().len();
+    let n = reference.settings().len();
     let (mut xr, mut xo) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
     let (mut dr, mut d_o) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
     let mut out = Agreement {

@@ -460,7 +460,7 @@ pub fn reference(s: &SweepScene, duration: f64) -> Result<Option<Vec<Vec<DVec3>>
             };
             let plan = k.apply(&s.scene).validate()?;
             let mut b = particula_cpu::CpuBackend::new(&plan)?;
-            Ok(Some(run_measured(&mut b, &opts, None)?.trajectory))
+            Ok(Some(run_measured(&mut b, &plan, &opts, None)?.trajectory))
         }
     }
 }
@@ -496,7 +496,7 @@ pub fn run_one(
             }
             Err(e) => return Outcome::Failed(e.to_string()),
         };
-        match run_measured(b.as_mut(), &options(s, duration, false), reference) {
+        match run_measured(b.as_mut(), &plan, &options(s, duration, false), reference) {
             Ok(r) => Outcome::Ran(r),
             Err(e) => Outcome::Failed(e.to_string()),
         }
