@@ -121,9 +121,9 @@ use particula_core::backend::{check_kinematic, check_time};
 use particula_core::glam::DVec3;
 use particula_core::host::Field;
 use particula_core::settings::Settings;
-use particula_core::MassSums;
 use particula_core::state::State;
 use particula_core::validate::{check_len, check_state};
+use particula_core::MassSums;
 use particula_core::{
     Backend, BackendError, Capabilities, GridStrategy, Order, Plan, Precision, Stage, StepStats,
 };

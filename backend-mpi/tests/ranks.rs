@@ -48,9 +48,9 @@
 use glam::{DVec3, UVec3};
 use libtest_mimic::{Arguments, Completion, Failed, Trial};
 use particula_conformance::harness::{agreement, run_scenario, verdict, TestVerdict as Verdict};
-use particula_core::{MassSums, 
-    scenes, Attribute, Backend, BackendError, CellSize, Collider, GridStrategy, Material, Order,
-    Plan, Precision, Scene, SceneBuilder, Side,
+use particula_core::{
+    scenes, Attribute, Backend, BackendError, CellSize, Collider, GridStrategy, MassSums, Material,
+    Order, Plan, Precision, Scene, SceneBuilder, Side,
 };
 use particula_cpu::CpuBackend;
 use particula_mpi::MpiBackend;
@@ -421,7 +421,10 @@ fn run_case(case: &Case) -> Result<String, String> {
     .flatten()
     .collect();
     let mpi_errors: Vec<String> = (bad_calls.iter())
-        .map(|t| sim.set_kinematic(t).map_or_else(|e| e.to_string(), |_| "ok".into()))
+        .map(|t| {
+            sim.set_kinematic(t)
+                .map_or_else(|e| e.to_string(), |_| "ok".into())
+        })
         .collect();
     if rank != 0 {
         return Ok(String::new());

@@ -124,7 +124,10 @@ fn tiny_sweep_writes_csv_and_charts_and_orders_hold() {
 
 /// The serial backend created with one iteration whatever the plan asks:
 /// a solver that ignores the iteration knob.
-struct OneIteration(particula_cpu::CpuBackend, particula_core::settings::Settings);
+struct OneIteration(
+    particula_cpu::CpuBackend,
+    particula_core::settings::Settings,
+);
 
 impl Backend for OneIteration {
     fn new(plan: &Plan) -> Result<Self, BackendError> {

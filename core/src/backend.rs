@@ -1,10 +1,10 @@
 //! The [`Backend`] trait, capabilities, errors and step statistics.
 
 use crate::error::SceneError;
-use crate::sums::MassSums;
 use crate::plan::{Plan, Stage};
-use crate::settings::Settings;
 use crate::scene::{GridStrategy, Order, Precision};
+use crate::settings::Settings;
+use crate::sums::MassSums;
 use glam::DVec3;
 use std::time::Duration;
 

@@ -218,11 +218,9 @@ impl<E: Engine> Backend for Host<E> {
             return Ok(MassSums::of(&plan, &x, &d)?);
         }
         let (h, g) = (self.settings.h(), self.settings.gravity());
-        dispatch!(&mut self.sim, s => s.mass_sums(h, g)).ok_or_else(|| {
-            BackendError::Unsupported {
-                backend: E::NAME,
-                option: "mass sums (this backend's state does not compute them)".into(),
-            }
+        dispatch!(&mut self.sim, s => s.mass_sums(h, g)).ok_or_else(|| BackendError::Unsupported {
+            backend: E::NAME,
+            option: "mass sums (this backend's state does not compute them)".into(),
         })
     }
 

@@ -49,8 +49,8 @@ pub mod scene;
 pub mod scene_file;
 pub mod scene_json;
 pub mod scenes;
-pub mod settings;
 pub mod schedule;
+pub mod settings;
 pub mod state;
 pub mod sums;
 pub mod tune;
@@ -63,7 +63,9 @@ pub use backend::{Backend, BackendError, BackendInfo, Capabilities, StepStats};
 pub use builder::SceneBuilder;
 pub use glam;
 pub use memory::{BackendKind, Hardware, MemoryEstimate};
-pub use metrics::{measure, run_measured, MassSums, Metrics, RunOptions, RunResult, Stability, Summary};
+pub use metrics::{
+    measure, run_measured, MassSums, Metrics, RunOptions, RunResult, Stability, Summary,
+};
 pub use plan::{Item, Limits, Plan, SceneError, Stage, Stages, MAX_PARTICLES};
 pub use real::{Real, Vector};
 pub use scene::*;

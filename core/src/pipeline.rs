@@ -31,11 +31,7 @@ pub const RELAXATION: [Stage; 5] = [
 /// `substep` for every one, and returns the statistics of the call (steps,
 /// substeps, total time, plus whatever `substep` recorded). The CPU
 /// backends' `Backend::step` is this loop.
-pub fn run_steps(
-    substeps: u32,
-    steps: u32,
-    mut substep: impl FnMut(&mut StepStats),
-) -> StepStats {
+pub fn run_steps(substeps: u32, steps: u32, mut substep: impl FnMut(&mut StepStats)) -> StepStats {
     let start = std::time::Instant::now();
     let mut stats = StepStats::default();
     for _ in 0..steps {

@@ -199,7 +199,9 @@ mod tests {
     #[test]
     fn settings_check_as_the_plan_checks() {
         let mut s = scenes::rope(6, 4);
-        s.particles.inv_mass = Attribute::PerParticle(vec![0.0, 1.0, 0.5, 0.0, 2.0, 1.0]);
+        let n = s.particles.positions.len();
+        s.particles.inv_mass =
+            Attribute::PerParticle((0..n).map(|i| [0.0, 1.0, 0.5, 0.0, 2.0][i % 5]).collect());
         for scene in [s, scenes::rope(6, 4)] {
             let plan = scene.validate().unwrap();
             let st = plan.settings();
@@ -212,7 +214,8 @@ mod tests {
                 vec![(0, DVec3::NAN)],
             ];
             for t in &cases {
-                let a = crate::validate::check_kinematic_targets(&plan, t).map_err(|e| e.to_string());
+                let a =
+                    crate::validate::check_kinematic_targets(&plan, t).map_err(|e| e.to_string());
                 let b = st.check_kinematic(t, w).map_err(|e| e.to_string());
                 assert_eq!(a, b, "{t:?}");
             }

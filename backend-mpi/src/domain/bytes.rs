@@ -68,6 +68,9 @@ impl<R: Wire> Dom<R> {
     /// distributed, in [`Dom::block_bytes`]). [`particula_core::host::Host`]
     /// keeps no [`particula_core::Plan`] here, only its settings.
     pub fn scene_bytes(&self) -> usize {
-        b(&self.model.bars) + b(&self.model.anchors) + b(&self.model.guides) + b(&self.model.colliders)
+        b(&self.model.bars)
+            + b(&self.model.anchors)
+            + b(&self.model.guides)
+            + b(&self.model.colliders)
     }
 }
