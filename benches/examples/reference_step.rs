@@ -273,8 +273,7 @@ impl Reference {
     /// (E4): d ← δ_h·d + g·h², x ← x + d, in parallel pieces.
     fn integrate(&mut self) {
         let (damp, g) = (self.damp, self.g_h2);
-        for a in 0..3 {
-            let ga = g[a];
+        for (a, &ga) in g.iter().enumerate() {
             let piece = pieces(self.n());
             self.x[a]
                 .par_chunks_mut(piece)
@@ -841,7 +840,8 @@ fn strategies(steps: u32, timed: u32) {
         "| scene | SortedCells | LinkedCells | MultiCell | Linked / Sorted | Multi / Sorted |"
     );
     println!("|---|---:|---:|---:|---:|---:|");
-    let scenes: [(&str, fn() -> particula_core::Scene); 2] = [
+    type Make = fn() -> particula_core::Scene;
+    let scenes: [(&str, Make); 2] = [
         ("demo", scenes::demo),
         ("granular box 10⁴", || {
             scenes::granular_box(10_000, GridStrategy::SortedCells)

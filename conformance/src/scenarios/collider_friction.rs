@@ -94,6 +94,7 @@ pub(super) fn collider_friction_scene() -> Scene {
 /// * Rubber (μ_s = 1 > tan θ): moved ≤ N·(3·spacing(0.2 m) + 4ε·g·h²),
 ///   `incline_friction`'s sticking bound (three roundings of x per
 ///   substep, the cancelled slip's rounding).
+///
 /// The twin (the boxes' materials ignored, the scene's μ_s = 0.6, μ_k =
 /// 0.4 used) slides both at a = 3.30 m/s²: 1.66 m instead of 2.79 m on
 /// ice, 1.66 m instead of 0 on rubber, and fails both checks.

@@ -57,6 +57,7 @@ pub(super) fn collider_restitution_scene() -> Scene {
 /// * Resting particle on the e = 0.8 floor: its approach per substep, g·h²,
 ///   is below the threshold 2·g·h², so it stays inelastic: height within
 ///   N·spacing(r) + g·h² of r.
+///
 /// The twin (the floors' coefficients ignored, the scene's e = 0.3 used)
 /// rebounds both to 0.09 m, 0.16 and 0.55 m below their answers, and
 /// fails both drop checks.
