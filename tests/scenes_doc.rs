@@ -59,7 +59,13 @@ fn reference(name: &str) -> Scene {
             b.collisions(on);
         }
         "rubber_floor" => {
-            b.block(DVec3::splat(0.5), UVec3::splat(3), 1.0, 0.5, 1.0);
+            // The file's block generator fills x fastest, then z, then y
+            // (the layers from the floor up).
+            for (y, z, x) in
+                (0..3).flat_map(|y| (0..3).flat_map(move |z| (0..3).map(move |x| (y, z, x))))
+            {
+                b.particle(DVec3::new(x as f64, y as f64, z as f64) + 0.5, 0.5, 1.0);
+            }
             let rubber = Material {
                 static_friction: 0.8,
                 kinetic_friction: 0.6,
