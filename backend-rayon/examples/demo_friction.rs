@@ -8,24 +8,11 @@
 //!
 //! `cargo run -p particula-rayon --profile test --example demo_friction [STEPS]`
 
-use particula_core::glam::DVec3;
-use particula_core::{scenes, Backend, Material, Scene};
-use particula_rayon::RayonBackend;
-use std::time::Instant;
+mod common;
 
-/// Positions, displacements, h and ms/step of `steps` steps of `scene`.
-fn run(scene: &Scene, steps: u32) -> (Vec<DVec3>, Vec<DVec3>, f64, f64) {
-    let plan = scene.validate().expect("valid scene");
-    let mut b = RayonBackend::new(&plan).expect("rayon runs it");
-    let t = Instant::now();
-    b.step(steps).expect("steps");
-    let ms = t.elapsed().as_secs_f64() * 1e3 / steps as f64;
-    let n = plan.len();
-    let (mut x, mut d) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
-    b.read_positions(&mut x).unwrap();
-    b.read_displacements(&mut d).unwrap();
-    (x, d, plan.h(), ms)
-}
+use common::run;
+use particula_core::glam::DVec3;
+use particula_core::{scenes, Material};
 
 /// Mean and max speed |d|/h over `r`.
 fn speeds(d: &[DVec3], h: f64, r: std::ops::Range<usize>) -> (f64, f64) {

@@ -19,26 +19,11 @@
 //! cannot roll: the piles stand like those of spheres with strong rolling
 //! resistance, not like free-rolling frictional spheres.
 
-use particula_core::glam::DVec3;
-use particula_core::{
-    scenes, Backend, Collider, GridStrategy, Material, Order, Scene, SceneBuilder,
-};
-use particula_rayon::RayonBackend;
-use std::time::Instant;
+mod common;
 
-fn run(scene: &Scene, steps: u32) -> (Vec<DVec3>, Vec<DVec3>, f64, f64) {
-    let plan = scene.validate().expect("valid scene");
-    let h = plan.h();
-    let mut b = RayonBackend::new(&plan).expect("rayon runs it");
-    let t = Instant::now();
-    b.step(steps).expect("steps");
-    let ms = t.elapsed().as_secs_f64() * 1e3 / steps as f64;
-    let n = plan.len();
-    let (mut x, mut d) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
-    b.read_positions(&mut x).unwrap();
-    b.read_displacements(&mut d).unwrap();
-    (x, d, h, ms)
-}
+use common::run;
+use particula_core::glam::DVec3;
+use particula_core::{scenes, Collider, GridStrategy, Material, Order, Scene, SceneBuilder};
 
 fn pile(n: u32, r: f64) -> Scene {
     let side = 6u32;
