@@ -45,7 +45,9 @@ impl<R: Real> Restitution<R> {
         let s = plan.scene();
         let h = plan.h();
         let gather = plan.order() != Order::GaussSeidel;
-        let contacts = plan.stages().has(crate::Stage::Contacts);
+        // The gather's buffer only where contacts bounce: a stage planned for
+        // a collider's own e alone (the scene's e = 0) never gathers.
+        let contacts = plan.stages().has(crate::Stage::Contacts) && s.material.has_restitution();
         Some(Restitution {
             predicted: vec![R::V::ZERO; plan.len()],
             e: R::from_f64(s.material.restitution),
