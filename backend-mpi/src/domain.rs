@@ -22,7 +22,7 @@ use particula_core::cells::Grid;
 use particula_core::contact::{bar_counts, bar_scale, Accum, JacobiContacts};
 use particula_core::math::integrate;
 use particula_core::pipeline::run_substep;
-use particula_core::state::{collide_particle_with, Model, SolverAnchor, State};
+use particula_core::state::{collide_run, Model, SolverAnchor, State};
 use particula_core::{Attribute, GridStrategy, Plan, Stage, Stages, StepStats, Vector};
 
 mod balance;
@@ -638,8 +638,7 @@ impl<R: Wire> Dom<R> {
     /// plan has it) on every free own slot, in chunks on the rank's
     /// threads (per particle: what the serial backend runs).
     fn colliders(&mut self) {
-        let (gid, own, colliders) = (&self.user, &self.is_own, &self.model.colliders);
-        let friction = &self.model.collider_friction;
+        let (gid, own, model) = (&self.user, &self.is_own, &self.model);
         let State {
             x,
             disp,
@@ -647,14 +646,9 @@ impl<R: Wire> Dom<R> {
             inv_mass,
             ..
         } = &mut self.state;
-        let (radius, inv_mass) = (&*radius, &*inv_mass);
+        let attrs = (&*radius, &*inv_mass);
         self.pool.each_pair(x, disp, |off, x, d| {
-            for (k, (x, d)) in x.iter_mut().zip(d).enumerate() {
-                let i = off + k;
-                if own[i] && inv_mass.get(i) > R::ZERO {
-                    collide_particle_with(x, d, radius.get(i), colliders, gid[i], friction);
-                }
-            }
+            collide_run((x, d), off, attrs, model, |i| gid[i], |i| own[i]);
         });
     }
 

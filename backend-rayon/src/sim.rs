@@ -10,7 +10,7 @@ use particula_core::host::{self, Field};
 use particula_core::math::{guide_correction, integrate, point_correction};
 use particula_core::pipeline::run_substep;
 use particula_core::restitution::Restitution;
-use particula_core::state::{collide_particle_with, Model, State};
+use particula_core::state::{collide_run, Model, State};
 use particula_core::{
     BackendError, GridStrategy, Order, Plan, Real, Stage, Stages, StepStats, Vector,
 };
@@ -342,7 +342,8 @@ impl<R: Real> ParallelState<R> {
             });
     }
 
-    /// Colliders: each free particle, each collider in scene order, in place.
+    /// Colliders: each free particle, each collider in scene order, in
+    /// place ([`collide_run`] per chunk).
     fn colliders(&mut self) {
         let State {
             x,
@@ -351,20 +352,14 @@ impl<R: Real> ParallelState<R> {
             inv_mass,
             ..
         } = &mut self.state;
-        let (radius, inv_mass) = (&*radius, &*inv_mass);
-        let colliders = &self.model.colliders;
-        let friction = &self.model.collider_friction;
+        let attrs = (&*radius, &*inv_mass);
+        let model = &self.model;
         let sl = slots(self.grid.as_ref());
         x.par_chunks_mut(CHUNK)
             .zip(d.par_chunks_mut(CHUNK))
             .enumerate()
-            .for_each(|(c, (xs, ds))| {
-                for (k, (x, d)) in xs.iter_mut().zip(ds).enumerate() {
-                    let i = c * CHUNK + k;
-                    if inv_mass.get(i) > R::ZERO {
-                        collide_particle_with(x, d, radius.get(i), colliders, sl.user(i), friction);
-                    }
-                }
+            .for_each(|(c, run)| {
+                collide_run(run, c * CHUNK, attrs, model, |i| sl.user(i), |_| true);
             });
     }
 

@@ -117,7 +117,8 @@
 //! Knobs: `REF_N` (sizes, default `10000,50000`), `REF_K` (default
 //! `1,2,4`), `REF_STEPS`, `REF_TIMED`, `REF_RUN` (which columns, default
 //! `rayon,cpu,reference`), `REF_ISA=portable` (the portable lanes on an
-//! AVX2 machine); `REF_STRATEGIES=1` instead times particula rayon on the
+//! AVX2 machine); `REF_SEEDS=m` instead prints the max penetration of particula and the
+//! reference over m jittered starts (mean ± sd, range); `REF_STRATEGIES=1` instead times particula rayon on the
 //! demo and the granular box with each grid strategy.
 
 use particula_core::glam::DVec3;
@@ -916,6 +917,57 @@ fn contact_cost<B: Backend>(plan: &Plan, steps: u32, timed: u32) -> [f64; 3] {
     ]
 }
 
+/// `REF_SEEDS=m`: the accuracy of particula (cpu; rayon has its bits) and
+/// the reference as a distribution over m starts — the granular box with
+/// each initial position moved by a seeded jitter of at most 0.005 m per
+/// axis (the lattice's gaps are 0.02 m, so no pair starts in contact) —
+/// max penetration (of r) of the end state: mean, standard deviation and
+/// range over the seeds, per N and k. At k = 1 the pile sits on plain
+/// Jacobi's stability edge (docs/MODEL.md §4.3) and one run says little.
+fn seeds(sizes: &[u32], ks: &[u32], steps: u32, m: u64, portable: bool) {
+    println!(
+        "granular box, SortedCells, 60 Hz, 4 substeps, Jacobi + averaging, f32, damping 0.999 per substep; \
+         {steps} steps; {m} jittered starts (seeds 1..={m}); max penetration of r at the end\n"
+    );
+    println!("| N | k | particula mean ± sd | [min, max] | reference mean ± sd | [min, max] | particula − reference (mean) |");
+    println!("|---:|---:|---:|---|---:|---|---:|");
+    let stats = |v: &[f64]| {
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        (mean, sd, lo, hi)
+    };
+    for &n in sizes {
+        for &k in ks {
+            let (mut ours, mut theirs) = (Vec::new(), Vec::new());
+            for seed in 1..=m {
+                let mut s = scenes::granular_box(n, GridStrategy::SortedCells);
+                s.solver.iterations = Some(k);
+                s.forces.damping = 0.999f64.powi(s.solver.substeps.unwrap_or(1) as i32);
+                let mut rng = particula_core::rng::SplitMix64::new(seed);
+                for p in &mut s.particles.positions {
+                    *p += DVec3::new(
+                        rng.range(-0.005, 0.005),
+                        rng.range(-0.005, 0.005),
+                        rng.range(-0.005, 0.005),
+                    );
+                }
+                let plan = s.validate().expect("jittered standard scene");
+                ours.push(particula::<CpuBackend>(&plan, steps, 1).pen);
+                theirs.push(reference(&plan, steps, 1, portable).pen);
+            }
+            let (a, b) = (stats(&ours), stats(&theirs));
+            println!(
+                "| {n} | {k} | {:.4} ± {:.4} | [{:.4}, {:.4}] | {:.4} ± {:.4} | [{:.4}, {:.4}] | {:+.4} |",
+                a.0, a.1, a.2, a.3, b.0, b.1, b.2, b.3, a.0 - b.0
+            );
+        }
+    }
+}
+
 fn main() {
     let sizes: Vec<u32> = list("REF_N", "10000,50000");
     let ks: Vec<u32> = list("REF_K", "1,2,4");
@@ -926,6 +978,10 @@ fn main() {
     let has = |c: &str| cols.iter().any(|x| x == c);
     if std::env::var("REF_STRATEGIES").is_ok_and(|v| v == "1") {
         strategies(steps, timed);
+        return;
+    }
+    if let Some(&m) = list::<u64>("REF_SEEDS", "").first() {
+        seeds(&sizes, &ks, steps, m, portable);
         return;
     }
     println!(

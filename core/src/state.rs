@@ -5,6 +5,10 @@ use crate::plan::Plan;
 use crate::real::{Real, Vector};
 use crate::scene::{Attribute, Collider, ConvertPrecision, GuideShape, Order};
 
+pub use colliders::{collide_run, InsideBox};
+
+mod colliders;
+
 /// The map between state slots and user indices of a backend's state:
 /// the identity unless the grid keeps the state in cell order
 /// ([`crate::cells::Grid::slots`]).
@@ -346,7 +350,8 @@ fn collider_friction<R: Real>(s: &crate::Scene) -> Vec<Option<crate::math::Frict
 
 /// Applies every collider (docs/MODEL.md §6.3) to every free slot `i`
 /// with `active(i)`, in place, serially; `user(i)` is the slot's user
-/// index (it seeds the coincident fallback normal).
+/// index (it seeds the coincident fallback normal). [`collide_run`] on
+/// the whole state.
 pub fn collide_all<R: Real>(
     state: &mut State<R>,
     model: &Model<R>,
@@ -360,18 +365,7 @@ pub fn collide_all<R: Real>(
         inv_mass,
         ..
     } = state;
-    for i in 0..x.len() {
-        if active(i) && inv_mass.get(i) > R::ZERO {
-            collide_particle_with(
-                &mut x[i],
-                &mut disp[i],
-                radius.get(i),
-                &model.colliders,
-                user(i),
-                &model.collider_friction,
-            );
-        }
-    }
+    collide_run((x, disp), 0, (radius, inv_mass), model, user, active);
 }
 
 /// Applies every collider to particle `i` in order (in place), adding each
