@@ -118,6 +118,7 @@ pub use memory::{memory, INFO};
 use buffers::{check_limits, BufferPlan, Buffers};
 use context::{context, Context, NAME};
 use particula_core::backend::{check_kinematic, check_time};
+use particula_core::cells::Layout;
 use particula_core::glam::DVec3;
 use particula_core::host::Field;
 use particula_core::settings::Settings;
@@ -145,6 +146,12 @@ pub struct GpuOptions {
     /// `max_buffer_size` / `max_storage_buffer_binding_size` (a memory
     /// budget). `None`: the device's limits.
     pub max_buffer_bytes: Option<u64>,
+    /// SortedCells: always key cells by hash (the layout for sparse
+    /// scenes), never by their index in the particles' cell box (the dense
+    /// layout, chosen on the device when the box is compact; docs/MODEL.md
+    /// §5). Both give the same results bit for bit; a switch for comparing
+    /// them (tests, `examples/gpu_bench.rs`). Default `false`.
+    pub hashed_cells: bool,
 }
 
 /// A device buffer the backend created (see [`GpuBackend::buffers`]).
@@ -303,7 +310,7 @@ impl GpuBackend {
         let plan = &Self::supported().resolve(plan)?;
         let ctx = context()?;
         ctx.check_alive()?;
-        let setup = Setup::new(plan, &ctx.limits);
+        let setup = Setup::new(plan, &ctx.limits, options.hashed_cells);
         let plans = Self::buffer_plans(&setup);
         check_limits(
             &plans,
@@ -422,6 +429,20 @@ impl GpuBackend {
         self.strategy
     }
 
+    /// SortedCells: the cell-key layout its last grid build chose on the
+    /// device (docs/MODEL.md §5), [`Layout::Dense`] over the particles'
+    /// cell box when it has at most `DENSE_CELLS_PER_PARTICLE`·N + 64 cells
+    /// (and [`GpuOptions::hashed_cells`] is off), else [`Layout::Hashed`].
+    /// Waits for the device. `None` for the other strategies, without a
+    /// grid, or before the first step.
+    pub fn read_cell_layout(&mut self) -> Result<Option<Layout>, BackendError> {
+        self.sync()?;
+        match &self.pipeline.grid {
+            Some(g) if self.steps_done > 0 => g.read_layout(&self.ctx),
+            _ => Ok(None),
+        }
+    }
+
     /// Blocks until the device has finished all submitted work (for
     /// timing: synchronise before reading the clock).
     pub fn wait(&self) -> Result<(), BackendError> {
@@ -470,7 +491,7 @@ impl GpuBackend {
             Field::Displacements => self.buffers.get(DISPLACEMENTS),
         };
         let staging = self.readback.as_ref().expect("created above");
-        let data = read_buffer(&self.ctx, src, staging, bytes)?;
+        let data = read_buffer(&self.ctx, src, 0, staging, bytes)?;
         let v: &[[f32; 4]] = bytemuck::cast_slice(&data);
         // Positions are held relative to the plan's origin (docs/MODEL.md §7.1).
         let shift = match field {

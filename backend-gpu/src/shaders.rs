@@ -181,6 +181,8 @@ grid_modules!(
     lists: false,
     [
         "clear",
+        "bounds",
+        "box_finish",
         "count",
         "scan_reduce",
         "scan_blocks",

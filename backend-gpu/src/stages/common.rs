@@ -31,7 +31,8 @@ pub(crate) struct Params {
     /// The largest separating displacement per contact pass (docs/MODEL.md
     /// §4.5), negative for none: WGSL may assume no infinities.
     max_sep: f32,
-    pad1: u32,
+    /// SortedCells: the most cells of a dense key box ([`Setup::dense_cap`]).
+    dense_cap: u32,
 }
 
 /// `v` as a WGSL `vec4<f32>` (w = 0).
@@ -72,14 +73,14 @@ pub(crate) fn buffers(setup: &Setup) -> Vec<BufferPlan> {
         omega: model.omega,
         cell,
         inv_cell: 1.0 / cell,
-        table: setup.table,
+        table: setup.buckets,
         walk_cap,
         max_sep: if model.max_separation.is_finite() {
             model.max_separation
         } else {
             -1.0
         },
-        pad1: 0,
+        dense_cap: setup.dense_cap,
     };
     let n64 = n as u64;
     vec![
@@ -149,7 +150,7 @@ mod tests {
                 table,
                 walk_cap,
                 max_sep,
-                pad1
+                dense_cap
             ]
         );
     }

@@ -19,12 +19,16 @@ struct Params {
     omega: f32,
     cell: f32,
     inv_cell: f32,
+    // Buckets of the grid's tables: the hash table (mask + 1), for
+    // SortedCells at least dense_cap (its keys may be dense).
     table: u32,
     walk_cap: u32,
     // The largest separating displacement a contact pass may leave per
     // substep (docs/MODEL.md §4.5); negative: no limit.
     max_sep: f32,
-    pad1: u32,
+    // SortedCells: the most cells of a dense key box, DENSE_CELLS_PER_PARTICLE·N
+    // + 64 (docs/MODEL.md §5; 0: always hashed).
+    dense_cap: u32,
 }
 
 // Group 0: the particle state. `x_in` is read, `x_out` written; the host swaps

@@ -46,7 +46,7 @@ impl Counters {
 
     /// Waits for the device and returns (pair tests, contacts).
     pub fn read(&self, ctx: &Context) -> Result<(u64, u64), BackendError> {
-        let bytes = read_buffer(ctx, &self.buffer, &self.staging, 16)?;
+        let bytes = read_buffer(ctx, &self.buffer, 0, &self.staging, 16)?;
         let c: &[u32] = bytemuck::cast_slice(&bytes);
         Ok((
             c[0] as u64 | (c[1] as u64) << 32,
@@ -55,11 +55,12 @@ impl Counters {
     }
 }
 
-/// Copies `bytes` of `src` to the mappable `staging`, waits and returns
-/// them.
+/// Copies `bytes` of `src` from byte `offset` to the mappable `staging`,
+/// waits and returns them.
 pub(crate) fn read_buffer(
     ctx: &Context,
     src: &wgpu::Buffer,
+    offset: u64,
     staging: &wgpu::Buffer,
     bytes: u64,
 ) -> Result<Vec<u8>, BackendError> {
@@ -69,7 +70,7 @@ pub(crate) fn read_buffer(
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("readback"),
             });
-        enc.copy_buffer_to_buffer(src, 0, staging, 0, bytes);
+        enc.copy_buffer_to_buffer(src, offset, staging, 0, bytes);
         ctx.queue.submit([enc.finish()]);
     })?;
     let slice = staging.slice(..bytes);

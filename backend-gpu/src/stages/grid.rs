@@ -9,20 +9,37 @@
 //! code path. Cells are hashed exactly as `particula_core::grid`.
 
 use super::contacts::{self, ContactNames, Contacts, COUNTS};
-use super::counters::{Counters, COUNTERS};
+use super::counters::{read_buffer, Counters, COUNTERS};
 use super::{group, Access, Cursor, Kernel, Pipelines, Setup};
 use crate::buffers::{BufferPlan, Buffers};
 use crate::context::Context;
 use crate::shaders::{self, ShaderModule};
+use particula_core::cells::{Layout, DENSE_CELLS_PER_PARTICLE};
+use particula_core::glam::IVec3;
 use particula_core::{BackendError, GridStrategy};
 
 /// Buckets per scan block (two per invocation).
 pub(crate) const SCAN_BLOCK: u32 = 512;
 
+/// Words of SortedCells' key box after the scan's block sums (lowest and
+/// highest cell, keys in use, dense flag; `box_base` in grid_sorted.wgsl).
+pub(crate) const BOX_WORDS: u64 = 8;
+
+/// The most cells a dense SortedCells key box may have for `n` particles:
+/// `DENSE_CELLS_PER_PARTICLE`·N + 64, the CPU's criterion
+/// (`particula_core::cells::Layout`, docs/MODEL.md §5), saturated at
+/// `u32::MAX`.
+pub(crate) fn dense_cap(n: usize) -> u32 {
+    (DENSE_CELLS_PER_PARTICLE
+        .saturating_mul(n as u64)
+        .saturating_add(64))
+    .min(u32::MAX as u64) as u32
+}
+
 /// How many invocations (or workgroups) a grid kernel runs.
 #[derive(Clone, Copy, Debug)]
 enum Items {
-    /// One per bucket of the hash table.
+    /// One per bucket of the grid's tables ([`Setup::buckets`]).
     Table,
     /// One per particle (or sorted slot).
     Particles,
@@ -86,8 +103,9 @@ const LINKED: Strategy = Strategy {
     contacts: contact_names!("linked"),
 };
 
-/// SortedCells: a counting sort by bucket once per substep, positions
-/// gathered into sorted order before every contact pass.
+/// SortedCells: the cell box and key layout (dense or hashed), a counting
+/// sort by key once per substep, positions gathered into sorted order
+/// before every contact pass.
 const SORTED: Strategy = Strategy {
     modules: [shaders::GRID_SORTED, shaders::GRID_SORTED_MAT],
     buffers: &["grid.buckets", "grid.cells", "grid.slots"],
@@ -95,6 +113,8 @@ const SORTED: Strategy = Strategy {
         "sorted",
         [
             clear: Table,
+            bounds: Particles,
+            box_finish: One,
             count: Particles,
             scan_reduce: ScanBlocks,
             scan_blocks: One,
@@ -135,11 +155,11 @@ pub(crate) fn buffers(setup: &Setup) -> Vec<BufferPlan> {
     let Some(st) = setup.strategy else {
         return Vec::new();
     };
-    let (n, t) = (setup.n as u64, setup.table as u64);
-    let blocks = setup.table.div_ceil(SCAN_BLOCK) as u64;
+    let (n, t) = (setup.n as u64, setup.buckets as u64);
+    let blocks = setup.buckets.div_ceil(SCAN_BLOCK) as u64;
     let sizes: [u64; 3] = match st {
         GridStrategy::LinkedCells | GridStrategy::Auto => [4 * t, 16 * n, 0],
-        GridStrategy::SortedCells => [4 * (2 * t + blocks), 16 * n, 32 * n],
+        GridStrategy::SortedCells => [4 * (2 * t + blocks + BOX_WORDS), 16 * n, 32 * n],
         GridStrategy::MultiCell => [4 * t, 16 * 8 * n, 32 * n],
     };
     let mut out: Vec<BufferPlan> = strategy(st)
@@ -164,6 +184,8 @@ pub(crate) struct Grid {
     pub counters: Counters,
     table: u32,
     n: u32,
+    /// SortedCells: the buckets buffer and the byte offset of its box words.
+    keys: Option<(wgpu::Buffer, u64)>,
 }
 
 impl Grid {
@@ -199,8 +221,13 @@ impl Grid {
                 contacts: Contacts::new(&p, &st.contacts, setup),
                 bind,
                 counters,
-                table: setup.table,
+                table: setup.buckets,
                 n: setup.n,
+                keys: (setup.strategy == Some(GridStrategy::SortedCells)).then(|| {
+                    let t = setup.buckets as u64;
+                    let offset = 4 * (2 * t + t.div_ceil(SCAN_BLOCK as u64));
+                    (buffers.get("grid.buckets").clone(), offset)
+                }),
             }
         })
     }
@@ -239,6 +266,45 @@ impl Grid {
     pub fn encode_restitution(&self, pass: &mut wgpu::ComputePass<'_>, cursor: &mut Cursor<'_>) {
         self.run(pass, cursor, &self.per_pass);
         self.contacts.encode_restitution(pass, cursor, &self.bind);
+    }
+
+    /// SortedCells: the key layout of the last grid build, read back from
+    /// the box words (`box_finish` in grid_sorted.wgsl; waits for the
+    /// device); `None` for the other strategies.
+    pub fn read_layout(&self, ctx: &Context) -> Result<Option<Layout>, BackendError> {
+        let Some((buffer, offset)) = &self.keys else {
+            return Ok(None);
+        };
+        let bytes = 4 * BOX_WORDS;
+        let staging = ctx.scoped("creating the layout readback", || {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("grid.layout.read"),
+                size: bytes,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        })?;
+        let data = read_buffer(ctx, buffer, *offset, &staging, bytes)?;
+        let w: &[u32] = bytemuck::cast_slice(&data);
+        // The corners are biased (i32::MIN stored as 0, `biased`).
+        let corner = |k: usize| {
+            IVec3::new(
+                (w[k] ^ 0x8000_0000) as i32,
+                (w[k + 1] ^ 0x8000_0000) as i32,
+                (w[k + 2] ^ 0x8000_0000) as i32,
+            )
+        };
+        Ok(Some(if w[7] != 0 {
+            let origin = corner(0);
+            Layout::Dense {
+                origin,
+                dims: corner(3) - origin + IVec3::ONE,
+            }
+        } else {
+            Layout::Hashed {
+                mask: w[6].wrapping_sub(1),
+            }
+        }))
     }
 
     /// Pipeline names: build, per-pass, contacts, counting pass.

@@ -53,6 +53,13 @@ pub(crate) struct Setup<'a> {
     pub contact_counts: bool,
     /// Buckets of the grid hash table (`particula_core::grid::table_size`).
     pub table: u32,
+    /// SortedCells: the most cells of a dense key box
+    /// ([`grid::dense_cap`]), 0 when [`crate::GpuOptions::hashed_cells`]
+    /// forces the hashed layout; 0 for the other strategies.
+    pub dense_cap: u32,
+    /// Buckets of the grid's tables: [`Setup::table`], for SortedCells
+    /// at least [`grid::dense_cap`] (the keys of a dense box).
+    pub buckets: u32,
     /// The device's uniform-buffer offset alignment (at least 16).
     pub align: u64,
     /// Bars by colour (docs/MODEL.md §4.4) with [`Order::Coloured`].
@@ -73,7 +80,7 @@ pub(crate) struct Setup<'a> {
 
 impl<'a> Setup<'a> {
     /// Derives the setup of a resolved plan on a device with `limits`.
-    pub fn new(plan: &'a Plan, limits: &wgpu::Limits) -> Self {
+    pub fn new(plan: &'a Plan, limits: &wgpu::Limits, hashed_cells: bool) -> Self {
         let model = Model::<f32>::new(plan);
         let state = State::<f32>::new(plan);
         let stages = plan.stages();
@@ -86,10 +93,19 @@ impl<'a> Setup<'a> {
         let friction = model.friction.is_some();
         let collider_friction = !model.collider_friction.is_empty();
         let restitution = stages.has(Stage::Restitution);
+        let table = table_size(plan.len()) as u32;
+        let sorted = strategy == Some(GridStrategy::SortedCells);
+        let dense_cap = grid::dense_cap(plan.len());
         Setup {
             plan,
             n: plan.len() as u32,
-            table: table_size(plan.len()) as u32,
+            table,
+            dense_cap: if sorted && !hashed_cells {
+                dense_cap
+            } else {
+                0
+            },
+            buckets: if sorted { table.max(dense_cap) } else { table },
             align: limits.min_uniform_buffer_offset_alignment.max(16) as u64,
             model,
             state,

@@ -27,6 +27,7 @@ fn oversize_scene_is_a_limit_error() {
         .unwrap();
     let opts = GpuOptions {
         max_buffer_bytes: Some(64 * 1024),
+        ..Default::default()
     };
     match GpuBackend::with_options(&plan, &opts) {
         Err(BackendError::Limit {
