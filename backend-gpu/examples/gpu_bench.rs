@@ -15,9 +15,13 @@
 //! strategies whose name contains it, e.g. `Sorted`),
 //! `PARTICULA_BENCH_MAX_BUFFER_BYTES` (a cap on
 //! any one buffer, [`particula_gpu::GpuOptions::max_buffer_bytes`]; default
-//! the device's limits). On a software adapter the figures only show
-//! that it runs. `backend-gpu/bench-on-gpu.sh` runs this after the tests.
+//! the device's limits), `PARTICULA_BENCH_LAYOUT=hashed` (SortedCells keys
+//! cells by hash even where the dense layout would be chosen,
+//! [`particula_gpu::GpuOptions::hashed_cells`]; the `layout` column says
+//! which one the last build used). On a software adapter the figures only
+//! show that it runs. `backend-gpu/bench-on-gpu.sh` runs this after the tests.
 
+use particula_core::cells::Layout;
 use particula_core::glam::DVec3;
 use particula_core::metrics::measure;
 use particula_core::{scenes, Backend, GridStrategy};
@@ -35,8 +39,8 @@ fn list(var: &str, default: &str) -> Vec<u32> {
         .collect()
 }
 
-/// One row: ms/step, particle-steps/s, pair tests/s, max penetration; or
-/// the error that stopped it.
+/// One row: ms/step, particle-steps/s, pair tests/s, max penetration and
+/// SortedCells' key layout; or the error that stopped it.
 fn row(
     n: u32,
     st: GridStrategy,
@@ -44,7 +48,7 @@ fn row(
     warm: u32,
     steps: u32,
     options: &GpuOptions,
-) -> Result<[f64; 4], String> {
+) -> Result<([f64; 4], &'static str), String> {
     let mut scene = scenes::granular_box(n, st);
     scene.solver.iterations = Some(k);
     let plan = scene.validate().map_err(|e| e.to_string())?;
@@ -67,12 +71,20 @@ fn row(
         return Err("non-finite state".into());
     }
     let per = secs / steps as f64;
-    Ok([
-        per * 1e3,
-        plan.len() as f64 / per,
-        tests / secs,
-        m.penetration_max,
-    ])
+    let layout = match gpu.read_cell_layout().map_err(|e| e.to_string())? {
+        Some(Layout::Dense { .. }) => "dense",
+        Some(Layout::Hashed { .. }) => "hashed",
+        None => "-",
+    };
+    Ok((
+        [
+            per * 1e3,
+            plan.len() as f64 / per,
+            tests / secs,
+            m.penetration_max,
+        ],
+        layout,
+    ))
 }
 
 fn main() {
@@ -81,6 +93,11 @@ fn main() {
     let warm = list("PARTICULA_BENCH_WARM", "200")[0];
     let steps = list("PARTICULA_BENCH_STEPS", "100")[0].max(1);
     let options = GpuOptions {
+        hashed_cells: match std::env::var("PARTICULA_BENCH_LAYOUT").as_deref() {
+            Ok("hashed") => true,
+            Ok("") | Ok("auto") | Err(_) => false,
+            Ok(v) => panic!("PARTICULA_BENCH_LAYOUT: `{v}` is neither `auto` nor `hashed`"),
+        },
         max_buffer_bytes: std::env::var("PARTICULA_BENCH_MAX_BUFFER_BYTES")
             .ok()
             .map(|v| {
@@ -107,10 +124,10 @@ fn main() {
         }
     );
     println!(
-        "{:>9} | {:<11} | {:>1} | {:>10} | {:>16} | {:>16} | {:>9} | adapter",
-        "N", "strategy", "k", "ms/step", "particle-steps/s", "pair tests/s", "max pen/r"
+        "{:>9} | {:<11} | {:>1} | {:>10} | {:>16} | {:>16} | {:>9} | {:<6} | adapter",
+        "N", "strategy", "k", "ms/step", "particle-steps/s", "pair tests/s", "max pen/r", "layout"
     );
-    println!("{}", "-".repeat(100));
+    println!("{}", "-".repeat(109));
     for &n in &sizes {
         for st in GridStrategy::ALL {
             if !format!("{st:?}").contains(&only) {
@@ -118,8 +135,8 @@ fn main() {
             }
             for &k in &ks {
                 match row(n, st, k, warm, steps, &options) {
-                    Ok([ms, ps, pt, pen]) => println!(
-                        "{n:>9} | {:<11} | {k} | {ms:>10.3} | {ps:>16.3e} | {pt:>16.3e} | {pen:>9.4} | {}",
+                    Ok(([ms, ps, pt, pen], layout)) => println!(
+                        "{n:>9} | {:<11} | {k} | {ms:>10.3} | {ps:>16.3e} | {pt:>16.3e} | {pen:>9.4} | {layout:<6} | {}",
                         format!("{st:?}"),
                         adapter.name
                     ),

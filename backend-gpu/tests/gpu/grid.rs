@@ -1,15 +1,18 @@
 //! The grid (`src/stages/grid.rs`, docs/MODEL.md §5): the three strategies
 //! find the same contacts as the serial reference, the sorted-cells scan
 //! over many blocks, reproducible runs, contacts that form during the
-//! iterations, and a cloth with collisions in every strategy.
+//! iterations, a cloth with collisions in every strategy, and SortedCells'
+//! choice of a dense or hashed cell-key layout.
 
 use crate::passes::one_jacobi_substep;
 use crate::{agree, jacobi, TOL_CHAIN, TOL_GRANULAR};
+use particula_core::cells::{Layout, DENSE_CELLS_PER_PARTICLE};
 use particula_core::glam::DVec3;
-use particula_core::{scenes, GridStrategy, Order, SceneBuilder};
+use particula_core::grid::table_size;
+use particula_core::{scenes, Backend, GridStrategy, Order, SceneBuilder};
 use particula_cpu::CpuBackend;
-use particula_gpu::GpuBackend;
-use particula_testkit::{max_diff, run};
+use particula_gpu::{GpuBackend, GpuOptions};
+use particula_testkit::{max_diff, read, run};
 
 fn agrees_with_cpu_on_collision_cloth_every_strategy() {
     // The cloth with particle–particle collisions on: bars, pins and a grid.
@@ -69,9 +72,11 @@ fn strategies_find_the_same_contacts() {
 }
 
 fn sorted_cells_scan_handles_many_blocks() {
-    // 140 000 particles: a table of 2^18 buckets, 512 scan blocks, so the
-    // single-workgroup block scan loops (two blocks per invocation). One
-    // substep and one iteration keep it cheap on a software adapter.
+    // 140 000 particles: hashed, a table of 2^18 buckets, 512 scan blocks;
+    // dense (the compact box's own choice), one key per cell of the box,
+    // over 256 blocks (asserted below); either way the single-workgroup
+    // block scan loops (two blocks or more per invocation). One substep and
+    // one iteration keep it cheap on a software adapter.
     let mut base = scenes::granular_box(140_000, GridStrategy::SortedCells);
     base.solver.substeps = Some(1);
     base.solver.iterations = Some(1);
@@ -104,6 +109,38 @@ fn sorted_cells_scan_handles_many_blocks() {
         }
         assert!(e <= TOL_GRANULAR, "{st:?}: {e}");
         seen.push((g.pair_tests, g.contacts));
+        if st == GridStrategy::SortedCells {
+            // Both layouts over many blocks: the same bits.
+            let mut dense = GpuBackend::new(&plan).unwrap();
+            dense.step(1).unwrap();
+            match dense.read_cell_layout().unwrap() {
+                Some(Layout::Dense { dims, .. }) => {
+                    let blocks = ((dims.x * dims.y * dims.z) as u32).div_ceil(512);
+                    eprintln!("[scan] dense box {dims}: {blocks} scan blocks");
+                    assert!(
+                        blocks > 256,
+                        "{blocks} blocks: the block scan would not loop"
+                    );
+                }
+                other => panic!("the compact box must be dense, got {other:?}"),
+            }
+            let mut hashed = GpuBackend::with_options(
+                &plan,
+                &GpuOptions {
+                    hashed_cells: true,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            hashed.step(1).unwrap();
+            let (xh, _, h) = read(&mut hashed);
+            assert!(matches!(
+                hashed.read_cell_layout().unwrap(),
+                Some(Layout::Hashed { .. })
+            ));
+            assert_eq!((h.pair_tests, h.contacts), (g.pair_tests, g.contacts));
+            assert_eq!(xh, xg, "the hashed layout changed the bits");
+        }
     }
     assert_eq!(seen[0], seen[1]);
 }
@@ -179,6 +216,107 @@ fn multi_cell_finds_contacts_formed_during_the_iterations() {
     }
 }
 
+/// Overlapping unordered pairs of `plan`'s initial positions by the cell
+/// row of the second particle relative to the first one's, index
+/// (dz + 1)·3 + dy + 1 (cells as the device computes them, f32
+/// floor(x·(1/cell))): what a dense walk that skipped that row of three
+/// cells would miss (the contact statistic counts each pair once, from its
+/// lower index, so a pair is missed when the lower index skips the row).
+fn contacts_by_row(plan: &particula_core::Plan) -> [u64; 9] {
+    let p = &plan.scene().particles;
+    let inv = 1.0 / plan.cell_size().unwrap() as f32;
+    let cell = |x: DVec3| (x.as_vec3() * inv).floor().as_ivec3();
+    let mut rows = [0u64; 9];
+    let n = p.positions.len();
+    for i in 0..n {
+        for j in i + 1..n {
+            let rest = p.radius.get(i) + p.radius.get(j);
+            if p.positions[i].distance_squared(p.positions[j]) < rest * rest {
+                let o = cell(p.positions[j]) - cell(p.positions[i]);
+                assert!(o.abs().max_element() <= 1, "cells are at least a diameter");
+                rows[((o.z + 1) * 3 + o.y + 1) as usize] += 1;
+            }
+        }
+    }
+    rows
+}
+
+fn sorted_cells_choose_dense_or_hashed_keys() {
+    // A compact pile of 600 overlapping spheres (1000 cells of 0.6 m, ≤
+    // 4·N + 64: dense keys), then the same pile with one more particle
+    // 10^6 m away along x (over 10^6 cells: hashed keys). One substep and
+    // one Jacobi iteration without gravity or damping, so contacts are found
+    // on the initial positions: the contact count is exact (the overlapping
+    // pairs) and must equal the CPU's; positions agree within the granular
+    // tolerance. Forcing the hashed layout on the same plan must give the
+    // same bits: both layouts walk the cells in the same order.
+    for far in [false, true] {
+        let mut b = SceneBuilder::new();
+        b.random_fill(DVec3::ZERO, DVec3::splat(6.0), 600, (0.15, 0.3), 1.0, 42);
+        if far {
+            b.particle(DVec3::new(1.0e6, 0.0, 0.0), 0.2, 1.0);
+        }
+        b.collisions(GridStrategy::SortedCells);
+        one_jacobi_substep(&mut b, 1, true);
+        let plan = b.build().validate().unwrap();
+        let n = plan.len() as u64;
+        let step = |options: &GpuOptions| {
+            let mut g = GpuBackend::with_options(&plan, options).unwrap();
+            g.step(1).unwrap();
+            let (x, d, stats) = read(&mut g);
+            (x, d, stats, g.read_cell_layout().unwrap())
+        };
+        let (xg, dg, sg, layout) = step(&GpuOptions::default());
+        let (xc, _, sc) = run::<CpuBackend>(&plan, 1);
+        let rows = contacts_by_row(&plan);
+        let pairs: u64 = rows.iter().sum();
+        eprintln!(
+            "[layout] far {far}: {layout:?}; gpu contacts {} pair tests {}, cpu contacts {}, overlapping pairs {pairs} by row {rows:?}",
+            sg.contacts, sg.pair_tests, sc.contacts
+        );
+        match layout {
+            Some(Layout::Dense { dims, .. }) if !far => {
+                let cells = (dims.x * dims.y * dims.z) as u64;
+                assert!(cells <= DENSE_CELLS_PER_PARTICLE * n + 64, "{dims}");
+            }
+            Some(Layout::Hashed { mask }) if far => {
+                assert_eq!(mask as usize + 1, table_size(plan.len()));
+            }
+            other => panic!("far {far}: unexpected layout {other:?}"),
+        }
+        assert_eq!(sg.contacts, sc.contacts, "far {far}: contacts differ");
+        assert_eq!(sg.contacts, pairs, "far {far}: not every overlapping pair");
+        // The degraded twins: a walk dropping any one of the 9 rows (e.g.
+        // only dy = 0) would miss that row's pairs, all present here.
+        for (r, &missed) in rows.iter().enumerate() {
+            assert!(
+                missed > 0,
+                "row {r} holds no contact: the check would not bite"
+            );
+        }
+        let e = max_diff(&xg, &xc);
+        assert!(e <= TOL_GRANULAR, "far {far}: max |dx| {e}");
+        let hashed = step(&GpuOptions {
+            hashed_cells: true,
+            ..Default::default()
+        });
+        assert!(
+            matches!(hashed.3, Some(Layout::Hashed { .. })),
+            "{:?}",
+            hashed.3
+        );
+        assert_eq!(hashed.0, xg, "far {far}: positions depend on the layout");
+        assert_eq!(
+            hashed.1, dg,
+            "far {far}: displacements depend on the layout"
+        );
+        assert_eq!(
+            (hashed.2.contacts, hashed.2.pair_tests),
+            (sg.contacts, sg.pair_tests)
+        );
+    }
+}
+
 /// This module's device tests, for the harness in `main.rs`.
 pub(crate) const TESTS: &[(&str, fn())] = &[
     (
@@ -200,5 +338,9 @@ pub(crate) const TESTS: &[(&str, fn())] = &[
     (
         "multi_cell_finds_contacts_formed_during_the_iterations",
         multi_cell_finds_contacts_formed_during_the_iterations,
+    ),
+    (
+        "sorted_cells_choose_dense_or_hashed_keys",
+        sorted_cells_choose_dense_or_hashed_keys,
     ),
 ];
