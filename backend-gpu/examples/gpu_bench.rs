@@ -20,6 +20,28 @@
 //! [`particula_gpu::GpuOptions::hashed_cells`]; the `layout` column says
 //! which one the last build used). On a software adapter the figures only
 //! show that it runs. `backend-gpu/bench-on-gpu.sh` runs this after the tests.
+//!
+//! SortedCells' dense cell-key layout (docs/MODEL.md §5), measured on the
+//! software adapter: lavapipe (llvmpipe, LLVM 15.0.6, 256 bits; Mesa
+//! 22.3.6), AMD EPYC, 2 cores with AVX-512 shared with another job's
+//! builds (load 3–4), so rows varied up to 2× between repetitions: the
+//! least of 3 (10⁴) or 2 (10⁵) interleaved runs of each column, ms/step,
+//! `PARTICULA_BENCH_WARM=20 PARTICULA_BENCH_STEPS=10
+//! PARTICULA_BENCH_STRATEGY=Sorted`. Before: the hashed-only kernels
+//! (main at 55cd54f); after: the layout chosen on the device (dense for
+//! the granular box) and, the same build, hashed keys forced
+//! (`PARTICULA_BENCH_LAYOUT=hashed`: the box reduction's cost without the
+//! dense walk). The largest penetration is the same in every column
+//! (0.0459, 0.0219, 0.0121 of r at 10⁴; 0.1164, 0.0519 at 10⁵): the two
+//! layouts give the same bits.
+//!
+//! |   N | k | before | after, dense | after, hashed forced | before / dense |
+//! |----:|--:|-------:|-------------:|---------------------:|---------------:|
+//! | 10⁴ | 1 |   98.6 |         39.3 |                105.1 |           2.5× |
+//! | 10⁴ | 2 |  199.0 |         77.1 |                200.0 |           2.6× |
+//! | 10⁴ | 4 |  356.9 |        139.1 |                376.1 |           2.6× |
+//! | 10⁵ | 1 |  805.0 |        736.5 |               1303.9 |           1.1× |
+//! | 10⁵ | 2 | 2101.8 |       1445.0 |               2338.0 |           1.5× |
 
 use particula_core::cells::Layout;
 use particula_core::glam::DVec3;
