@@ -15,9 +15,35 @@
 //! strategies whose name contains it, e.g. `Sorted`),
 //! `PARTICULA_BENCH_MAX_BUFFER_BYTES` (a cap on
 //! any one buffer, [`particula_gpu::GpuOptions::max_buffer_bytes`]; default
-//! the device's limits). On a software adapter the figures only show
-//! that it runs. `backend-gpu/bench-on-gpu.sh` runs this after the tests.
+//! the device's limits), `PARTICULA_BENCH_LAYOUT=hashed` (SortedCells keys
+//! cells by hash even where the dense layout would be chosen,
+//! [`particula_gpu::GpuOptions::hashed_cells`]; the `layout` column says
+//! which one the last build used). On a software adapter the figures only
+//! show that it runs. `backend-gpu/bench-on-gpu.sh` runs this after the tests.
+//!
+//! SortedCells' dense cell-key layout (docs/MODEL.md §5), measured on the
+//! software adapter: lavapipe (llvmpipe, LLVM 15.0.6, 256 bits; Mesa
+//! 22.3.6), AMD EPYC, 2 cores with AVX-512 shared with another job's
+//! builds (load 3–4), so rows varied up to 2× between repetitions: the
+//! least of 3 (10⁴) or 2 (10⁵) interleaved runs of each column, ms/step,
+//! `PARTICULA_BENCH_WARM=20 PARTICULA_BENCH_STEPS=10
+//! PARTICULA_BENCH_STRATEGY=Sorted`. Before: the hashed-only kernels
+//! (main at 55cd54f); after: the layout chosen on the device (dense for
+//! the granular box) and, the same build, hashed keys forced
+//! (`PARTICULA_BENCH_LAYOUT=hashed`: the box reduction's cost without the
+//! dense walk). The largest penetration is the same in every column
+//! (0.0459, 0.0219, 0.0121 of r at 10⁴; 0.1164, 0.0519 at 10⁵): the two
+//! layouts give the same bits.
+//!
+//! |   N | k | before | after, dense | after, hashed forced | before / dense |
+//! |----:|--:|-------:|-------------:|---------------------:|---------------:|
+//! | 10⁴ | 1 |   98.6 |         39.3 |                105.1 |           2.5× |
+//! | 10⁴ | 2 |  199.0 |         77.1 |                200.0 |           2.6× |
+//! | 10⁴ | 4 |  356.9 |        139.1 |                376.1 |           2.6× |
+//! | 10⁵ | 1 |  805.0 |        736.5 |               1303.9 |           1.1× |
+//! | 10⁵ | 2 | 2101.8 |       1445.0 |               2338.0 |           1.5× |
 
+use particula_core::cells::Layout;
 use particula_core::glam::DVec3;
 use particula_core::metrics::measure;
 use particula_core::{scenes, Backend, GridStrategy};
@@ -35,8 +61,8 @@ fn list(var: &str, default: &str) -> Vec<u32> {
         .collect()
 }
 
-/// One row: ms/step, particle-steps/s, pair tests/s, max penetration; or
-/// the error that stopped it.
+/// One row: ms/step, particle-steps/s, pair tests/s, max penetration and
+/// SortedCells' key layout; or the error that stopped it.
 fn row(
     n: u32,
     st: GridStrategy,
@@ -44,7 +70,7 @@ fn row(
     warm: u32,
     steps: u32,
     options: &GpuOptions,
-) -> Result<[f64; 4], String> {
+) -> Result<([f64; 4], &'static str), String> {
     let mut scene = scenes::granular_box(n, st);
     scene.solver.iterations = Some(k);
     let plan = scene.validate().map_err(|e| e.to_string())?;
@@ -67,12 +93,20 @@ fn row(
         return Err("non-finite state".into());
     }
     let per = secs / steps as f64;
-    Ok([
-        per * 1e3,
-        plan.len() as f64 / per,
-        tests / secs,
-        m.penetration_max,
-    ])
+    let layout = match gpu.read_cell_layout().map_err(|e| e.to_string())? {
+        Some(Layout::Dense { .. }) => "dense",
+        Some(Layout::Hashed { .. }) => "hashed",
+        None => "-",
+    };
+    Ok((
+        [
+            per * 1e3,
+            plan.len() as f64 / per,
+            tests / secs,
+            m.penetration_max,
+        ],
+        layout,
+    ))
 }
 
 fn main() {
@@ -81,6 +115,11 @@ fn main() {
     let warm = list("PARTICULA_BENCH_WARM", "200")[0];
     let steps = list("PARTICULA_BENCH_STEPS", "100")[0].max(1);
     let options = GpuOptions {
+        hashed_cells: match std::env::var("PARTICULA_BENCH_LAYOUT").as_deref() {
+            Ok("hashed") => true,
+            Ok("") | Ok("auto") | Err(_) => false,
+            Ok(v) => panic!("PARTICULA_BENCH_LAYOUT: `{v}` is neither `auto` nor `hashed`"),
+        },
         max_buffer_bytes: std::env::var("PARTICULA_BENCH_MAX_BUFFER_BYTES")
             .ok()
             .map(|v| {
@@ -107,10 +146,10 @@ fn main() {
         }
     );
     println!(
-        "{:>9} | {:<11} | {:>1} | {:>10} | {:>16} | {:>16} | {:>9} | adapter",
-        "N", "strategy", "k", "ms/step", "particle-steps/s", "pair tests/s", "max pen/r"
+        "{:>9} | {:<11} | {:>1} | {:>10} | {:>16} | {:>16} | {:>9} | {:<6} | adapter",
+        "N", "strategy", "k", "ms/step", "particle-steps/s", "pair tests/s", "max pen/r", "layout"
     );
-    println!("{}", "-".repeat(100));
+    println!("{}", "-".repeat(109));
     for &n in &sizes {
         for st in GridStrategy::ALL {
             if !format!("{st:?}").contains(&only) {
@@ -118,8 +157,8 @@ fn main() {
             }
             for &k in &ks {
                 match row(n, st, k, warm, steps, &options) {
-                    Ok([ms, ps, pt, pen]) => println!(
-                        "{n:>9} | {:<11} | {k} | {ms:>10.3} | {ps:>16.3e} | {pt:>16.3e} | {pen:>9.4} | {}",
+                    Ok(([ms, ps, pt, pen], layout)) => println!(
+                        "{n:>9} | {:<11} | {k} | {ms:>10.3} | {ps:>16.3e} | {pt:>16.3e} | {pen:>9.4} | {layout:<6} | {}",
                         format!("{st:?}"),
                         adapter.name
                     ),
