@@ -107,54 +107,30 @@ pub(super) fn gather_body<R: Real, C: Divisor<R>, A: Col<R>, B: Col<R>, F: Fric<
             while s < s1 {
                 let end = (s1 - s) as i32;
                 let (xj, yj, zj, sl) = (at(xs, s), at(ys, s), at(zs, s), at(slots, s));
-                let (rj, wj) = (rad.lanes(s), w.lanes(s));
-                // First the tests alone (what every chunk needs: the
-                // counters and whether any lane touches), then the
-                // projection only for a chunk with a touching lane (docs/
-                // MODEL.md §5.4: many chunks of a settled pile have none,
-                // the range's tail and the diagonal cells). Skipping a
-                // chunk whose every term is 0 adds nothing to the sums: x + 0
-                // = x for every finite partial sum (none is −0: they start
-                // at +0), so the bits are those of the full evaluation.
-                let (mut dx, mut dy, mut dz) =
-                    ([R::ZERO; LANES], [R::ZERO; LANES], [R::ZERO; LANES]);
-                let (mut l2, mut touch) = ([R::ZERO; LANES], [false; LANES]);
-                let mut live = false;
+                let (rj, wj, cj) = (rad.lanes(s), w.lanes(s), cs.lanes(s));
+                let dj = fr.lanes(s);
+                let (mut coincident, mut hits) = (false, 0u32);
                 for l in 0..LANES {
-                    (dx[l], dy[l], dz[l]) = (xj[l] - xi, yj[l] - yi, zj[l] - zi);
-                    l2[l] = dx[l] * dx[l] + dy[l] * dy[l] + dz[l] * dz[l];
+                    let (dx, dy, dz) = (xj[l] - xi, yj[l] - yi, zj[l] - zi);
+                    let l2 = dx * dx + dy * dy + dz * dz;
                     let rest = ri + rj[l];
                     let ws = wi + wj[l];
                     let inside = IOTA[l] < end;
                     // Padding entries hold u32::MAX: above every slot, and
                     // masked by `inside`.
                     let up = inside & (sl[l] > me);
-                    touch[l] = inside & (sl[l] != me) & (l2[l] < rest * rest) & (ws > R::ZERO);
+                    let touch = inside & (sl[l] != me) & (l2 < rest * rest) & (ws > R::ZERO);
                     tests[l] += up as u32;
-                    contacts[l] += (touch[l] & up) as u32;
-                    live |= touch[l];
-                }
-                if !(live && free) {
-                    s += LANES;
-                    continue;
-                }
-                let (rj, wj, cj) = (rad.lanes(s), w.lanes(s), cs.lanes(s));
-                let dj = fr.lanes(s);
-                let (mut coincident, mut hits) = (false, 0u32);
-                for l in 0..LANES {
-                    let (dx, dy, dz, l2) = (dx[l], dy[l], dz[l], l2[l]);
-                    let rest = ri + rj[l];
-                    let ws = wi + wj[l];
-                    let touch = touch[l];
+                    contacts[l] += (touch & up) as u32;
                     let apart = l2 > R::TINY_L2;
-                    coincident |= touch & !apart;
+                    coincident |= touch & free & !apart;
                     // docs/MODEL.md §5.4: w_i(L − L0)s / ((w_i + w_j)L),
                     // one sqrt and one division; masked lanes may divide
                     // by zero, and are selected away.
                     let len = l2.sqrt();
                     let cmax = if C::AVERAGING { ci.max(cj[l]) } else { R::ONE };
                     let f = wi_num * (len - rest) / (ws * len * cmax);
-                    let on = touch & apart;
+                    let on = touch & free & apart;
                     let f = if on { f } else { R::ZERO };
                     sx[l] += dx * f;
                     sy[l] += dy * f;
