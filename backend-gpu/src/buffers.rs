@@ -95,7 +95,7 @@ pub(crate) fn check_limits(
     limits: &wgpu::Limits,
     options: &GpuOptions,
     particles: usize,
-    contact_counts: bool,
+    storage_per_stage: u32,
 ) -> Result<(), BackendError> {
     let storage_max = limits
         .max_storage_buffer_binding_size
@@ -120,7 +120,7 @@ pub(crate) fn check_limits(
     let needs = [
         (
             "storage buffers per shader stage",
-            (STORAGE_PER_STAGE + contact_counts as u32) as u64,
+            storage_per_stage as u64,
             limits.max_storage_buffers_per_shader_stage as u64,
         ),
         (
@@ -151,10 +151,6 @@ pub(crate) fn check_limits(
 /// Invocations per workgroup of the grid's scan kernels (`SCAN_WG` in
 /// `stages/grid_sorted.wgsl`), a requirement [`check_limits`] checks.
 pub(crate) const SCAN_WG: u32 = 256;
-/// Storage buffers the largest pipeline layout binds in one stage (one
-/// more, the contact counts, with constraint averaging), a requirement
-/// [`check_limits`] checks.
-pub(crate) const STORAGE_PER_STAGE: u32 = 8;
 
 /// Group 0 (`stages/common.wgsl`): its layout and the two bind groups,
 /// `groups[k]` reading positions k as `x_in` and writing positions 1 − k as

@@ -317,7 +317,7 @@ impl GpuBackend {
             &ctx.limits,
             options,
             plan.len(),
-            setup.contact_counts,
+            stages::grid::storage_per_stage(&setup),
         )?;
         let buffers = Buffers::new(&ctx, plans, stages::common::bind_state)?;
         let pipeline = Pipeline::new(&ctx, &buffers, &setup)?;

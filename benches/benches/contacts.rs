@@ -172,6 +172,47 @@
 //! 78 / 71 / 126 unfused. The collider stage's cost is the general
 //! collider code (173 instructions per particle-pass for a box clamp),
 //! not its sweep.
+//!
+//! ## Rerun: the collider run (docs/MODEL.md §6.3), 10³ … 10⁶
+//!
+//! The collider stage now runs collider by collider over a run of slots
+//! with the inside box's bounds computed once (the same bits). Before
+//! (55cd54f) and after in one session, alternated twice (before, after,
+//! before, after; 10⁶ once each), `RAYON_NUM_THREADS=2
+//! PARTICULA_BENCH_BACKENDS=cpu,rayon`, one 2-core AMD EPYC (AVX-512
+//! variant), otherwise idle (load 0.8–1.7); ms/step, the lesser of two
+//! runs (10⁶: one run, 4 warm-up steps, so a pile still falling):
+//!
+//! | N | k | cpu before | cpu after | rayon before | rayon after | ns/particle-step after, cpu / rayon | pair tests/s/core after, cpu / rayon |
+//! |---:|---:|---:|---:|---:|---:|---:|---:|
+//! | 10³ | 1 | 0.32 | 0.29 | 0.67 | 0.63 | 293 / 633 | 1.2·10⁸ / 2.7·10⁷ |
+//! | 10³ | 2 | 0.54 | 0.44 | 1.10 | 1.15 | 443 / 1 147 | 1.6·10⁸ / 3.0·10⁷ |
+//! | 10³ | 4 | 0.94 | 0.79 | 2.02 | 2.10 | 785 / 2 102 | 1.8·10⁸ / 3.3·10⁷ |
+//! | 10⁴ | 1 | 4.21 | 3.88 | 3.99 | 5.72 | 388 / 572 | 1.4·10⁸ / 4.6·10⁷ |
+//! | 10⁴ | 2 | 6.85 | 5.93 | 6.90 | 5.86 | 593 / 586 | 1.8·10⁸ / 9.0·10⁷ |
+//! | 10⁴ | 4 | 12.7 | 11.2 | 12.2 | 11.4 | 1 124 / 1 137 | 1.9·10⁸ / 9.2·10⁷ |
+//! | 5·10⁴ | 1 | 21.7 | 19.8 | 22.8 | 21.0 | 396 / 420 | 1.2·10⁸ / 5.8·10⁷ |
+//! | 5·10⁴ | 2 | 36.2 | 33.2 | 25.5 | 28.1 | 664 / 562 | 1.5·10⁸ / 8.8·10⁷ |
+//! | 5·10⁴ | 4 | 65.7 | 57.6 | 53.6 | 47.7 | 1 152 / 954 | 1.7·10⁸ / 1.0·10⁸ |
+//! | 10⁵ | 1 | 46.9 | 44.5 | 43.2 | 43.6 | 445 / 436 | 1.1·10⁸ / 5.6·10⁷ |
+//! | 10⁵ | 2 | 82.9 | 67.1 | 62.4 | 54.7 | 671 / 547 | 1.4·10⁸ / 8.9·10⁷ |
+//! | 10⁵ | 4 | 132 | 121 | 91.2 | 85.3 | 1 210 / 853 | 1.6·10⁸ / 1.1·10⁸ |
+//! | 10⁶ | 1 | 587 | 515 | 330 | 482 | 515 / 482 | 9.5·10⁷ / 5.1·10⁷ |
+//! | 10⁶ | 2 | 881 | 757 | 676 | 522 | 757 / 522 | 1.3·10⁸ / 9.4·10⁷ |
+//! | 10⁶ | 4 | 1 688 | 1 487 | 1 150 | 913 | 1 487 / 913 | 1.3·10⁸ / 1.1·10⁸ |
+//!
+//! (ns per particle-step and pair tests per second per core of the
+//! lesser after run; the same penetrations before and after, cpu = rayon.)
+//! After/before 0.77–1.46, median 0.91 over the 30 rows (the 1.46 is the
+//! single 10⁶ rayon k = 1 run; rows vary up to ±30 % between rounds). The
+//! cpu cost per particle-step rises 1.76× (k = 1), 1.71× (k = 2) and
+//! 1.89× (k = 4) from 10³ to 10⁶ — 1.28–1.33× from 10⁴ to 10⁶: 10³ lives
+//! in the 1 MB L2 of a core (230 bytes per particle), 10⁶ (184 MB) far outside the
+//! 32 MB L3. perf at 10⁶, cpu, k = 2, shares of the step: the lane gather
+//! about 54 %, counts 16 %, the entry copies 5 %, grid build and sort 6 %,
+//! colliders 3 %. Rayon on two threads: cpu time / rayon time 0.94–1.63 from 5·10⁴ up (the
+//! hand-written reference itself gains nothing from a second thread on
+//! this machine at 10⁴: benches/examples/reference_step.rs).
 
 use particula::BackendInfo;
 use particula_core::{measure, scenes, GridStrategy, Plan};

@@ -114,6 +114,42 @@
 //! | demo | Jacobi (lanes) | 504 | 317 | 18.3 |
 //! | granular box 10⁴ | Jacobi (lanes) | 1 311 | 131 | 10.0 |
 //!
+//! ## Measured again, on an idle machine (2026-12-25, after the lanes4 runs)
+//!
+//! The same 2-core AMD EPYC (AVX-512; KVM, 1 MB L2 per core, 32 MB L3),
+//! nobody else's builds (load 1.2–1.8), the library as on 55cd54f. Two
+//! runs, 2 threads, ms/step (first run / second run):
+//!
+//! | N | k | particula rayon | particula cpu | reference | rayon / ref | cpu / ref |
+//! |---:|---:|---:|---:|---:|---:|---:|
+//! | 10⁴ | 1 | 5.86 / 5.32 | 6.24 / 4.30 | 5.30 / 4.71 | 1.10 / 1.13 | 1.18 / 0.91 |
+//! | 10⁴ | 2 | 9.82 / 8.37 | 12.6 / 7.86 | 9.31 / 6.53 | 1.05 / 1.28 | 1.36 / 1.20 |
+//! | 10⁴ | 4 | 14.1 / 14.9 | 13.3 / 13.0 | 11.8 / 11.4 | 1.20 / 1.30 | 1.13 / 1.14 |
+//! | 5·10⁴ | 1 | 19.0 / 28.1 | 33.0 / 30.6 | 27.0 / 27.5 | 0.70 / 1.02 | 1.22 / 1.11 |
+//! | 5·10⁴ | 2 | 32.4 / 44.8 | 41.1 / 39.1 | 40.8 / 33.8 | 0.79 / 1.33 | 1.01 / 1.16 |
+//! | 5·10⁴ | 4 | 57.8 / 52.3 | 90.2 / 88.2 | 57.3 / 46.3 | 1.01 / 1.13 | 1.57 / 1.91 |
+//! | 10⁵ | 1 | — / 55.4 | — / 52.1 | — / 55.5 | — / 1.00 | — / 0.94 |
+//! | 10⁵ | 2 | — / 53.7 | — / 71.1 | — / 54.1 | — / 0.99 | — / 1.32 |
+//! | 10⁵ | 4 | — / 82.2 | — / 124 | — / 69.2 | — / 1.19 | — / 1.79 |
+//!
+//! One thread (`RAYON_NUM_THREADS=1`, REF_RUN=cpu,reference): cpu / ref
+//! 1.06, 1.16, 1.28 at 10⁴ and 0.98, 1.23, 1.19 at 5·10⁴ (k = 1, 2, 4;
+//! 3.52 / 3.33, 6.63 / 5.71, 11.4 / 8.85, 21.8 / 22.2, 40.7 / 33.1, 64.7 /
+//! 54.4 ms). The reference on one thread is faster than on two at 10⁴
+//! (3.33 against 4.71–5.30 ms at k = 1): on this machine a second thread
+//! does not pay at that size for the hand-written step either, so the
+//! rayon columns are not a scaling result.
+//!
+//! Max penetration (of r) over 6 jittered starts at 10⁴ and 4 at 5·10⁴
+//! (`REF_SEEDS`, 300 steps, cpu; rayon has the same bits), mean ± sd,
+//! particula / reference: 10⁴ k = 1 0.0690 ± 0.0072 / 0.0663 ± 0.0030,
+//! k = 2 0.0384 ± 0.0039 / 0.0372 ± 0.0037, k = 4 0.0195 ± 0.0037 /
+//! 0.0216 ± 0.0023; 5·10⁴ k = 1 0.137 ± 0.007 / 0.142 ± 0.010, k = 2
+//! 0.080 ± 0.007 / 0.091 ± 0.007, k = 4 0.051 ± 0.005 / 0.042 ± 0.006.
+//! Equal within the spread over seeds except 5·10⁴, k = 4 (particula
+//! higher by 2.3 standard errors of the difference) and k = 2 (lower by
+//! 2.2): the two differ in rounding and visit order only.
+//!
 //! Knobs: `REF_N` (sizes, default `10000,50000`), `REF_K` (default
 //! `1,2,4`), `REF_STEPS`, `REF_TIMED`, `REF_RUN` (which columns, default
 //! `rayon,cpu,reference`), `REF_ISA=portable` (the portable lanes on an

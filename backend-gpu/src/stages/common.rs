@@ -92,21 +92,20 @@ pub(crate) fn buffers(setup: &Setup) -> Vec<BufferPlan> {
     ]
 }
 
+/// Group 0 (common.wgsl): the parameters, positions in and out, the
+/// displacements and the attributes.
+pub(crate) const STATE_ENTRIES: [(u32, Access); 5] = [
+    (0, Access::Uniform),
+    (1, Access::Read),
+    (2, Access::ReadWrite),
+    (3, Access::ReadWrite),
+    (4, Access::Read),
+];
+
 /// Group 0 (common.wgsl) over the state buffers of `buffers`: the
 /// `bind_state` that [`Buffers::new`](crate::buffers::Buffers::new) is given.
 pub(crate) fn bind_state(device: &wgpu::Device, buffers: &Named) -> StateGroup {
-    use Access::*;
-    let layout = layout(
-        device,
-        "state",
-        &[
-            (0, Uniform),
-            (1, Read),
-            (2, ReadWrite),
-            (3, ReadWrite),
-            (4, Read),
-        ],
-    );
+    let layout = layout(device, "state", &STATE_ENTRIES);
     let x = POSITIONS.map(|p| buffers.get(p));
     let groups = [0usize, 1].map(|k| {
         bind(

@@ -188,6 +188,44 @@ pub(crate) struct Grid {
     keys: Option<(wgpu::Buffer, u64)>,
 }
 
+/// The grid stage's group 1 for `setup` (binding, access, buffer name):
+/// the strategy's buffers, the contact counts under averaging, the
+/// material buffers of a plan with friction or restitution, the counters.
+/// [`Grid::new`] binds it; the device-limit check counts it
+/// ([`storage_per_stage`]).
+pub(crate) fn entry_names(setup: &Setup) -> Vec<(u32, Access, &'static str)> {
+    let st = strategy(setup.strategy.expect("a grid stage needs a strategy"));
+    let mut own: Vec<(u32, Access, &'static str)> = st
+        .buffers
+        .iter()
+        .enumerate()
+        .map(|(b, &name)| (b as u32, Access::ReadWrite, name))
+        .collect();
+    if setup.contact_counts {
+        own.push((3, Access::ReadWrite, COUNTS));
+    }
+    own.extend(super::material::entry_names(setup, true));
+    own.push((15, Access::ReadWrite, COUNTERS));
+    own
+}
+
+/// Storage buffers the largest pipeline layout of `setup` binds in the
+/// compute stage: the state's group 0 plus the grid's group 1 (the widest
+/// group 1 of any stage), or group 0 alone without a grid — what a
+/// device's `max_storage_buffers_per_shader_stage` must allow.
+pub(crate) fn storage_per_stage(setup: &Setup) -> u32 {
+    let storage =
+        |e: &[(u32, Access)]| e.iter().filter(|(_, a)| *a != Access::Uniform).count() as u32;
+    let grid: Vec<(u32, Access)> = match setup.strategy {
+        Some(_) => entry_names(setup)
+            .into_iter()
+            .map(|(b, a, _)| (b, a))
+            .collect(),
+        None => Vec::new(),
+    };
+    storage(&super::common::STATE_ENTRIES) + storage(&grid)
+}
+
 impl Grid {
     /// Binds the grid buffers and compiles the strategy's module.
     pub fn new(ctx: &Context, buffers: &Buffers, setup: &Setup) -> Result<Self, BackendError> {
@@ -195,17 +233,10 @@ impl Grid {
         let counters = Counters::new(ctx, buffers)?;
         ctx.scoped("creating the grid pipelines", || {
             let device = &ctx.device;
-            let mut own: Vec<(u32, Access, &wgpu::Buffer)> = st
-                .buffers
-                .iter()
-                .enumerate()
-                .map(|(b, name)| (b as u32, Access::ReadWrite, buffers.get(name)))
+            let own: Vec<(u32, Access, &wgpu::Buffer)> = entry_names(setup)
+                .into_iter()
+                .map(|(b, a, name)| (b, a, buffers.get(name)))
                 .collect();
-            if setup.contact_counts {
-                own.push((3, Access::ReadWrite, buffers.get(COUNTS)));
-            }
-            own.extend(super::material::entries(setup, buffers, true));
-            own.push((15, Access::ReadWrite, buffers.get(COUNTERS)));
             let (l, bind) = group(device, "grid", &own);
             let module = &st.modules[setup.material as usize][setup.contact_counts as usize];
             let p = Pipelines::new(device, module, &buffers.state.layout, Some(&l));
@@ -311,5 +342,73 @@ impl Grid {
     pub fn names(&self, out: &mut Vec<&'static str>) {
         out.extend(self.build.iter().chain(&self.per_pass).map(|(k, _)| k.name));
         self.contacts.names(out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::buffers::check_limits;
+    use crate::GpuOptions;
+    use particula_core::{scenes, Material, Order};
+
+    /// The granular box with SortedCells under Jacobi, averaging and the
+    /// material chosen.
+    fn plan(averaging: bool, material: Material) -> particula_core::Plan {
+        let mut s = scenes::granular_box(200, GridStrategy::SortedCells);
+        s.solver.order = Order::Jacobi;
+        s.solver.averaging = averaging;
+        s.material = material;
+        s.validate().expect("standard scene")
+    }
+
+    #[test]
+    fn the_storage_need_counts_every_storage_binding_of_the_widest_layout() {
+        let l = wgpu::Limits::default();
+        let rubber = Material {
+            restitution: 0.5,
+            ..Material::default().with_friction(0.3)
+        };
+        // Group 0 binds 4 storage buffers (x in, x out, d, attributes);
+        // the SortedCells group 1 its 3, the counts under averaging, the
+        // material's disp.prev and predicted (bindings 5 and 6), the
+        // counters: 8, 9 and 11, counted by hand from grid_sorted.wgsl,
+        // contacts.wgsl and material.wgsl.
+        for (averaging, material, want) in [
+            (false, Material::default(), 8),
+            (true, Material::default(), 9),
+            (true, rubber, 11),
+        ] {
+            let p = plan(averaging, material);
+            let setup = Setup::new(&p, &l, false);
+            assert_eq!(
+                storage_per_stage(&setup),
+                want,
+                "averaging {averaging}, {material:?}"
+            );
+        }
+        // A device allowing 10 is refused before anything is allocated,
+        // naming the need and the limit.
+        let p = plan(true, rubber);
+        let setup = Setup::new(&p, &l, false);
+        let ten = wgpu::Limits {
+            max_storage_buffers_per_shader_stage: 10,
+            ..wgpu::Limits::default()
+        };
+        let e = check_limits(
+            &[],
+            &ten,
+            &GpuOptions::default(),
+            p.len(),
+            storage_per_stage(&setup),
+        )
+        .expect_err("11 storage buffers on a device allowing 10");
+        let text = e.to_string();
+        assert!(
+            text.contains("storage buffers per shader stage")
+                && text.contains("11")
+                && text.contains("10"),
+            "{text}"
+        );
     }
 }

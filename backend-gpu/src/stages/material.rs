@@ -62,29 +62,37 @@ pub(crate) fn buffers(setup: &Setup) -> Vec<BufferPlan> {
 }
 
 /// The group-1 entries of the material buffers that `setup` has (binding,
-/// access, buffer), for the grid and collider stages.
-pub(crate) fn entries<'b>(
-    setup: &Setup,
-    buffers: &'b Buffers,
-    with_prev: bool,
-) -> Vec<(u32, Access, &'b wgpu::Buffer)> {
+/// access, buffer name), for the grid and collider stages.
+pub(crate) fn entry_names(setup: &Setup, with_prev: bool) -> Vec<(u32, Access, &'static str)> {
     let mut out = Vec::new();
     if setup.material {
-        out.push((4, Access::Uniform, buffers.get(MATERIAL)));
+        out.push((4, Access::Uniform, MATERIAL));
         if with_prev {
-            out.push((5, Access::ReadWrite, buffers.get(DISP_PREV)));
+            out.push((5, Access::ReadWrite, DISP_PREV));
         }
         if setup.restitution {
-            out.push((6, Access::ReadWrite, buffers.get(PREDICTED)));
+            out.push((6, Access::ReadWrite, PREDICTED));
         } else if with_prev {
             // Every grid walk reaches the restitution hook, so binding 6 is
             // statically used by all the grid kernels; without restitution
             // that hook never runs, and `disp.prev` stands in (no buffer
             // allocated for nothing).
-            out.push((6, Access::ReadWrite, buffers.get(DISP_PREV)));
+            out.push((6, Access::ReadWrite, DISP_PREV));
         }
     }
     out
+}
+
+/// [`entry_names`] with the buffers of `buffers`.
+pub(crate) fn entries<'b>(
+    setup: &Setup,
+    buffers: &'b Buffers,
+    with_prev: bool,
+) -> Vec<(u32, Access, &'b wgpu::Buffer)> {
+    entry_names(setup, with_prev)
+        .into_iter()
+        .map(|(b, a, name)| (b, a, buffers.get(name)))
+        .collect()
 }
 
 #[cfg(test)]
