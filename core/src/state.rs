@@ -398,13 +398,29 @@ pub fn collide_particle_with<R: Real>(
     friction: &[Option<crate::math::Friction<R>>],
 ) {
     for (k, c) in colliders.iter().enumerate() {
-        let dx = crate::math::collider_correction(*x, r, c, i);
-        *x += dx;
-        *d += dx;
-        if let Some(Some(f)) = friction.get(k) {
-            let fx = crate::math::collider_friction(*d, dx, *f);
-            *x += fx;
-            *d += fx;
-        }
+        collide_one(x, d, r, c, i, friction.get(k).copied().flatten());
+    }
+}
+
+/// One collider's correction of particle `i` (in place, added to its
+/// displacement too), then, with `friction`, the friction correction of
+/// its slip against it (docs/MODEL.md §6.3, §3.2 (E12b)): the step of
+/// [`collide_particle_with`] and of [`collide_run`]'s general loop.
+#[inline]
+pub(crate) fn collide_one<R: Real>(
+    x: &mut R::V,
+    d: &mut R::V,
+    r: R,
+    c: &Collider<R::V>,
+    i: u32,
+    friction: Option<crate::math::Friction<R>>,
+) {
+    let dx = crate::math::collider_correction(*x, r, c, i);
+    *x += dx;
+    *d += dx;
+    if let Some(f) = friction {
+        let fx = crate::math::collider_friction(*d, dx, f);
+        *x += fx;
+        *d += fx;
     }
 }

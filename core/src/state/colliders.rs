@@ -2,8 +2,7 @@
 //! collider friction of §3.2 (E12b)): what every CPU backend runs, on its
 //! whole state (serial), its chunks (rayon) or its rank's pieces (MPI).
 
-use super::Model;
-use crate::math::{collider_correction, collider_friction};
+use super::{collide_one, Model};
 use crate::real::{Real, Vector};
 use crate::scene::{Attribute, Collider};
 use crate::Side;
@@ -55,14 +54,7 @@ pub fn collide_run<R: Real>(
                 for (i, (x, d)) in run {
                     let s = off + i;
                     if free(s) {
-                        let dx = collider_correction(*x, radius.get(s), c, user(s));
-                        *x += dx;
-                        *d += dx;
-                        if let Some(f) = friction {
-                            let fx = collider_friction(*d, dx, f);
-                            *x += fx;
-                            *d += fx;
-                        }
+                        collide_one(x, d, radius.get(s), c, user(s), friction);
                     }
                 }
             }
@@ -73,7 +65,7 @@ pub fn collide_run<R: Real>(
 /// An inside box for particles of one radius r: per axis the interval
 /// [min + r, max − r] the centre is clamped into, or the mid-plane where
 /// the box is thinner than the particle — the operations of
-/// [`collider_correction`]'s inside box (docs/MODEL.md §6.3), with the
+/// [`crate::math::collider_correction`]'s inside box (docs/MODEL.md §6.3), with the
 /// bounds, which do not depend on the particle, computed once.
 #[derive(Clone, Copy, Debug)]
 pub struct InsideBox<V: Vector> {
