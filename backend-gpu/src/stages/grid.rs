@@ -25,6 +25,14 @@ pub(crate) const SCAN_BLOCK: u32 = 512;
 /// highest cell, keys in use, dense flag; `box_base` in grid_sorted.wgsl).
 pub(crate) const BOX_WORDS: u64 = 8;
 
+/// Byte offset of SortedCells' key box in `grid.buckets` for `buckets`
+/// buckets: after the counts, the starts and the scan's block sums
+/// (`box_base` in grid_sorted.wgsl).
+fn box_offset(buckets: u32) -> u64 {
+    let t = buckets as u64;
+    4 * (2 * t + t.div_ceil(SCAN_BLOCK as u64))
+}
+
 /// The most cells a dense SortedCells key box may have for `n` particles:
 /// `DENSE_CELLS_PER_PARTICLE`·N + 64, the CPU's criterion
 /// (`particula_core::cells::Layout`, docs/MODEL.md §5), saturated at
@@ -156,10 +164,9 @@ pub(crate) fn buffers(setup: &Setup) -> Vec<BufferPlan> {
         return Vec::new();
     };
     let (n, t) = (setup.n as u64, setup.buckets as u64);
-    let blocks = setup.buckets.div_ceil(SCAN_BLOCK) as u64;
     let sizes: [u64; 3] = match st {
         GridStrategy::LinkedCells | GridStrategy::Auto => [4 * t, 16 * n, 0],
-        GridStrategy::SortedCells => [4 * (2 * t + blocks + BOX_WORDS), 16 * n, 32 * n],
+        GridStrategy::SortedCells => [box_offset(setup.buckets) + 4 * BOX_WORDS, 16 * n, 32 * n],
         GridStrategy::MultiCell => [4 * t, 16 * 8 * n, 32 * n],
     };
     let mut out: Vec<BufferPlan> = strategy(st)
@@ -255,9 +262,10 @@ impl Grid {
                 table: setup.buckets,
                 n: setup.n,
                 keys: (setup.strategy == Some(GridStrategy::SortedCells)).then(|| {
-                    let t = setup.buckets as u64;
-                    let offset = 4 * (2 * t + t.div_ceil(SCAN_BLOCK as u64));
-                    (buffers.get("grid.buckets").clone(), offset)
+                    (
+                        buffers.get("grid.buckets").clone(),
+                        box_offset(setup.buckets),
+                    )
                 }),
             }
         })
